@@ -1,0 +1,41 @@
+# Entry points. `make run` and `make test` are the README's two commands.
+JOBS        ?= $(shell nproc)
+BUILD_DIR   ?= build
+ASAN_DIR    ?= build-asan
+OUT_DIR     ?= out
+CMAKE_FLAGS ?=
+
+.PHONY: setup build run test test-sanitize bench ci clean
+
+setup:
+	bash scripts/setup.sh
+
+$(BUILD_DIR)/CMakeCache.txt:
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+
+build: setup $(BUILD_DIR)/CMakeCache.txt
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+# The main job: one simulated forest flight with its picture and metrics.
+run: build
+	$(BUILD_DIR)/arcnav fly --scene forest --density 0.075 --speed 3 \
+	  --planner forward_arc --seed 1 --out $(OUT_DIR)/fly
+
+test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+# The test suite once more under AddressSanitizer + UndefinedBehaviorSanitizer.
+test-sanitize: setup
+	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARCNAV_SANITIZE=ON \
+	  -DARCNAV_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
+	cmake --build $(ASAN_DIR) -j $(JOBS)
+	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	$(BUILD_DIR)/arcnav bench
+
+ci: test test-sanitize
+
+clean:
+	rm -rf $(BUILD_DIR) $(ASAN_DIR)

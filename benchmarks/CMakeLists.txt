@@ -1,0 +1,1 @@
+# benchmarks: Google Benchmark programs, one per hot path

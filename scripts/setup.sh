@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages arcnav needs. Idempotent; run as root.
+#   scripts/setup.sh          core build, tests, benchmarks, plots
+#   ARCNAV_WITH_ROS=1 scripts/setup.sh   also ROS 1 for the node
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config git
+  libeigen3-dev libnanoflann-dev libembree-dev libyaml-cpp-dev libcli11-dev
+  libspdlog-dev libfmt-dev libassimp-dev libpng-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-matplotlib python3-numpy
+)
+if [[ "${ARCNAV_WITH_ROS:-0}" == "1" ]]; then
+  packages+=(ros-base-dev libroscpp-dev librosbag-dev ros-std-msgs ros-sensor-msgs
+             ros-nav-msgs ros-geometry-msgs ros-visualization-msgs)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "setup: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+if [[ $(id -u) -ne 0 ]]; then
+  echo "setup: missing packages: ${missing[*]}" >&2
+  echo "setup: run as root (or: sudo $0)" >&2
+  exit 1
+fi
+
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}"

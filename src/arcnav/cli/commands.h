@@ -1,0 +1,12 @@
+#pragma once
+// Each subcommand lives in its own file and registers itself on the root app here.
+// main() only parses and dispatches; every command calls into the library.
+
+#include <CLI/CLI.hpp>
+
+namespace arcnav::cli {
+
+// Add one line per subcommand (and its file to CMakeLists.txt).
+void AddVersionCommand(CLI::App* app);
+
+}  // namespace arcnav::cli

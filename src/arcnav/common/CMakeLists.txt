@@ -1,0 +1,7 @@
+arcnav_add_library(common
+  SOURCES check.cc yaml_archive.cc
+  DEPS Eigen3::Eigen yaml-cpp)
+
+arcnav_add_test(common_test
+  SOURCES test/yaml_archive_test.cc
+  DEPS arcnav::common)

@@ -1,0 +1,192 @@
+#pragma once
+// Parameter structs read from and written to YAML through one `Serialize` function per struct
+// (Drake's name-value pattern), so a field list is written once:
+//
+//   struct Options {
+//     double speed_mps = 3.0;  ///< forward speed v_x [m/s]
+//     template <typename Archive> void Serialize(Archive* a) {
+//       a->Visit("speed_mps", &speed_mps);
+//     }
+//     void Validate() const;  // throws InputError naming the field
+//   };
+//   Options o = LoadOptions<Options>(node, "forward_arc");
+//
+// Keys absent from the YAML keep their defaults; unknown keys, wrong types and values that fail
+// `Validate()` throw `InputError` with the full key path ("forward_arc.library.omega_count").
+
+#include <concepts>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+#include <Eigen/Core>
+
+#include "arcnav/common/check.h"
+
+namespace arcnav {
+
+template <typename T, typename Archive>
+concept Serializable = requires(T t, Archive* a) { t.Serialize(a); };
+
+/// Maps an enum to the strings that name it in YAML.
+template <typename E>
+using EnumNames = std::vector<std::pair<E, std::string>>;
+
+/// Reads a struct from a YAML map; every key must be consumed by a Visit.
+class YamlReadArchive {
+ public:
+  YamlReadArchive(const YAML::Node& node, std::string path);
+
+  template <typename T>
+  void Visit(const std::string& key, T* value) {
+    const std::optional<YAML::Node> child = Find(key);
+    if (child) ReadValue(*child, KeyPath(key), value);
+  }
+
+  template <typename E>
+  void VisitEnum(const std::string& key, E* value, const EnumNames<E>& names) {
+    const std::optional<YAML::Node> child = Find(key);
+    if (!child) return;
+    const std::string text = ReadScalar<std::string>(*child, KeyPath(key));
+    std::string allowed;
+    for (const auto& [e, name] : names) {
+      if (name == text) {
+        *value = e;
+        return;
+      }
+      allowed += (allowed.empty() ? "" : ", ") + name;
+    }
+    throw InputError(KeyPath(key) + ": '" + text + "' is not one of {" + allowed + "}");
+  }
+
+  /// Throws on keys no Visit consumed.
+  void CheckAllKeysUsed() const;
+
+  const std::string& path() const { return path_; }
+
+ private:
+  /// The value at key, or nullopt when absent or null (the default stands).
+  std::optional<YAML::Node> Find(const std::string& key);
+  std::string KeyPath(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
+
+  template <typename T>
+  static T ReadScalar(const YAML::Node& node, const std::string& path) {
+    if (!node.IsScalar()) throw InputError(path + ": expected a scalar value");
+    try {
+      return node.as<T>();
+    } catch (const YAML::Exception&) {
+      throw InputError(path + ": cannot read '" + node.Scalar() + "' as the expected type");
+    }
+  }
+
+  static void ReadValue(const YAML::Node& node, const std::string& path, double* value);
+  static void ReadValue(const YAML::Node& node, const std::string& path, int* value);
+  static void ReadValue(const YAML::Node& node, const std::string& path, bool* value);
+  static void ReadValue(const YAML::Node& node, const std::string& path, std::string* value);
+  static void ReadValue(const YAML::Node& node, const std::string& path, std::uint64_t* value);
+  static void ReadValue(const YAML::Node& node, const std::string& path,
+                        std::vector<double>* value);
+  static void ReadValue(const YAML::Node& node, const std::string& path, Eigen::Vector3d* value);
+
+  template <typename T>
+    requires Serializable<T, YamlReadArchive>
+  static void ReadValue(const YAML::Node& node, const std::string& path, T* value) {
+    YamlReadArchive child(node, path);
+    value->Serialize(&child);
+    child.CheckAllKeysUsed();
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  std::set<std::string> used_;
+};
+
+/// Writes a struct to a YAML map.
+class YamlWriteArchive {
+ public:
+  template <typename T>
+  void Visit(const std::string& key, T* value) {
+    node_[key] = ToNode(*value);
+  }
+  template <typename E>
+  void VisitEnum(const std::string& key, E* value, const EnumNames<E>& names) {
+    for (const auto& [e, name] : names) {
+      if (e == *value) node_[key] = name;
+    }
+  }
+  const YAML::Node& node() const { return node_; }
+
+ private:
+  template <typename T>
+  static YAML::Node ToNode(const T& value) {
+    if constexpr (Serializable<T, YamlWriteArchive>) {
+      YamlWriteArchive child;
+      const_cast<T&>(value).Serialize(&child);
+      return child.node_;
+    } else if constexpr (std::is_same_v<T, Eigen::Vector3d>) {
+      YAML::Node n;
+      for (int i = 0; i < 3; ++i) n.push_back(value[i]);
+      n.SetStyle(YAML::EmitterStyle::Flow);
+      return n;
+    } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+      YAML::Node n = YAML::Node(YAML::NodeType::Sequence);
+      for (double x : value) n.push_back(x);
+      n.SetStyle(YAML::EmitterStyle::Flow);
+      return n;
+    } else {
+      return YAML::Node(value);
+    }
+  }
+  YAML::Node node_{YAML::NodeType::Map};
+};
+
+/// Reads `T` from `node` (a map, or null for all defaults), then calls `T::Validate()`.
+template <typename T>
+T LoadOptions(const YAML::Node& node, const std::string& path) {
+  T value{};
+  YamlReadArchive archive(node, path);
+  value.Serialize(&archive);
+  archive.CheckAllKeysUsed();
+  value.Validate();
+  return value;
+}
+
+/// `T` as a YAML map (the resolved configuration, for results and hashes).
+template <typename T>
+YAML::Node SaveOptions(const T& value) {
+  YamlWriteArchive archive;
+  const_cast<T&>(value).Serialize(&archive);
+  return archive.node();
+}
+
+/// Parses a YAML file; a missing file or a syntax error throws InputError naming the file and
+/// line.
+YAML::Node LoadYamlFile(const std::string& filename);
+
+/// Parses YAML text; errors name `what` and the line.
+YAML::Node ParseYaml(const std::string& text, const std::string& what);
+
+/// Applies "a.b.c=value" to `root` (the value is parsed as YAML, so numbers, lists
+/// "[1, 2]" and strings all work). Throws on a malformed assignment.
+void ApplyOverride(YAML::Node* root, const std::string& assignment);
+
+/// Stable text of a node (sorted keys) and its 64-bit FNV-1a hash as 16 hex digits, for
+/// `config_hash` in results.
+std::string CanonicalYaml(const YAML::Node& node);
+std::string HashHex(const std::string& text);
+
+// ---- Validation helpers: each throws InputError naming `name`, the value and the range. ----
+void CheckFinite(const std::string& name, double value);
+void CheckPositive(const std::string& name, double value);
+void CheckNonNegative(const std::string& name, double value);
+void CheckInRange(const std::string& name, double value, double lo, double hi);
+void CheckOddPositive(const std::string& name, int value);
+void CheckAtLeast(const std::string& name, int value, int minimum);
+
+}  // namespace arcnav

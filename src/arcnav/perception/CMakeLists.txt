@@ -1,0 +1,7 @@
+arcnav_add_library(perception
+  SOURCES depth_frame.cc
+  DEPS arcnav::common)
+
+arcnav_add_test(perception_test
+  SOURCES test/depth_frame_test.cc
+  DEPS arcnav::perception)

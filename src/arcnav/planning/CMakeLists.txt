@@ -1,0 +1,3 @@
+arcnav_add_library(planning
+  SOURCES planner.cc
+  DEPS arcnav::common arcnav::perception)

@@ -1,0 +1,3 @@
+arcnav_add_library(primitives
+  SOURCES trajectory.cc
+  DEPS arcnav::common)

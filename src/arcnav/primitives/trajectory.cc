@@ -1,0 +1,1 @@
+#include "arcnav/primitives/trajectory.h"
