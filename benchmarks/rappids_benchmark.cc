@@ -1,0 +1,92 @@
+// Wall time of one RAPPIDS planning round at 424x240 on forest-like synthetic frames, for the
+// default budget and a few others. Run: build/benchmarks/rappids_benchmark
+#include <benchmark/benchmark.h>
+
+#include "arcnav/baselines/rappids_planner.h"
+#include "arcnav/baselines/test/rappids_test_scene.h"
+
+namespace arcnav {
+namespace {
+
+// A forest of 0.75 m trunks at density rho with a ground plane; the vehicle at 1.5 m flying
+// at `speed` toward +x, mid-flight (a committed plan exists), goal 70 m ahead.
+struct Setup {
+  RappidsPlanner planner;
+  DepthFrame frame;
+  explicit Setup(int budget, double rho, double speed, std::uint64_t seed)
+      : planner([&] {
+          RappidsOptions o;
+          o.budget_candidates = budget;
+          o.speed_mps = speed;
+          return o;
+        }()) {
+    const test::SyntheticScene forest = test::Forest(seed, rho, 0.5, 30.0, -15.0, 15.0, 1.5);
+    const Eigen::Vector3d p(0, 0, 1.5);
+    FlatState start = FlatState::Hover(p, 0.0);
+    frame = test::Render(forest, CameraIntrinsics{}, test::CameraPose(p, 0.0), 0);
+    planner.Reset(start, 0);
+    planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
+  }
+};
+
+void BM_RappidsPlanRound(benchmark::State& state) {
+  const int budget = static_cast<int>(state.range(0));
+  const double rho = state.range(1) / 1000.0;
+  std::vector<std::unique_ptr<Setup>> setups;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    setups.push_back(std::make_unique<Setup>(budget, rho, 3.0, seed));
+  }
+  double checked = 0, committed = 0, rounds = 0, pyramids = 0;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    Setup& s = *setups[i++ % setups.size()];
+    s.planner.Reset(FlatState::Hover(Eigen::Vector3d(0, 0, 1.5), 0.0), 0);
+    s.planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
+    s.planner.AddDepthFrame(s.frame);
+    const PlanDiagnostics d = s.planner.Plan(0);
+    benchmark::DoNotOptimize(d);
+    checked += s.planner.last_stats().candidates_checked;
+    pyramids += static_cast<double>(s.planner.last_stats().pyramids_grown);
+    committed += d.status == PlanStatus::kCommitted;
+    rounds += 1;
+  }
+  state.counters["checked_per_round"] = checked / rounds;
+  state.counters["pyramids_per_round"] = pyramids / rounds;
+  state.counters["committed_fraction"] = committed / rounds;
+}
+// (budget, density·1000): default budget 1000 on the paper's 0.075 forest, and neighbours.
+BENCHMARK(BM_RappidsPlanRound)
+    ->Args({1000, 75})
+    ->Args({300, 75})
+    ->Args({2000, 75})
+    ->Args({1000, 50})
+    ->Args({1000, 100})
+    ->Unit(benchmark::kMillisecond);
+
+// The collision check alone for one trajectory straight ahead (pyramids not reused).
+void BM_RappidsCollisionCheck(benchmark::State& state) {
+  const test::SyntheticScene forest = test::Forest(3, 0.075, 0.5, 30.0, -15.0, 15.0, 1.5);
+  const Eigen::Vector3d p(0, 0, 1.5);
+  const DepthFrame frame = test::Render(forest, CameraIntrinsics{}, test::CameraPose(p, 0.0), 0);
+  FlatState start = FlatState::Hover(p, 0.0);
+  start.v_W = Eigen::Vector3d(3, 0, 0);
+  const MuellerTrajectory tr = MuellerTrajectory::ToRest(start, p + Eigen::Vector3d(2.5, 0.2, 0.3), 1.0, {});
+  for (auto _ : state) {
+    PyramidPartitioner partitioner(frame, RappidsCollisionOptions{});
+    benchmark::DoNotOptimize(partitioner.IsCollisionFree(tr));
+  }
+}
+BENCHMARK(BM_RappidsCollisionCheck)->Unit(benchmark::kMicrosecond);
+
+void BM_MuellerFeasibility(benchmark::State& state) {
+  FlatState start;
+  start.v_W = Eigen::Vector3d(3, 0, 0);
+  const MuellerTrajectory tr = MuellerTrajectory::ToRest(start, Eigen::Vector3d(2.5, 0.5, 0.2), 1.0, {});
+  for (auto _ : state) benchmark::DoNotOptimize(CheckInputFeasibility(tr, MuellerInputLimits{}));
+}
+BENCHMARK(BM_MuellerFeasibility)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace arcnav
+
+BENCHMARK_MAIN();

@@ -1,0 +1,146 @@
+#include "arcnav/baselines/mueller_feasibility.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "arcnav/baselines/mueller_polynomial.h"
+#include "arcnav/common/yaml_archive.h"
+
+namespace arcnav {
+namespace {
+
+struct Range {
+  double lo;
+  double hi;
+};
+
+// Exact range of the cubic a_i(t) + g_i on [t1, t2] (extrema at the ends or jerk roots).
+Range AccelerationRange(const std::array<double, 4>& acc, double t1, double t2) {
+  const PolynomialExtremum mn = MinimumOnInterval(acc, t1, t2);
+  const PolynomialExtremum mx = MaximumOnInterval(acc, t1, t2);
+  return {mn.value, mx.value};
+}
+
+class Checker {
+ public:
+  Checker(const MuellerTrajectory& tr, const MuellerInputLimits& limits, int* sections)
+      : tr_(tr), limits_(limits), sections_(sections) {
+    const auto& c = tr.coefficients();
+    for (int i = 0; i < 3; ++i) {
+      acc_[i] = {2.0 * c(i, 2), 6.0 * c(i, 3), 12.0 * c(i, 4), 20.0 * c(i, 5)};
+      jerk_[i] = {6.0 * c(i, 3), 24.0 * c(i, 4), 60.0 * c(i, 5)};
+    }
+    acc_[2][0] += limits.gravity_mps2;
+  }
+
+  InputFeasibility Check(double t1, double t2) {
+    if (sections_ != nullptr) ++*sections_;
+    // Exact values at the section start prove infeasibility directly.
+    const double f1 = ThrustAt(tr_, t1, limits_.gravity_mps2);
+    if (f1 > limits_.thrust_max_mps2 || f1 < limits_.thrust_min_mps2) {
+      return InputFeasibility::kInfeasibleThrust;
+    }
+    if (BodyRateAt(tr_, t1, limits_.gravity_mps2) > limits_.body_rate_max_radps) {
+      return InputFeasibility::kInfeasibleRates;
+    }
+    double f_lo2 = 0.0, f_hi2 = 0.0, j_hi2 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const Range r = AccelerationRange(acc_[i], t1, t2);
+      const double lo2 = r.lo * r.hi <= 0.0 ? 0.0 : std::min(r.lo * r.lo, r.hi * r.hi);
+      f_lo2 += lo2;
+      f_hi2 += std::max(r.lo * r.lo, r.hi * r.hi);
+      const double jmin = MinimumOnInterval(jerk_[i], t1, t2).value;
+      const double jmax = MaximumOnInterval(jerk_[i], t1, t2).value;
+      j_hi2 += std::max(jmin * jmin, jmax * jmax);
+    }
+    const double f_lo = std::sqrt(f_lo2), f_hi = std::sqrt(f_hi2);
+    if (f_lo > limits_.thrust_max_mps2 || f_hi < limits_.thrust_min_mps2) {
+      return InputFeasibility::kInfeasibleThrust;
+    }
+    const bool thrust_ok = f_lo >= limits_.thrust_min_mps2 && f_hi <= limits_.thrust_max_mps2;
+    const double w = limits_.body_rate_max_radps;
+    const bool rates_ok = f_lo > 0.0 && j_hi2 <= w * w * f_lo2;
+    if (thrust_ok && rates_ok) return InputFeasibility::kFeasible;
+    if (t2 - t1 < limits_.min_section_s) return InputFeasibility::kIndeterminate;
+    const double mid = 0.5 * (t1 + t2);
+    const InputFeasibility first = Check(t1, mid);
+    if (first == InputFeasibility::kInfeasibleThrust || first == InputFeasibility::kInfeasibleRates) {
+      return first;
+    }
+    const InputFeasibility second = Check(mid, t2);
+    if (second != InputFeasibility::kFeasible) return second;
+    return first;
+  }
+
+ private:
+  const MuellerTrajectory& tr_;
+  const MuellerInputLimits& limits_;
+  int* sections_;
+  std::array<std::array<double, 4>, 3> acc_;
+  std::array<std::array<double, 3>, 3> jerk_;
+};
+
+}  // namespace
+
+void MuellerInputLimits::Validate(const std::string& path) const {
+  CheckNonNegative(path + ".thrust_min_mps2", thrust_min_mps2);
+  CheckPositive(path + ".thrust_max_mps2", thrust_max_mps2);
+  if (!(thrust_max_mps2 > thrust_min_mps2)) {
+    throw InputError(path + ".thrust_max_mps2: must be > thrust_min_mps2");
+  }
+  CheckPositive(path + ".body_rate_max_radps", body_rate_max_radps);
+  CheckInRange(path + ".min_section_s", min_section_s, 1e-4, 1.0);
+  CheckPositive(path + ".gravity_mps2", gravity_mps2);
+}
+
+const char* ToString(InputFeasibility f) {
+  switch (f) {
+    case InputFeasibility::kFeasible:
+      return "feasible";
+    case InputFeasibility::kIndeterminate:
+      return "indeterminate";
+    case InputFeasibility::kInfeasibleThrust:
+      return "infeasible_thrust";
+    case InputFeasibility::kInfeasibleRates:
+      return "infeasible_rates";
+  }
+  return "unknown";
+}
+
+double ThrustAt(const MuellerTrajectory& trajectory, double t_s, double gravity_mps2) {
+  return (trajectory.Derivative(2, t_s) + Eigen::Vector3d(0, 0, gravity_mps2)).norm();
+}
+
+double BodyRateAt(const MuellerTrajectory& trajectory, double t_s, double gravity_mps2) {
+  const Eigen::Vector3d f = trajectory.Derivative(2, t_s) + Eigen::Vector3d(0, 0, gravity_mps2);
+  const double fn = f.norm();
+  if (fn <= 0.0) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d z = f / fn;
+  const Eigen::Vector3d j = trajectory.Derivative(3, t_s);
+  return (j - j.dot(z) * z).norm() / fn;
+}
+
+InputFeasibility CheckInputFeasibility(const MuellerTrajectory& trajectory,
+                                       const MuellerInputLimits& limits,
+                                       int* sections_checked) {
+  if (trajectory.duration_s() <= 0.0) {
+    const double f = ThrustAt(trajectory, 0.0, limits.gravity_mps2);
+    return f >= limits.thrust_min_mps2 && f <= limits.thrust_max_mps2
+               ? InputFeasibility::kFeasible
+               : InputFeasibility::kInfeasibleThrust;
+  }
+  Checker checker(trajectory, limits, sections_checked);
+  return checker.Check(0.0, trajectory.duration_s());
+}
+
+double MinimumPlaneDistance(const MuellerTrajectory& trajectory, const Eigen::Vector3d& n_W,
+                            double offset_m) {
+  std::array<double, 6> c{};
+  for (int k = 0; k < 6; ++k) c[k] = n_W.dot(trajectory.coefficients().col(k));
+  c[0] -= offset_m;
+  return MinimumOnInterval(c, 0.0, trajectory.duration_s()).value;
+}
+
+}  // namespace arcnav

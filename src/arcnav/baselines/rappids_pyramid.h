@@ -1,0 +1,140 @@
+#pragma once
+// Rectangular pyramid partitioning of one depth frame (Bucki, Lee, Mueller, "Rectangular
+// Pyramid Partitioning using Integrated Depth Sensors", RA-L 2020, §III–IV), reimplemented
+// from the paper's description and DESIGN §6.
+//
+// A pyramid has its apex at the camera's optical centre, a rectangle of pixels
+// [u_min, u_max] × [v_min, v_max] and a base plane z_C = base_depth_m. Every pixel inside the
+// rectangle has a depth ≥ the base (a no-return pixel counts as free up to the sensing range
+// when `no_return_is_free`), so the pyramid holds no observed surface: any point whose
+// distance to the four side planes and to the base is ≥ r_plan is at least r_plan from every
+// depth point of the frame (a depth point of an outside pixel lies beyond a side plane, one of
+// an inside pixel beyond the base).
+//
+// Growing a pyramid for a query point p_C (depth z):
+//   1. the base is z + r_plan ("at least r_plan beyond the point's depth");
+//   2. the footprint — the pixel bounding box of the sphere of radius r_plan at p_C — padded
+//      by the search buffer must hold no pixel nearer than the base, else no pyramid;
+//   3. the four edges grow outward one pixel row/column at a time, round robin, while the new
+//      row/column holds no pixel nearer than the base (and stop at the image border);
+//   4. each edge that stopped on an obstacle is pulled back by the search buffer (2 px), so
+//      side planes keep a margin from sub-pixel parts of the obstacle, but never inside the
+//      footprint (which, with its buffer, was verified free in step 2).
+//
+// Collision check of a trajectory (§IV-B): the trajectory is expressed in C, split at the
+// roots of dz_C/dt into sections monotonic in depth, and each section must lie in one pyramid
+// with margin r_plan: its deeper end at most base − r_plan, and the minimum over the section
+// of each side plane's distance polynomial (a quintic in t; minimum from the roots of its
+// derivative) at least r_plan. Pyramids already built for this frame are tried first (as the
+// paper does); otherwise a pyramid is grown at the section's deepest point. A section that no
+// pyramid contains makes the trajectory "blocked".
+//
+// Near-field rule: the parts of a trajectory whose depth is below `min_collision_distance_m`
+// (1 m) are not checked: a pyramid is too narrow there to hold the vehicle's sphere, the
+// camera sees nothing nearer than its minimum range, and the vehicle is where it is (RAPPIDS'
+// single-frame assumption; planners must not sample end points nearer than this).
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "arcnav/baselines/mueller_trajectory.h"
+#include "arcnav/perception/depth_frame.h"
+
+namespace arcnav {
+
+/// Parameters of pyramid generation and the collision check. Defaults: DESIGN §6.
+struct RappidsCollisionOptions {
+  double r_plan_m = 0.46;                 ///< planning radius: margin to side planes and base [m]
+  double min_collision_distance_m = 1.0;  ///< depth below which a trajectory is not checked [m]
+  int buffer_px = 2;                      ///< search buffer around the footprint and obstacle edges [px]
+  bool no_return_is_free = true;          ///< a 0 (no return) pixel is free up to max range (the paper's sim)
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("r_plan_m", &r_plan_m);
+    a->Visit("min_collision_distance_m", &min_collision_distance_m);
+    a->Visit("buffer_px", &buffer_px);
+    a->Visit("no_return_is_free", &no_return_is_free);
+  }
+  /// Throws InputError naming `path`.field.
+  void Validate(const std::string& path = "collision") const;
+};
+
+/// A rectangular pyramid in the camera frame C (apex at the optical centre).
+struct Pyramid {
+  int u_min = 0, u_max = 0, v_min = 0, v_max = 0;  ///< inclusive pixel rectangle
+  double base_depth_m = 0.0;                       ///< base plane z_C [m]
+  /// Inward unit normals of the side planes (left, right, top, bottom), all through the
+  /// origin of C: a point p_C is inside iff n·p_C >= 0 for all four and z <= base.
+  std::array<Eigen::Vector3d, 4> n_C;
+
+  /// Signed distance of p_C to the nearest face (side planes and base), positive inside.
+  double SignedDistance(const Eigen::Vector3d& p_C) const;
+};
+
+/// A trajectory's position polynomial in the camera frame: p_C(t) = Σ_k c_C.col(k) t^k.
+struct CameraPolynomial {
+  Eigen::Matrix<double, 3, 6> c_C = Eigen::Matrix<double, 3, 6>::Zero();
+  double duration_s = 0.0;
+  Eigen::Vector3d At(double t_s) const;
+  static CameraPolynomial FromWorld(const MuellerTrajectory& trajectory,
+                                    const Eigen::Isometry3d& X_WC);
+};
+
+/// Pyramid partitioning of one frame. Holds a reference to the frame: it must outlive this
+/// object. Not thread-safe (it caches the pyramids built so far).
+class PyramidPartitioner {
+ public:
+  /// Throws InputError on invalid options or a malformed frame.
+  PyramidPartitioner(const DepthFrame& frame, const RappidsCollisionOptions& options);
+
+  /// Grows a pyramid around p_C (steps 1–4 above), without storing it. nullopt when the point
+  /// is behind the camera, projects outside the image, or its footprint holds a pixel nearer
+  /// than z + r_plan.
+  std::optional<Pyramid> GrowPyramid(const Eigen::Vector3d& p_C) const;
+
+  /// True iff the polynomial on [t_a, t_b] (depth-monotonic) stays inside `pyramid` with
+  /// margin `margin_m` to every face.
+  static bool SectionInside(const Pyramid& pyramid, const CameraPolynomial& poly, double t_a,
+                            double t_b, double margin_m);
+
+  /// The collision check described above: true when every checked section lies in a pyramid.
+  /// Grown pyramids are kept for later calls on the same frame.
+  bool IsCollisionFree(const MuellerTrajectory& trajectory_W);
+  bool IsCollisionFree(const CameraPolynomial& poly);
+
+  /// Effective depth of a pixel [m]: its depth, or max range for a no-return pixel when
+  /// `no_return_is_free` (else 0, i.e. an obstacle at the camera).
+  float EffectiveDepth(int u, int v) const;
+
+  const std::vector<Pyramid>& pyramids() const { return pyramids_; }
+  long long containment_checks() const { return containment_checks_; }
+  long long pyramids_grown() const { return pyramids_grown_; }
+  long long grow_failures() const { return grow_failures_; }
+  const DepthFrame& frame() const { return frame_; }
+  const RappidsCollisionOptions& options() const { return options_; }
+
+ private:
+  bool RectFree(int u0, int u1, int v0, int v1, float base) const;
+  float RowMin(int v, int u0, int u1) const;
+  float ColMin(int u, int v0, int v1) const;
+  Pyramid MakePyramid(int u0, int u1, int v0, int v1, double base) const;
+
+  const DepthFrame& frame_;
+  RappidsCollisionOptions options_;
+  // Sparse tables of the effective depth for O(1) minima over row and column segments, so a
+  // pyramid grows in O(width + height): row_min_[l][v·W + u] = min over pixels u..u+2^l−1 of
+  // row v; col_min_[l] likewise down a column. Built once per frame (≈ 1–2 ms at 424x240).
+  std::vector<std::vector<float>> row_min_;
+  std::vector<std::vector<float>> col_min_;
+  std::vector<Pyramid> pyramids_;
+  long long containment_checks_ = 0;
+  long long pyramids_grown_ = 0;
+  long long grow_failures_ = 0;
+};
+
+}  // namespace arcnav

@@ -1,0 +1,173 @@
+#include "arcnav/baselines/rappids_planner.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "arcnav/baselines/test/rappids_test_scene.h"
+#include "arcnav/common/check.h"
+#include "arcnav/common/yaml_archive.h"
+
+namespace arcnav {
+namespace {
+
+using test::CameraPose;
+
+DepthFrame EmptyFrame(const FlatState& ref, TimeNs t_ns) {
+  DepthFrame f;
+  f.intrinsics = test::SmallCamera();  // same field of view as the D455, 1/16 the pixels
+  f.stamp_ns = t_ns;
+  f.X_WC = CameraPose(ref.p_W, ref.yaw);
+  f.depth_m.assign(static_cast<std::size_t>(f.intrinsics.width_px) * f.intrinsics.height_px, 0.0f);
+  return f;
+}
+
+struct Flight {
+  double mean_speed = 0.0;   // over the cruise window
+  double max_speed = 0.0;
+  double final_distance = 0.0;
+  int committed = 0, rounds = 0;
+  bool goal_reached = false;
+};
+
+// Flies the reference with perfect tracking in an empty scene (camera on the reference).
+Flight FlyOpenField(const RappidsOptions& options, const Eigen::Vector3d& goal, double duration_s,
+                    double cruise_from_s, double cruise_to_s) {
+  RappidsPlanner planner(options);
+  const Eigen::Vector3d start(0, 0, 1.5);
+  planner.Reset(FlatState::Hover(start, 0.0), 0);
+  planner.SetGoal(goal);
+  Flight fl;
+  double sum = 0.0;
+  int n = 0;
+  for (TimeNs t = 0; ToSeconds(t) < duration_s; t += planner.period_ns()) {
+    const FlatState ref = planner.Reference(t);
+    planner.AddDepthFrame(EmptyFrame(ref, t));
+    const PlanDiagnostics d = planner.Plan(t);
+    ++fl.rounds;
+    fl.committed += d.status == PlanStatus::kCommitted;
+    fl.goal_reached |= d.status == PlanStatus::kGoalReached;
+    // The committed trajectory always ends at rest.
+    const FlatState end = planner.committed().Evaluate(planner.committed().duration_s());
+    EXPECT_LT(end.v_W.norm(), 1e-6);
+    EXPECT_LT(end.a_W.norm(), 1e-6);
+    const double speed = ref.v_W.norm();
+    fl.max_speed = std::max(fl.max_speed, speed);
+    if (ToSeconds(t) >= cruise_from_s && ToSeconds(t) <= cruise_to_s) {
+      sum += speed;
+      ++n;
+    }
+  }
+  fl.mean_speed = n > 0 ? sum / n : 0.0;
+  fl.final_distance = (planner.Reference(FromSeconds(duration_s)).p_W - goal).norm();
+  return fl;
+}
+
+TEST(RappidsPlanner, OpenFieldReachesTheDesiredSpeed) {
+  for (double v : {2.0, 3.0, 4.0, 5.0}) {
+    RappidsOptions o;
+    o.speed_mps = v;
+    o.budget_candidates = 300;
+    const Flight fl = FlyOpenField(o, Eigen::Vector3d(200, 0, 1.5), 12.0, 6.0, 12.0);
+    std::printf("desired %.1f m/s: cruise mean %.3f m/s, max %.3f m/s, committed %d/%d\n", v,
+                fl.mean_speed, fl.max_speed, fl.committed, fl.rounds);
+    EXPECT_NEAR(fl.mean_speed, v, 0.1 * v);
+    EXPECT_GT(fl.committed, fl.rounds * 9 / 10);
+  }
+}
+
+TEST(RappidsPlanner, ArrivesAtTheGoalAndStops) {
+  RappidsOptions o;
+  o.speed_mps = 3.0;
+  o.budget_candidates = 300;
+  const Flight fl = FlyOpenField(o, Eigen::Vector3d(15, 4, 2.0), 20.0, 0.0, 20.0);
+  std::printf("final distance to goal %.3f m, goal reached %d\n", fl.final_distance, fl.goal_reached);
+  EXPECT_TRUE(fl.goal_reached);
+  EXPECT_LT(fl.final_distance, o.goal_tolerance_m);
+}
+
+TEST(RappidsPlanner, WaitsForDataAndKeepsTheOldPlanWhenBlocked) {
+  RappidsOptions o;
+  o.budget_candidates = 200;
+  RappidsPlanner planner(o);
+  const Eigen::Vector3d start(0, 0, 1.5);
+  planner.Reset(FlatState::Hover(start, 0.0), 0);
+  EXPECT_EQ(planner.Plan(0).status, PlanStatus::kWaitingForData);
+  planner.SetGoal(Eigen::Vector3d(30, 0, 1.5));
+  EXPECT_EQ(planner.Plan(0).status, PlanStatus::kWaitingForData);
+  EXPECT_EQ(planner.Reference(FromSeconds(3.0)).p_W, start);
+
+  // A wall 1.2 m ahead: every candidate (depth >= 1.5 m) is blocked.
+  test::SyntheticScene wall;
+  wall.boxes.push_back({Eigen::Vector3d(1.2, -20, -20), Eigen::Vector3d(1.5, 20, 20)});
+  const CameraIntrinsics k;
+  planner.AddDepthFrame(test::Render(wall, k, CameraPose(start, 0.0), 0));
+  const PlanDiagnostics d = planner.Plan(0);
+  EXPECT_EQ(d.status, PlanStatus::kNoFeasiblePlan);
+  EXPECT_EQ(d.candidates_evaluated, 200);
+  EXPECT_EQ(d.feasible_count, 0);
+  EXPECT_EQ(planner.Reference(FromSeconds(1.0)).p_W, start);
+
+  // Open space: a plan toward the goal is committed and ends at rest.
+  planner.AddDepthFrame(EmptyFrame(FlatState::Hover(start, 0.0), 1));
+  const PlanDiagnostics ok = planner.Plan(1);
+  EXPECT_EQ(ok.status, PlanStatus::kCommitted);
+  EXPECT_GE(ok.feasible_count, 1);
+  const FlatState end = planner.committed().Evaluate(1e9);
+  EXPECT_GT(end.p_W.x(), start.x() + 1.0);
+  EXPECT_LT(end.v_W.norm(), 1e-9);
+  EXPECT_TRUE(planner.Reference(FromSeconds(0.5)).AllFinite());
+}
+
+TEST(RappidsPlanner, DeterministicForASeed) {
+  test::SyntheticScene forest = test::Forest(5, 0.075, 1.0, 15.0, -8.0, 8.0, 1.5);
+  const Eigen::Vector3d start(0, 0, 1.5);
+  const DepthFrame frame = test::Render(forest, CameraIntrinsics{}, CameraPose(start, 0.0), 0);
+  Eigen::Matrix<double, 3, 6> first;
+  for (int rep = 0; rep < 2; ++rep) {
+    RappidsPlanner planner(RappidsOptions{});
+    planner.Reset(FlatState::Hover(start, 0.0), 0);
+    planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
+    planner.AddDepthFrame(frame);
+    const PlanDiagnostics d = planner.Plan(0);
+    ASSERT_EQ(d.status, PlanStatus::kCommitted);
+    if (rep == 0) {
+      first = planner.committed().coefficients();
+    } else {
+      EXPECT_EQ(planner.committed().coefficients(), first);
+    }
+  }
+}
+
+TEST(RappidsPlanner, OptionsRoundTripAndValidate) {
+  const YAML::Node file = LoadYamlFile(std::string(ARCNAV_SOURCE_DIR) + "/config/rappids.yaml");
+  const RappidsOptions loaded = LoadOptions<RappidsOptions>(file["rappids"], "rappids");
+  const RappidsOptions defaults;
+  EXPECT_EQ(CanonicalYaml(SaveOptions(loaded)), CanonicalYaml(SaveOptions(defaults)));
+  EXPECT_DOUBLE_EQ(defaults.collision.r_plan_m, 0.46);
+  EXPECT_DOUBLE_EQ(defaults.r_phys_m, 0.26);
+  EXPECT_DOUBLE_EQ(defaults.limits.thrust_max_mps2, 30.0);
+  EXPECT_DOUBLE_EQ(defaults.limits.body_rate_max_radps, 20.0);
+  auto error_of = [](const std::string& text) -> std::string {
+    try {
+      LoadOptions<RappidsOptions>(ParseYaml(text, "t"), "rappids");
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error_of("budget_candidates: 0").find("rappids.budget_candidates"), std::string::npos);
+  EXPECT_NE(error_of("collision: {r_plan_m: 0.1}").find("rappids.collision.r_plan_m"),
+            std::string::npos);
+  EXPECT_NE(error_of("bogus: 1").find("bogus"), std::string::npos);
+  EXPECT_NE(error_of("depth_min_m: 0.5").find("rappids.depth_min_m"), std::string::npos);
+  RappidsPlanner planner;
+  EXPECT_THROW(planner.SetGoal(Eigen::Vector3d(NAN, 0, 0)), InputError);
+  DepthFrame bad;
+  bad.depth_m.resize(3);
+  EXPECT_THROW(planner.AddDepthFrame(bad), InputError);
+}
+
+}  // namespace
+}  // namespace arcnav
