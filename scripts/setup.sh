@@ -7,7 +7,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libnanoflann-dev libembree-dev libyaml-cpp-dev libcli11-dev
-  libspdlog-dev libfmt-dev libassimp-dev libpng-dev
+  libspdlog-dev libfmt-dev libassimp-dev libpng-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-numpy
 )

@@ -1,1 +1,7 @@
-# sim: see issues
+arcnav_add_library(sim
+  SOURCES
+    metrics.cc
+    trial.cc
+    planner_factory.cc
+    flight.cc
+  DEPS arcnav::planning arcnav::baselines arcnav::scene arcnav::vehicle nlohmann_json::nlohmann_json)

@@ -1,0 +1,99 @@
+// arcnav fly: one simulated flight, with its metrics, trajectory and a top-down picture.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "arcnav/cli/commands.h"
+#include "arcnav/cli/python_plot.h"
+#include "arcnav/cli/scene_files.h"
+#include "arcnav/common/check.h"
+#include "arcnav/common/yaml_archive.h"
+#include "arcnav/sim/flight.h"
+
+namespace arcnav::cli {
+namespace {
+
+struct FlyArgs {
+  FlightRequest request;
+  std::string config_file;
+  std::vector<std::string> sets;
+  std::string out = "out/fly";
+  bool plot = true;
+};
+
+void Run(const FlyArgs& args) {
+  FlightRequest request = args.request;
+  YAML::Node config = args.config_file.empty() ? YAML::Node(YAML::NodeType::Map)
+                                               : LoadYamlFile(args.config_file);
+  for (const auto& s : args.sets) ApplyOverride(&config, s);
+  request.config = config;
+  std::filesystem::create_directories(args.out);
+
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  auto last_print = std::chrono::steady_clock::now();
+  TrialObservers observers;
+  observers.on_round = [&](TimeNs t, const PlanDiagnostics& d) {
+    if (!tty) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_print < std::chrono::milliseconds(250)) return;
+    last_print = now;
+    std::fprintf(stderr, "\r  t = %6.1f s  %-18s feasible %2d/%2d", ToSeconds(t), ToString(d.status),
+                 d.feasible_count, d.candidates_evaluated);
+    std::fflush(stderr);
+  };
+  const FlightOutput out = Fly(request, observers);
+  if (tty) std::fprintf(stderr, "\r%60s\r", "");
+
+  const nlohmann::json result = ResultJson(request, out);
+  {
+    std::ofstream f(args.out + "/result.json");
+    f << result.dump(2) << "\n";
+    ARCNAV_THROW_UNLESS(f.good(), "cannot write " << args.out << "/result.json");
+  }
+  {
+    std::ofstream f(args.out + "/config.yaml");
+    f << CanonicalYaml(out.resolved.document) << "\n";
+  }
+  WriteTrajectoryCsv(args.out + "/trajectory.csv", out.trial);
+  if (args.plot) {
+    std::vector<std::string> plot = WriteSceneFiles(out.scene, args.out);
+    char title[256];
+    std::snprintf(title, sizeof(title), "%s %s pair %d, %.3g m/s: %s in %.1f s",
+                  request.planner.c_str(), request.scene.c_str(), request.pair, request.speed_mps,
+                  result["outcome"].get<std::string>().c_str(), out.trial.metrics.flight_time_s);
+    plot.insert(plot.end(), {"--trajectory", args.out + "/trajectory.csv", "--title", title,
+                             "--out", args.out + "/topdown.png"});
+    RunPythonScript("plot_scene.py", plot);
+  }
+  const TrialMetrics& m = out.trial.metrics;
+  std::printf(
+      "%s: %s in %.2f s, path %.1f m, mean %.2f m/s, max %.2f m/s, effort %.1f, clearance %.2f m, "
+      "plan p50 %.3f ms, %.1fx real time -> %s\n",
+      request.planner.c_str(), ToString(m.outcome), m.flight_time_s, m.path_length_m,
+      m.mean_speed_mps, m.max_speed_mps, m.control_effort, m.min_clearance_m, m.planner_ms_p50,
+      result["realtime_factor"].get<double>(), args.out.c_str());
+}
+
+}  // namespace
+
+void AddFlyCommand(CLI::App* app) {
+  auto args = std::make_shared<FlyArgs>();
+  auto* cmd = app->add_subcommand("fly", "Fly one simulated trial and write its metrics and picture");
+  cmd->add_option("--scene", args->request.scene, "Scene name (forest, empty, ...)")->capture_default_str();
+  cmd->add_option("--density", args->request.density_per_m2, "Forest density [trunks/m^2]")->capture_default_str();
+  cmd->add_option("--pair", args->request.pair, "Start-goal pair index")->capture_default_str();
+  cmd->add_option("--run", args->request.run, "Repetition (> 0 perturbs the start)")->capture_default_str();
+  cmd->add_option("--speed", args->request.speed_mps, "Cruise speed [m/s]")->capture_default_str();
+  cmd->add_option("--planner", args->request.planner, "forward_arc, rappids or florence")->capture_default_str();
+  cmd->add_option("--seed", args->request.seed, "Scene and planner seed")->capture_default_str();
+  cmd->add_option("--config", args->config_file, "YAML configuration (sections: trial, vehicle, camera, scene, <planner>)");
+  cmd->add_option("--set", args->sets, "Override: section.key=value (repeatable)");
+  cmd->add_option("--out", args->out, "Output directory")->capture_default_str();
+  cmd->add_flag("!--no-plot", args->plot, "Skip the picture");
+  cmd->callback([args] { Run(*args); });
+}
+
+}  // namespace arcnav::cli

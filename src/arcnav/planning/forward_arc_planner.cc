@@ -1,0 +1,226 @@
+#include "arcnav/planning/forward_arc_planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "arcnav/common/check.h"
+#include "arcnav/common/yaml_archive.h"
+
+namespace arcnav {
+
+void ForwardArcOptions::Validate(const std::string& path) const {
+  library.Validate(path + ".library");
+  CheckInRange(path + ".period_s", period_s, 1e-3, 1.0);
+  ARCNAV_THROW_UNLESS(period_s < library.duration_s,
+                      path << ".period_s (" << period_s << ") must be shorter than "
+                           << path << ".library.duration_s (" << library.duration_s << ")");
+  CheckInRange(path + ".collision_radius_m", collision_radius_m, 0.05, 5.0);
+  history.Validate(path + ".history");
+  CheckPositive(path + ".goal_tolerance_m", goal_tolerance_m);
+}
+
+const char* ToString(PrimitiveVerdict verdict) {
+  switch (verdict) {
+    case PrimitiveVerdict::kFeasible:
+      return "feasible";
+    case PrimitiveVerdict::kCollision:
+      return "collision";
+    case PrimitiveVerdict::kUnknown:
+      return "unknown";
+    case PrimitiveVerdict::kLimits:
+      return "limits";
+    case PrimitiveVerdict::kNotChecked:
+      return "not_checked";
+  }
+  return "?";
+}
+
+ForwardArcPlanner::ForwardArcPlanner(const ForwardArcOptions& options)
+    : options_(options),
+      period_ns_(FromSeconds(options.period_s)),
+      history_((options.Validate(), options.history)) {
+  Reset(FlatState(), 0);
+}
+
+void ForwardArcPlanner::Reset(const FlatState& start, TimeNs t_ns) {
+  ARCNAV_THROW_UNLESS(start.AllFinite(), "forward_arc: non-finite start state");
+  schedule_.Reset(start, ToSeconds(t_ns));
+  history_.Clear();
+  p_WG_.reset();
+  has_odometry_ = false;
+  goal_reached_ = false;
+  round_ = ForwardArcRound();
+}
+
+void ForwardArcPlanner::SetGoal(const Eigen::Vector3d& p_WG) {
+  ARCNAV_THROW_UNLESS(p_WG.allFinite(), "forward_arc: non-finite goal");
+  p_WG_ = p_WG;
+  goal_reached_ = false;
+}
+
+void ForwardArcPlanner::AddDepthFrame(const DepthFrame& frame) { history_.Insert(frame); }
+
+void ForwardArcPlanner::AddOdometry(const Odometry& odometry) {
+  // The planner plans on its own reference (the paper); odometry is validated so that a
+  // broken estimator is reported, and kept for adapters.
+  ARCNAV_THROW_UNLESS(odometry.p_WB.allFinite() && odometry.v_WB.allFinite() &&
+                          odometry.q_WB.coeffs().allFinite() && odometry.w_B.allFinite(),
+                      "forward_arc: odometry at t=" << odometry.stamp_ns << " ns is not finite");
+  ARCNAV_THROW_UNLESS(!has_odometry_ || odometry.stamp_ns >= last_odometry_ns_,
+                      "forward_arc: odometry time went backwards (" << odometry.stamp_ns
+                                                                    << " ns after "
+                                                                    << last_odometry_ns_ << " ns)");
+  has_odometry_ = true;
+  last_odometry_ns_ = odometry.stamp_ns;
+}
+
+FlatState ForwardArcPlanner::Reference(TimeNs t_ns) const {
+  return schedule_.Evaluate(ToSeconds(t_ns));
+}
+
+PrimitiveVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double t0_s, double t1_s,
+                                          double speed_bound_mps) {
+  samples_.clear();
+  AppendSamplePositions(trajectory, t0_s, t1_s, speed_bound_mps, options_.library.sample_spacing_m,
+                        &samples_);
+  const BatchResult r = history_.IsFreeBatch(samples_, options_.collision_radius_m);
+  if (r.first_failure < 0) return PrimitiveVerdict::kFeasible;
+  return r.status == QueryStatus::kNearObstacle ? PrimitiveVerdict::kCollision
+                                                : PrimitiveVerdict::kUnknown;
+}
+
+double ForwardArcPlanner::Cost(const ForwardArcPrimitive& primitive, bool near_goal) const {
+  const Eigen::Vector3d& g = *p_WG_;
+  const double T = primitive.duration_s();
+  if (!near_goal) return (g - primitive.Position(T)).norm();
+  // Closest approach, sampled at the collision spacing.
+  const double dt = options_.library.sample_spacing_m / std::max(primitive.SpeedBound_mps(), 0.1);
+  double best = std::numeric_limits<double>::infinity();
+  for (double t = 0.0; t < T + 0.5 * dt; t += dt) {
+    best = std::min(best, (g - primitive.Position(std::min(t, T))).norm());
+  }
+  return best;
+}
+
+PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
+  PlanDiagnostics d;
+  const std::int64_t queries_before = history_.query_count();
+  const double t_k = ToSeconds(t_ns);
+  const double t_p = options_.period_s;
+  round_ = ForwardArcRound();
+  round_.t_k_s = t_k;
+  schedule_.PruneBefore(t_k - 1.0);
+  if (!p_WG_ || history_.empty()) {
+    d.status = PlanStatus::kWaitingForData;
+    return d;
+  }
+  if (goal_reached_) {
+    d.status = PlanStatus::kGoalReached;
+    return d;
+  }
+  const FlatState S = schedule_.Evaluate(t_k + t_p);
+  round_.takeover = S;
+  const Eigen::Vector3d& g = *p_WG_;
+
+  if ((S.p_W - g).norm() < options_.goal_tolerance_m) {
+    // Terminal: stop here. The stop's own stop keeps the schedule continuous up to snap.
+    auto stop = std::make_shared<const ForwardArcPrimitive>(MakeStopPrimitive(S, options_.library.stop));
+    auto tail = std::make_shared<const ForwardArcPrimitive>(
+        MakeStopPrimitive(stop->Evaluate(t_p), options_.library.stop));
+    schedule_.Commit(t_k, t_p, stop, tail);
+    goal_reached_ = true;
+    d.status = PlanStatus::kGoalReached;
+    return d;
+  }
+
+  BuildLibrary(S, options_.library, &library_);
+  const double reach = options_.library.speed_mps * options_.library.duration_s;
+  const bool near_goal = (S.p_W - g).norm() < reach;
+  const int n = static_cast<int>(library_.size());
+  std::vector<double> cost(n);
+  for (int i = 0; i < n; ++i) cost[i] = Cost(library_[i].trajectory, near_goal);
+  // Cost order, ties by index: the same choice whether or not every primitive is checked.
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
+
+  round_.primitives.resize(options_.keep_round_details ? n : 0);
+  int chosen = -1;
+  std::shared_ptr<const ForwardArcPrimitive> chosen_primitive, chosen_stop;
+  for (int i : order) {
+    if (chosen >= 0 && !options_.check_all_primitives) break;
+    const ForwardArcPrimitive& prim = library_[i].trajectory;
+    ++d.candidates_evaluated;
+    PrimitiveVerdict verdict = Check(prim, 0.0, prim.duration_s(), prim.SpeedBound_mps());
+    bool stop_failed = false;
+    std::shared_ptr<const ForwardArcPrimitive> stop;
+    if (verdict == PrimitiveVerdict::kFeasible || options_.keep_round_details) {
+      StopReport report;
+      stop = std::make_shared<const ForwardArcPrimitive>(
+          MakeStopPrimitive(prim.Evaluate(t_p), options_.library.stop, &report));
+      if (verdict == PrimitiveVerdict::kFeasible) {
+        if (!report.within_limits) {
+          verdict = PrimitiveVerdict::kLimits;
+        } else {
+          verdict = Check(*stop, 0.0, stop->duration_s(), stop->SpeedBound_mps());
+        }
+        stop_failed = verdict != PrimitiveVerdict::kFeasible;
+      }
+    }
+    switch (verdict) {
+      case PrimitiveVerdict::kCollision:
+        ++round_.count_collision;
+        break;
+      case PrimitiveVerdict::kUnknown:
+        ++round_.count_unknown;
+        break;
+      case PrimitiveVerdict::kLimits:
+        ++round_.count_limits;
+        break;
+      default:
+        break;
+    }
+    if (verdict == PrimitiveVerdict::kFeasible) {
+      ++d.feasible_count;
+      if (chosen < 0) {
+        chosen = i;
+        chosen_stop = stop;
+      }
+    }
+    if (options_.keep_round_details) {
+      PrimitiveRecord& rec = round_.primitives[i];
+      rec.command = library_[i].command;
+      rec.verdict = verdict;
+      rec.stop_failed = stop_failed;
+      rec.cost = cost[i];
+      rec.primitive = std::make_shared<const ForwardArcPrimitive>(prim);
+      rec.stop = stop;
+    }
+  }
+  if (options_.keep_round_details) {
+    for (int i = 0; i < n; ++i) {
+      PrimitiveRecord& rec = round_.primitives[i];
+      if (!rec.primitive) {
+        rec.command = library_[i].command;
+        rec.cost = cost[i];
+        rec.primitive = std::make_shared<const ForwardArcPrimitive>(library_[i].trajectory);
+      }
+    }
+  }
+  d.queries = history_.query_count() - queries_before;
+  round_.chosen = chosen;
+  d.chosen_index = chosen;
+  if (chosen < 0) {
+    d.status = PlanStatus::kNoFeasiblePlan;
+    return d;
+  }
+  chosen_primitive = std::make_shared<const ForwardArcPrimitive>(library_[chosen].trajectory);
+  schedule_.Commit(t_k, t_p, chosen_primitive, chosen_stop);
+  d.cost = cost[chosen];
+  d.status = PlanStatus::kCommitted;
+  return d;
+}
+
+}  // namespace arcnav

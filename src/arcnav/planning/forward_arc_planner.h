@@ -1,0 +1,125 @@
+#pragma once
+// The Forward-Arc planner (the paper §III; DESIGN §3–§5): at every round, a library of
+// forward-arc primitives from the schedule's state one period ahead is checked against a 1 s
+// history of depth frames; every primitive must be free over its whole duration AND so must
+// the stopping primitive branching off it one period in. The feasible primitive whose end is
+// nearest the goal is committed together with its stop, so the committed schedule always ends
+// at rest in space that was verified free when it was committed. When nothing is feasible the
+// schedule is left as it is: the vehicle runs out its segment and stops.
+//
+// Terminal behaviour: when the goal is within one primitive's reach, the cost of a primitive
+// is its closest approach to the goal (not its end point), so the vehicle flies through the
+// goal instead of orbiting it; once the takeover state is within goal_tolerance_m of the goal,
+// a stop is committed there and the planner reports kGoalReached.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "arcnav/perception/depth_history.h"
+#include "arcnav/planning/planner.h"
+#include "arcnav/primitives/library.h"
+#include "arcnav/primitives/schedule.h"
+
+namespace arcnav {
+
+struct ForwardArcOptions {
+  /// The library Γ = V_z × Ω at v_x = library.speed_mps, its duration T, sample spacing and
+  /// the stop limits (primitives/library.h).
+  LibraryOptions library;
+  /// Planning period t_p [s]; the paper plans at 12 Hz.
+  double period_s = 1.0 / 12.0;
+  /// A sample is in collision when an obstacle point of the answering frame lies within this
+  /// [m]. The simulated vehicle's sphere is 0.3 m; the rest is margin for tracking error,
+  /// sampling and depth quantization (docs/forward_arc.md derives it).
+  double collision_radius_m = 0.6;
+  /// The depth history (1 s of frames, policies).
+  DepthHistoryOptions history;
+  /// A stop is committed when the takeover state is this close to the goal [m].
+  double goal_tolerance_m = 1.0;
+  /// Check every primitive (true: full diagnostics, the paper's behaviour) or only until the
+  /// first feasible one in cost order (false: same choice, fewer queries).
+  bool check_all_primitives = true;
+  /// Keep per-primitive details of the last round (for snapshots and diagnostics).
+  bool keep_round_details = false;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("library", &library);
+    a->Visit("period_s", &period_s);
+    a->Visit("collision_radius_m", &collision_radius_m);
+    a->Visit("history", &history);
+    a->Visit("goal_tolerance_m", &goal_tolerance_m);
+    a->Visit("check_all_primitives", &check_all_primitives);
+    a->Visit("keep_round_details", &keep_round_details);
+  }
+  void Validate(const std::string& path = "forward_arc") const;
+};
+
+/// Why a primitive was rejected.
+enum class PrimitiveVerdict {
+  kFeasible,
+  kCollision,   ///< a sample has an obstacle point within collision_radius_m
+  kUnknown,     ///< a sample no frame of the history sees as free
+  kLimits,      ///< its stop cannot respect the deceleration / jerk limits
+  kNotChecked,  ///< skipped (check_all_primitives = false, after the first feasible)
+};
+const char* ToString(PrimitiveVerdict verdict);
+
+/// Details of one primitive in a round (kept when keep_round_details).
+struct PrimitiveRecord {
+  ArcCommand command;
+  PrimitiveVerdict verdict = PrimitiveVerdict::kNotChecked;
+  bool stop_failed = false;  ///< the failure was on its stop, not on the primitive itself
+  double cost = 0.0;
+  std::shared_ptr<const ForwardArcPrimitive> primitive;
+  std::shared_ptr<const ForwardArcPrimitive> stop;  ///< branching at t_p
+};
+
+struct ForwardArcRound {
+  double t_k_s = 0.0;
+  FlatState takeover;  ///< the schedule's state at t_k + t_p
+  std::vector<PrimitiveRecord> primitives;
+  int chosen = -1;
+  int count_collision = 0, count_unknown = 0, count_limits = 0;
+};
+
+class ForwardArcPlanner final : public Planner {
+ public:
+  explicit ForwardArcPlanner(const ForwardArcOptions& options = {});
+
+  std::string name() const override { return "forward_arc"; }
+  void Reset(const FlatState& start, TimeNs t_ns) override;
+  void SetGoal(const Eigen::Vector3d& p_WG) override;
+  void AddDepthFrame(const DepthFrame& frame) override;
+  void AddOdometry(const Odometry& odometry) override;
+  TimeNs period_ns() const override { return period_ns_; }
+  PlanDiagnostics Plan(TimeNs t_ns) override;
+  FlatState Reference(TimeNs t_ns) const override;
+
+  const ForwardArcOptions& options() const { return options_; }
+  const Schedule& schedule() const { return schedule_; }
+  const DepthHistory& history() const { return history_; }
+  /// The last round's details (counts always; per-primitive records when keep_round_details).
+  const ForwardArcRound& last_round() const { return round_; }
+
+ private:
+  PrimitiveVerdict Check(const Trajectory& trajectory, double t0_s, double t1_s,
+                         double speed_bound_mps);
+  double Cost(const ForwardArcPrimitive& primitive, bool near_goal) const;
+
+  ForwardArcOptions options_;
+  TimeNs period_ns_;
+  DepthHistory history_;
+  Schedule schedule_;
+  std::optional<Eigen::Vector3d> p_WG_;
+  TimeNs last_odometry_ns_ = 0;
+  bool has_odometry_ = false;
+  bool goal_reached_ = false;
+  ForwardArcRound round_;
+  std::vector<LibraryPrimitive> library_;
+  std::vector<Eigen::Vector3d> samples_;
+};
+
+}  // namespace arcnav

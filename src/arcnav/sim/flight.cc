@@ -1,0 +1,182 @@
+#include "arcnav/sim/flight.h"
+
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <set>
+
+#include "arcnav/common/check.h"
+#include "arcnav/common/yaml_archive.h"
+#include "arcnav/sim/planner_factory.h"
+
+namespace arcnav {
+namespace {
+
+// Start perturbation for repeated runs (DESIGN §8: each run perturbs the start by its seed).
+constexpr double kStartPerturbationRadiusM = 0.5;
+constexpr double kStartPerturbationYawRad = 0.2;
+
+YAML::Node Section(const YAML::Node& document, const std::string& key) {
+  if (!document.IsDefined() || document.IsNull()) return YAML::Node();
+  const YAML::Node& doc = document;
+  const YAML::Node child = doc[key];
+  // A missing key gives an invalid node that cannot be assigned to: return a fresh null.
+  if (!child.IsDefined()) return YAML::Node();
+  return child;
+}
+
+std::string Number(double x) {
+  std::ostringstream s;
+  s.precision(17);
+  s << x;
+  return s.str();
+}
+
+}  // namespace
+
+void CheckConfigDocument(const YAML::Node& document) {
+  if (!document.IsDefined() || document.IsNull()) return;
+  ARCNAV_THROW_UNLESS(document.IsMap(), "configuration: expected a map of sections");
+  std::set<std::string> known{"trial", "vehicle", "camera", "scene"};
+  for (const auto& p : PlannerNames()) known.insert(p);
+  for (const auto& kv : document) {
+    const std::string key = kv.first.as<std::string>();
+    if (known.count(key) == 0) {
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw InputError(key + ": unknown configuration section (known: " + list + ")");
+    }
+  }
+}
+
+ResolvedFlight ResolveFlight(const FlightRequest& request) {
+  CheckConfigDocument(request.config);
+  CheckInRange("speed_mps", request.speed_mps, 0.1, 20.0);
+  ARCNAV_THROW_UNLESS(request.pair >= 0, "pair: must be >= 0, got " << request.pair);
+  ARCNAV_THROW_UNLESS(request.run >= 0, "run: must be >= 0, got " << request.run);
+  ResolvedFlight r;
+  r.trial = LoadOptions<TrialOptions>(Section(request.config, "trial"), "trial");
+  r.vehicle = LoadOptions<VehicleParams>(Section(request.config, "vehicle"), "vehicle");
+  r.camera = LoadOptions<DepthCameraOptions>(Section(request.config, "camera"), "camera");
+  const YAML::Node scene_section = Section(request.config, "scene");
+  YAML::Node scene_node = scene_section.IsNull() ? YAML::Node(YAML::NodeType::Map)
+                                                 : YAML::Clone(scene_section);
+  if (request.scene == "forest") {
+    ApplyOverride(&scene_node, "forest.density_per_m2=" + Number(request.density_per_m2));
+  }
+  r.scene = LoadOptions<SceneOptions>(scene_node, "scene");
+  // Validate the planner section now (the planner is built again for the flight).
+  MakePlanner(request.planner, Section(request.config, request.planner), request.speed_mps,
+              request.seed, &r.planner_options);
+  r.document = YAML::Node(YAML::NodeType::Map);
+  r.document["trial"] = SaveOptions(r.trial);
+  r.document["vehicle"] = SaveOptions(r.vehicle);
+  r.document["camera"] = SaveOptions(r.camera);
+  r.document["scene"] = SaveOptions(r.scene);
+  r.document[request.planner] = r.planner_options;
+  r.config_hash = HashHex(CanonicalYaml(r.document));
+  return r;
+}
+
+FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers) {
+  FlightOutput out;
+  out.resolved = ResolveFlight(request);
+  out.scene = MakeScene(request.scene, out.resolved.scene, request.seed);
+  ARCNAV_THROW_UNLESS(request.pair < static_cast<int>(out.scene.pairs.size()),
+                      "pair: scene '" << request.scene << "' has " << out.scene.pairs.size()
+                                      << " pairs (0.." << out.scene.pairs.size() - 1
+                                      << "), got " << request.pair);
+  out.pair = out.scene.pairs[request.pair];
+  if (request.run > 0) {
+    std::seed_seq seq{static_cast<std::uint32_t>(request.seed),
+                      static_cast<std::uint32_t>(request.seed >> 32),
+                      static_cast<std::uint32_t>(request.pair),
+                      static_cast<std::uint32_t>(request.run)};
+    std::mt19937_64 rng(seq);
+    const double r = kStartPerturbationRadiusM * std::sqrt(UniformFromBits(rng()));
+    const double a = 2.0 * M_PI * UniformFromBits(rng());
+    out.pair.start_W += Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
+    out.pair.start_yaw_rad += kStartPerturbationYawRad * (2.0 * UniformFromBits(rng()) - 1.0);
+  }
+  std::unique_ptr<Planner> planner =
+      MakePlanner(request.planner, Section(request.config, request.planner), request.speed_mps,
+                  request.seed);
+  TrialSetup setup;
+  setup.scene = &out.scene.scene;
+  setup.camera = out.resolved.camera;
+  setup.vehicle = out.resolved.vehicle;
+  setup.start_W = out.pair.start_W;
+  setup.start_yaw_rad = out.pair.start_yaw_rad;
+  setup.goal_W = out.pair.goal_W;
+  setup.speed_mps = request.speed_mps;
+  out.trial = RunTrial(setup, planner.get(), out.resolved.trial, observers);
+  return out;
+}
+
+const std::vector<std::string>& WallClockKeys() {
+  static const std::vector<std::string> keys{"planner_ms_p50", "planner_ms_p99", "planner_ms_max",
+                                             "wall_time_s", "render_ms_mean", "realtime_factor"};
+  return keys;
+}
+
+nlohmann::json ResultJson(const FlightRequest& request, const FlightOutput& output) {
+  const TrialMetrics& m = output.trial.metrics;
+  nlohmann::json j;
+  j["outcome"] = ToString(m.outcome);
+  j["flight_time_s"] = m.flight_time_s;
+  j["path_length_m"] = m.path_length_m;
+  j["control_effort"] = m.control_effort;
+  j["max_speed_mps"] = m.max_speed_mps;
+  j["mean_speed_mps"] = m.mean_speed_mps;
+  j["min_clearance_m"] = m.min_clearance_m;
+  j["final_goal_distance_m"] = m.final_goal_distance_m;
+  j["max_tracking_error_m"] = m.max_tracking_error_m;
+  j["rounds"] = m.rounds;
+  j["rounds_no_feasible"] = m.rounds_no_feasible;
+  j["emergency_stops"] = m.emergency_stops;
+  j["stops"] = m.stops;
+  j["mean_feasible_fraction"] = m.mean_feasible_fraction;
+  j["time_limit_s"] = output.trial.time_limit_s;
+  j["frames"] = output.trial.frames;
+  j["planner"] = request.planner;
+  j["scene"] = request.scene;
+  j["density_per_m2"] = request.scene == "forest" ? request.density_per_m2 : 0.0;
+  j["speed_mps"] = request.speed_mps;
+  j["seed"] = request.seed;
+  j["pair"] = request.pair;
+  j["run"] = request.run;
+  j["start"] = {output.pair.start_W.x(), output.pair.start_W.y(), output.pair.start_W.z()};
+  j["goal"] = {output.pair.goal_W.x(), output.pair.goal_W.y(), output.pair.goal_W.z()};
+  j["config_hash"] = output.resolved.config_hash;
+  // Wall clock (machine-dependent), listed in WallClockKeys().
+  j["planner_ms_p50"] = m.planner_ms_p50;
+  j["planner_ms_p99"] = m.planner_ms_p99;
+  j["planner_ms_max"] = m.planner_ms_max;
+  j["wall_time_s"] = output.trial.wall_time_s;
+  j["render_ms_mean"] =
+      output.trial.frames > 0 ? output.trial.render_wall_s * 1e3 / output.trial.frames : 0.0;
+  j["realtime_factor"] =
+      output.trial.wall_time_s > 0 ? output.trial.sim_time_s / output.trial.wall_time_s : 0.0;
+  return j;
+}
+
+void WriteTrajectoryCsv(const std::string& path, const TrialResult& result) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  ARCNAV_THROW_UNLESS(f != nullptr, path << ": cannot write");
+  std::fprintf(f,
+               "t_s,px,py,pz,ref_px,ref_py,ref_pz,vx,vy,vz,ref_vx,ref_vy,ref_vz,roll,pitch,yaw,"
+               "ref_yaw\n");
+  for (const TrialSample& s : result.trajectory) {
+    std::fprintf(f,
+                 "%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,"
+                 "%.5f\n",
+                 s.t_s, s.p_WB.x(), s.p_WB.y(), s.p_WB.z(), s.p_ref_W.x(), s.p_ref_W.y(),
+                 s.p_ref_W.z(), s.v_WB.x(), s.v_WB.y(), s.v_WB.z(), s.v_ref_W.x(), s.v_ref_W.y(),
+                 s.v_ref_W.z(), s.rpy_rad.x(), s.rpy_rad.y(), s.rpy_rad.z(), s.yaw_ref_rad);
+  }
+  std::fclose(f);
+}
+
+}  // namespace arcnav
