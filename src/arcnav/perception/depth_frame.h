@@ -38,6 +38,22 @@ struct CameraIntrinsics {
   }
   /// Throws InputError naming the field (non-positive size or focal length, bad ranges).
   void Validate(const std::string& path = "camera") const;
+
+  // Pixel convention (OpenCV / ROS CameraInfo): pixel centres sit at integer coordinates, so
+  // pixel (u, v) (column u, row v) with depth d is the point
+  //   p_C = ((u - cx) d / fx, (v - cy) d / fy, d),
+  // and a point p_C with z > 0 falls on pixel (round(fx x/z + cx), round(fy y/z + cy)).
+  // Renderers and the depth history both use these two functions so the convention lives in
+  // one place.
+
+  /// The point p_C [m] seen at pixel (u, v) with depth `depth_m` along z_C.
+  Eigen::Vector3d BackProject(int u, int v, double depth_m) const {
+    return {(u - cx_px) * depth_m / fx_px, (v - cy_px) * depth_m / fy_px, depth_m};
+  }
+  /// Continuous image coordinates (u, v) [px] of p_C. Pre-condition: p_C.z() > 0.
+  Eigen::Vector2d Project(const Eigen::Vector3d& p_C) const {
+    return {fx_px * p_C.x() / p_C.z() + cx_px, fy_px * p_C.y() / p_C.z() + cy_px};
+  }
 };
 
 /// A depth image, row-major, depth along the optical axis z_C in metres; 0 means no return.

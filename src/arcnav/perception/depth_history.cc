@@ -1,0 +1,490 @@
+#include "arcnav/perception/depth_history.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "arcnav/common/check.h"
+
+namespace arcnav {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr float kInfF = std::numeric_limits<float>::infinity();
+// Leaf tiles are kLeafPx x kLeafPx pixels; level L tiles are kLeafPx << L.
+constexpr int kLeafShift = 2;
+constexpr int kLeafPx = 1 << kLeafShift;
+// Pruning keeps a node unless its box is farther than r + kSlackM: rounding in the box corners
+// (products of doubles) is far below this, so pruning never drops a point within r.
+constexpr double kSlackM = 1e-9;
+// The search starts at the finest level whose tiles cover the query's image footprint in at
+// most this many nodes (measured: 4 beats 1, 2, 6, 16 and 36 on the forest benchmark).
+constexpr int kMaxStartNodes = 4;
+
+struct Node {
+  float lo;  // min depth of the tile's returns; +inf when the tile has none
+  float hi;  // max depth of the tile's returns; 0 when none
+};
+
+}  // namespace
+
+struct DepthHistory::Frame {
+  struct Level {
+    int nx = 0, ny = 0;
+    std::vector<Node> nodes;             // row-major nx * ny
+    std::vector<double> a_lo, a_hi;      // per tile column: x/z of its first and last pixel
+    std::vector<double> b_lo, b_hi;      // per tile row: y/z of its first and last pixel
+    const Node& at(int tx, int ty) const { return nodes[static_cast<std::size_t>(ty) * nx + tx]; }
+  };
+
+  TimeNs stamp_ns = 0;
+  CameraIntrinsics K;
+  Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
+  Eigen::Matrix3d R_CW = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_CW = Eigen::Vector3d::Zero();  // translation of X_CW
+  int W = 0, H = 0;
+  std::vector<float> depth;     // row-major, 0 = no return
+  std::vector<double> ax, by;   // (u - cx) / fx per column, (v - cy) / fy per row
+  std::vector<Level> levels;    // levels[0] = leaves, back() = the 1x1 root
+
+  void Build(const DepthFrame& f);
+  QueryStatus See(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
+  bool AnyWithin(const Eigen::Vector3d& p_C, double r) const;
+  double NearestDistance(const Eigen::Vector3d& p_C) const;
+  std::size_t Bytes() const;
+
+ private:
+  [[gnu::always_inline]] double BoxDist2(int level, int tx, int ty, const Node& n, const Eigen::Vector3d& p) const;
+  bool LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2) const;
+  double LeafNearest2(int tx, int ty, const Eigen::Vector3d& p, double best2) const;
+};
+
+void DepthHistory::Frame::Build(const DepthFrame& f) {
+  stamp_ns = f.stamp_ns;
+  K = f.intrinsics;
+  X_WC = f.X_WC;
+  const Eigen::Isometry3d X_CW = f.X_WC.inverse(Eigen::Isometry);
+  R_CW = X_CW.linear();
+  p_CW = X_CW.translation();
+  W = K.width_px;
+  H = K.height_px;
+  depth.assign(f.depth_m.begin(), f.depth_m.end());
+  ax.resize(W);
+  by.resize(H);
+  for (int u = 0; u < W; ++u) ax[u] = (u - K.cx_px) / K.fx_px;
+  for (int v = 0; v < H; ++v) by[v] = (v - K.cy_px) / K.fy_px;
+
+  int nlevels = 1;
+  while (((W - 1) >> (kLeafShift + nlevels - 1)) > 0 || ((H - 1) >> (kLeafShift + nlevels - 1)) > 0) {
+    ++nlevels;
+  }
+  levels.resize(nlevels);
+  for (int L = 0; L < nlevels; ++L) {
+    Level& l = levels[L];
+    const int shift = kLeafShift + L;
+    const int s = 1 << shift;
+    l.nx = ((W - 1) >> shift) + 1;
+    l.ny = ((H - 1) >> shift) + 1;
+    l.nodes.resize(static_cast<std::size_t>(l.nx) * l.ny);
+    l.a_lo.resize(l.nx);
+    l.a_hi.resize(l.nx);
+    l.b_lo.resize(l.ny);
+    l.b_hi.resize(l.ny);
+    for (int t = 0; t < l.nx; ++t) {
+      l.a_lo[t] = ax[t * s];
+      l.a_hi[t] = ax[std::min((t + 1) * s, W) - 1];
+    }
+    for (int t = 0; t < l.ny; ++t) {
+      l.b_lo[t] = by[t * s];
+      l.b_hi[t] = by[std::min((t + 1) * s, H) - 1];
+    }
+  }
+
+  // Leaves: min over returns (no return -> +inf), max over all (no return -> 0).
+  Level& leaf = levels[0];
+  std::fill(leaf.nodes.begin(), leaf.nodes.end(), Node{kInfF, 0.0f});
+  for (int v = 0; v < H; ++v) {
+    const float* row = depth.data() + static_cast<std::size_t>(v) * W;
+    Node* tiles = leaf.nodes.data() + static_cast<std::size_t>(v >> kLeafShift) * leaf.nx;
+    const int full = W >> kLeafShift;
+    for (int t = 0; t < full; ++t) {
+      const float* d = row + t * kLeafPx;
+      float lo = tiles[t].lo, hi = tiles[t].hi;
+      for (int k = 0; k < kLeafPx; ++k) {
+        lo = std::min(lo, d[k] > 0.0f ? d[k] : kInfF);
+        hi = std::max(hi, d[k]);
+      }
+      tiles[t] = {lo, hi};
+    }
+    for (int u = full * kLeafPx; u < W; ++u) {
+      Node& n = tiles[u >> kLeafShift];
+      n.lo = std::min(n.lo, row[u] > 0.0f ? row[u] : kInfF);
+      n.hi = std::max(n.hi, row[u]);
+    }
+  }
+  for (int L = 1; L < nlevels; ++L) {
+    const Level& c = levels[L - 1];
+    Level& l = levels[L];
+    for (int ty = 0; ty < l.ny; ++ty) {
+      for (int tx = 0; tx < l.nx; ++tx) {
+        Node n{kInfF, 0.0f};
+        for (int cy = 2 * ty; cy < std::min(2 * ty + 2, c.ny); ++cy) {
+          for (int cx = 2 * tx; cx < std::min(2 * tx + 2, c.nx); ++cx) {
+            const Node& m = c.at(cx, cy);
+            n.lo = std::min(n.lo, m.lo);
+            n.hi = std::max(n.hi, m.hi);
+          }
+        }
+        l.nodes[static_cast<std::size_t>(ty) * l.nx + tx] = n;
+      }
+    }
+  }
+}
+
+QueryStatus DepthHistory::Frame::See(const Eigen::Vector3d& p_C,
+                                     const DepthHistoryOptions& o) const {
+  if (p_C.squaredNorm() <= o.self_radius_m * o.self_radius_m) return QueryStatus::kFree;
+  const double z = p_C.z();
+  if (!(z > 0.0)) return QueryStatus::kBehind;
+  const double inv_z = 1.0 / z;
+  const double uf = K.fx_px * p_C.x() * inv_z + K.cx_px;
+  const double vf = K.fy_px * p_C.y() * inv_z + K.cy_px;
+  // Pixel = round(coordinate): inside iff coordinate in [-0.5, size - 0.5).
+  if (!(uf >= -0.5 && uf < W - 0.5 && vf >= -0.5 && vf < H - 0.5)) {
+    return QueryStatus::kOutsideView;
+  }
+  if (z > K.max_range_m) return QueryStatus::kBeyondRange;
+  const int u = static_cast<int>(std::floor(uf + 0.5));
+  const int v = static_cast<int>(std::floor(vf + 0.5));
+  const double d = depth[static_cast<std::size_t>(v) * W + u];
+  if (d > 0.0) return z < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
+  return o.no_return_policy == NoReturnPolicy::kFreeToRange ? QueryStatus::kFree
+                                                            : QueryStatus::kOccluded;
+}
+
+inline double DepthHistory::Frame::BoxDist2(int level, int tx, int ty, const Node& n,
+                                     const Eigen::Vector3d& p) const {
+  // Every point of the node is (a d, b d, d) with a in [a_lo, a_hi], b in [b_lo, b_hi],
+  // d in [lo, hi]; its bounding box has the corners below (d > 0).
+  const Level& l = levels[level];
+  const double lo = n.lo, hi = n.hi;
+  const double al = l.a_lo[tx], ah = l.a_hi[tx], bl = l.b_lo[ty], bh = l.b_hi[ty];
+  const double x0 = al * (al < 0.0 ? hi : lo), x1 = ah * (ah > 0.0 ? hi : lo);
+  const double y0 = bl * (bl < 0.0 ? hi : lo), y1 = bh * (bh > 0.0 ? hi : lo);
+  const double dx = std::max({x0 - p.x(), p.x() - x1, 0.0});
+  const double dy = std::max({y0 - p.y(), p.y() - y1, 0.0});
+  const double dz = std::max({lo - p.z(), p.z() - hi, 0.0});
+  return dx * dx + dy * dy + dz * dz;
+}
+
+bool DepthHistory::Frame::LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p,
+                                        double r2) const {
+  const int u0 = tx << kLeafShift, u1 = std::min(u0 + kLeafPx, W);
+  const int v0 = ty << kLeafShift, v1 = std::min(v0 + kLeafPx, H);
+  for (int v = v0; v < v1; ++v) {
+    const float* row = depth.data() + static_cast<std::size_t>(v) * W;
+    const double b = by[v];
+    for (int u = u0; u < u1; ++u) {
+      const double d = row[u];
+      if (d <= 0.0) continue;
+      const double dx = ax[u] * d - p.x(), dy = b * d - p.y(), dz = d - p.z();
+      if (dx * dx + dy * dy + dz * dz < r2) return true;
+    }
+  }
+  return false;
+}
+
+double DepthHistory::Frame::LeafNearest2(int tx, int ty, const Eigen::Vector3d& p,
+                                         double best2) const {
+  const int u0 = tx << kLeafShift, u1 = std::min(u0 + kLeafPx, W);
+  const int v0 = ty << kLeafShift, v1 = std::min(v0 + kLeafPx, H);
+  for (int v = v0; v < v1; ++v) {
+    const float* row = depth.data() + static_cast<std::size_t>(v) * W;
+    const double b = by[v];
+    for (int u = u0; u < u1; ++u) {
+      const double d = row[u];
+      if (d <= 0.0) continue;
+      const double dx = ax[u] * d - p.x(), dy = b * d - p.y(), dz = d - p.z();
+      best2 = std::min(best2, dx * dx + dy * dy + dz * dz);
+    }
+  }
+  return best2;
+}
+
+bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r) const {
+  if (!(r > 0.0)) return false;
+  const double r2 = r * r;
+  const double rp = r + kSlackM;
+  const double rp2 = rp * rp;
+
+  // Start nodes: where the sphere lies in front of the camera, the tangent cone bounds the
+  // pixels whose rays can meet it (x/z of any point within r of p lies in [t_lo, t_hi]).
+  int level = static_cast<int>(levels.size()) - 1;
+  int tx0 = 0, tx1 = 0, ty0 = 0, ty1 = 0;
+  const double z = p.z();
+  if (z > rp + 1e-6) {
+    const double den = z * z - rp2;
+    const double inv_den = 1.0 / den;
+    const double sx = std::sqrt(std::max(0.0, p.x() * p.x() + den));
+    const double sy = std::sqrt(std::max(0.0, p.y() * p.y() + den));
+    // floor(c) for c clamped to [-2, size + 1] (clamped in double first: far-off slopes would
+    // overflow an int), widened by one pixel on each side to absorb rounding of the slopes.
+    const auto floor_px = [](double c, int size) {
+      return static_cast<int>(std::clamp(c, -2.0, static_cast<double>(size) + 1.0) + 2.0) - 2;
+    };
+    const double fxd = K.fx_px * inv_den, fyd = K.fy_px * inv_den;
+    const int u0 = std::max(0, floor_px(fxd * (p.x() * z - rp * sx) + K.cx_px, W) - 1);
+    const int u1 = std::min(W - 1, floor_px(fxd * (p.x() * z + rp * sx) + K.cx_px, W) + 1);
+    const int v0 = std::max(0, floor_px(fyd * (p.y() * z - rp * sy) + K.cy_px, H) - 1);
+    const int v1 = std::min(H - 1, floor_px(fyd * (p.y() * z + rp * sy) + K.cy_px, H) + 1);
+    if (u0 > u1 || v0 > v1) return false;
+    for (int L = 0; L < static_cast<int>(levels.size()); ++L) {
+      const int shift = kLeafShift + L;
+      const int a0 = u0 >> shift, a1 = u1 >> shift, b0 = v0 >> shift, b1 = v1 >> shift;
+      if ((a1 - a0 + 1) * (b1 - b0 + 1) <= kMaxStartNodes) {
+        level = L;
+        tx0 = a0, tx1 = a1, ty0 = b0, ty1 = b1;
+        break;
+      }
+    }
+  }
+
+  struct Item {
+    int level, tx, ty;
+  };
+  Item stack[4 * 32 + kMaxStartNodes];
+  for (int ty = ty0; ty <= ty1; ++ty) {
+    for (int tx = tx0; tx <= tx1; ++tx) {
+      int top = 0;
+      stack[top++] = {level, tx, ty};
+      while (top > 0) {
+        const Item it = stack[--top];
+        const Level& l = levels[it.level];
+        const Node& n = l.at(it.tx, it.ty);
+        if (z + rp < n.lo || z - rp > n.hi) continue;
+        if (BoxDist2(it.level, it.tx, it.ty, n, p) > rp2) continue;
+        if (it.level == 0) {
+          if (LeafAnyWithin(it.tx, it.ty, p, r2)) return true;
+          continue;
+        }
+        const Level& c = levels[it.level - 1];
+        const int cx1 = std::min(2 * it.tx + 2, c.nx), cy1 = std::min(2 * it.ty + 2, c.ny);
+        for (int cy = 2 * it.ty; cy < cy1; ++cy) {
+          for (int cx = 2 * it.tx; cx < cx1; ++cx) stack[top++] = {it.level - 1, cx, cy};
+        }
+      }
+    }
+  }
+  return false;
+}
+
+double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p) const {
+  struct Item {
+    int level, tx, ty;
+    double lb2;
+  };
+  Item stack[4 * 32];
+  int top = 0;
+  double best2 = kInf;
+  const int root = static_cast<int>(levels.size()) - 1;
+  const Node& rn = levels[root].at(0, 0);
+  if (!(rn.lo <= rn.hi)) return kInf;  // no returns at all
+  stack[top++] = {root, 0, 0, BoxDist2(root, 0, 0, rn, p)};
+  while (top > 0) {
+    const Item it = stack[--top];
+    if (it.lb2 >= best2) continue;
+    if (it.level == 0) {
+      best2 = LeafNearest2(it.tx, it.ty, p, best2);
+      continue;
+    }
+    const Level& c = levels[it.level - 1];
+    Item kids[4];
+    int nk = 0;
+    const int cx1 = std::min(2 * it.tx + 2, c.nx), cy1 = std::min(2 * it.ty + 2, c.ny);
+    for (int cy = 2 * it.ty; cy < cy1; ++cy) {
+      for (int cx = 2 * it.tx; cx < cx1; ++cx) {
+        const Node& n = c.at(cx, cy);
+        if (!(n.lo <= n.hi)) continue;
+        const double lb2 = BoxDist2(it.level - 1, cx, cy, n, p);
+        if (lb2 < best2) kids[nk++] = {it.level - 1, cx, cy, lb2};
+      }
+    }
+    // Push farthest first so the nearest child is searched next (tightens best2 early).
+    for (int a = 1; a < nk; ++a) {  // insertion sort, descending lb2 (at most 4 items)
+      for (int b = a; b > 0 && kids[b - 1].lb2 < kids[b].lb2; --b) std::swap(kids[b - 1], kids[b]);
+    }
+    for (int k = 0; k < nk; ++k) stack[top++] = kids[k];
+  }
+  return std::sqrt(best2);
+}
+
+std::size_t DepthHistory::Frame::Bytes() const {
+  std::size_t b = depth.capacity() * sizeof(float) + (ax.capacity() + by.capacity()) * sizeof(double);
+  for (const Level& l : levels) {
+    b += l.nodes.capacity() * sizeof(Node) +
+         (l.a_lo.capacity() + l.a_hi.capacity() + l.b_lo.capacity() + l.b_hi.capacity()) *
+             sizeof(double);
+  }
+  return b + levels.capacity() * sizeof(Level) + sizeof(Frame);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+void DepthHistoryOptions::Validate(const std::string& path) const {
+  CheckInRange(path + ".history_s", history_s, 1e-9, 60.0);
+  ARCNAV_THROW_UNLESS(max_frames >= 1 && max_frames <= 1000,
+                      path << ".max_frames (" << max_frames << ") must be in [1, 1000]");
+  CheckFinite(path + ".occlusion_margin_m", occlusion_margin_m);
+  CheckNonNegative(path + ".occlusion_margin_m", occlusion_margin_m);
+  CheckFinite(path + ".self_radius_m", self_radius_m);
+  CheckNonNegative(path + ".self_radius_m", self_radius_m);
+  ARCNAV_THROW_UNLESS(no_return_policy == NoReturnPolicy::kFreeToRange ||
+                          no_return_policy == NoReturnPolicy::kUnknown,
+                      path << ".no_return_policy: unknown value");
+}
+
+const char* ToString(QueryStatus status) {
+  switch (status) {
+    case QueryStatus::kFree: return "free";
+    case QueryStatus::kNearObstacle: return "near_obstacle";
+    case QueryStatus::kOccluded: return "occluded";
+    case QueryStatus::kOutsideView: return "outside_view";
+    case QueryStatus::kBeyondRange: return "beyond_range";
+    case QueryStatus::kBehind: return "behind";
+    case QueryStatus::kNoData: return "no_data";
+  }
+  return "unknown";
+}
+
+DepthHistory::DepthHistory(const DepthHistoryOptions& options) : options_(options) {
+  options_.Validate();
+  window_ns_ = FromSeconds(options_.history_s);
+}
+
+DepthHistory::~DepthHistory() = default;
+DepthHistory::DepthHistory(DepthHistory&&) noexcept = default;
+DepthHistory& DepthHistory::operator=(DepthHistory&&) noexcept = default;
+
+void DepthHistory::Insert(const DepthFrame& frame) {
+  frame.Validate();
+  if (!frames_.empty()) {
+    const TimeNs newest = frames_.front()->stamp_ns;
+    ARCNAV_THROW_UNLESS(frame.stamp_ns >= newest,
+                        "depth history: frame at t=" << frame.stamp_ns
+                                                     << " ns is older than the newest frame at t="
+                                                     << newest << " ns (time went backwards)");
+  }
+  std::unique_ptr<Frame> f;
+  if (!pool_.empty()) {
+    f = std::move(pool_.back());
+    pool_.pop_back();
+  } else {
+    f = std::make_unique<Frame>();
+  }
+  f->Build(frame);
+  frames_.push_front(std::move(f));
+  const TimeNs newest = frames_.front()->stamp_ns;
+  while (static_cast<int>(frames_.size()) > options_.max_frames ||
+         newest - frames_.back()->stamp_ns >= window_ns_) {
+    pool_.push_back(std::move(frames_.back()));
+    frames_.pop_back();
+  }
+}
+
+void DepthHistory::Clear() {
+  while (!frames_.empty()) {
+    pool_.push_back(std::move(frames_.back()));
+    frames_.pop_back();
+  }
+}
+
+const DepthHistory::Frame& DepthHistory::frame(int i) const {
+  ARCNAV_THROW_UNLESS(i >= 0 && i < size(),
+                      "depth history: frame index " << i << " out of range [0, " << size() << ")");
+  return *frames_[static_cast<std::size_t>(i)];
+}
+
+TimeNs DepthHistory::stamp_ns(int i) const { return frame(i).stamp_ns; }
+const Eigen::Isometry3d& DepthHistory::X_WC(int i) const { return frame(i).X_WC; }
+
+Eigen::Isometry3d DepthHistory::X_CiCj(int i, int j) const {
+  return frame(i).X_WC.inverse(Eigen::Isometry) * frame(j).X_WC;
+}
+
+QueryStatus DepthHistory::Visibility(const Eigen::Vector3d& p_W, int i) const {
+  ARCNAV_THROW_UNLESS(p_W.allFinite(), "depth history: query point is not finite");
+  const Frame& f = frame(i);
+  return f.See(f.R_CW * p_W + f.p_CW, options_);
+}
+
+QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index,
+                                    Eigen::Vector3d* p_C) const {
+  ARCNAV_THROW_UNLESS(p_W.allFinite(), "depth history: query point is not finite");
+  ++query_count_;
+  *index = -1;
+  if (frames_.empty()) return QueryStatus::kNoData;
+  QueryStatus newest_status = QueryStatus::kNoData;
+  for (std::size_t i = 0; i < frames_.size(); ++i) {
+    const Frame& f = *frames_[i];
+    const Eigen::Vector3d q = f.R_CW * p_W + f.p_CW;
+    const QueryStatus s = f.See(q, options_);
+    if (s == QueryStatus::kFree) {
+      *index = static_cast<int>(i);
+      *p_C = q;
+      return s;
+    }
+    if (i == 0) newest_status = s;
+  }
+  return newest_status;
+}
+
+namespace {
+void CheckRadius(double r_coll_m) {
+  ARCNAV_THROW_UNLESS(std::isfinite(r_coll_m) && r_coll_m >= 0.0,
+                      "depth history: r_coll_m (" << r_coll_m << ") must be finite and >= 0");
+}
+}  // namespace
+
+QueryResult DepthHistory::Query(const Eigen::Vector3d& p_W, double r_coll_m) const {
+  CheckRadius(r_coll_m);
+  QueryResult out;
+  Eigen::Vector3d p_C;
+  out.status = FirstFree(p_W, &out.frame_index, &p_C);
+  if (out.frame_index < 0) return out;
+  const Frame& f = *frames_[static_cast<std::size_t>(out.frame_index)];
+  out.frame_stamp_ns = f.stamp_ns;
+  out.nearest_distance_m = f.NearestDistance(p_C);
+  if (out.nearest_distance_m < r_coll_m) out.status = QueryStatus::kNearObstacle;
+  return out;
+}
+
+QueryStatus DepthHistory::IsFree(const Eigen::Vector3d& p_W, double r_coll_m) const {
+  CheckRadius(r_coll_m);
+  int index;
+  Eigen::Vector3d p_C;
+  const QueryStatus s = FirstFree(p_W, &index, &p_C);
+  if (index < 0) return s;
+  return frames_[static_cast<std::size_t>(index)]->AnyWithin(p_C, r_coll_m)
+             ? QueryStatus::kNearObstacle
+             : QueryStatus::kFree;
+}
+
+BatchResult DepthHistory::IsFreeBatch(std::span<const Eigen::Vector3d> p_W,
+                                      double r_coll_m) const {
+  BatchResult out;
+  for (std::size_t k = 0; k < p_W.size(); ++k) {
+    const QueryStatus s = IsFree(p_W[k], r_coll_m);
+    ++out.samples_checked;
+    if (s != QueryStatus::kFree) {
+      out.first_failure = static_cast<int>(k);
+      out.status = s;
+      return out;
+    }
+  }
+  return out;
+}
+
+std::size_t DepthHistory::FrameMemoryBytes(int i) const { return frame(i).Bytes(); }
+
+}  // namespace arcnav

@@ -1,0 +1,189 @@
+#pragma once
+// A short history of depth frames that answers "has this world point been seen free, and how
+// far is the nearest obstacle point": the NanoMap query semantics the paper uses (§III-B;
+// DESIGN §5), with a per-frame structure that is ~40x cheaper to build than a k-d tree per
+// frame (NanoMap) and still exact (docs/perception.md).
+//
+// Semantics of a query at p_W (the reference; the brute-force test re-implements it):
+//   1. Walk the frames newest to oldest. A frame sees p as *free* when, with p_C = X_CW p_W,
+//      either |p_C| <= self_radius_m (the vehicle's own neighbourhood, see the options), or
+//      p_C.z > 0 (else kBehind), p projects onto a pixel of the image (else kOutsideView),
+//      p_C.z <= max_range_m (else kBeyondRange), and the pixel has a return with
+//      p_C.z < depth - occlusion_margin_m (else kOccluded), or no return and the policy is
+//      kFreeToRange (with kUnknown: kOccluded).
+//   2. The first frame that sees p free answers: its obstacle points are the back-projections
+//      of its pixels with a return (CameraIntrinsics::BackProject). The nearest one (k = 1)
+//      gives nearest_distance_m; p is in collision (kNearObstacle) if that distance < r_coll.
+//   3. If no frame sees p free, the status is the newest frame's reason; kNoData when empty.
+//
+// Structure per frame: a min/max-depth pyramid over 4x4-pixel tiles. Every node bounds the
+// points of its pixels by an axis-aligned box in C; a search descends only into nodes whose box
+// is within r_coll of p and tests real points at the leaves. Pruning uses a box that contains
+// every point of the node, so it never discards a point that could be within r_coll: IsFree is
+// exact (the same answer as brute force over all pixels) up to floating-point rounding, below
+// 1e-9 m. Nearest-point queries use the same pyramid as a branch-and-bound search, also exact.
+//
+// Not thread-safe for concurrent queries (the query counter is a plain member); use one
+// history per planner.
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "arcnav/common/time.h"
+#include "arcnav/common/yaml_archive.h"
+#include "arcnav/perception/depth_frame.h"
+
+namespace arcnav {
+
+/// What a pixel without a return (depth 0: nothing within range, or a dropout) means.
+enum class NoReturnPolicy {
+  kFreeToRange,  ///< free up to max_range_m along the pixel's ray (the paper's simulation)
+  kUnknown,      ///< unknown: points on that ray are not seen free (status kOccluded)
+};
+
+struct DepthHistoryOptions {
+  /// Length of the history window [s]. A frame is kept while its age relative to the newest
+  /// frame is in [0, history_s): a frame exactly history_s older than the newest is dropped,
+  /// so a 1 s window at 30 Hz holds 30 frames. The paper: 1 s.
+  double history_s = 1.0;
+  /// Hard cap on the number of frames kept (memory bound, ~0.48 MB per 424x240 frame);
+  /// the oldest are dropped first. Default 30 (1 s at 30 Hz).
+  int max_frames = 30;
+  /// Meaning of a pixel without a return. Default kFreeToRange (the paper's simulation, and
+  /// NanoMap). Use kUnknown on a real D455 whose dropouts can hide close obstacles.
+  NoReturnPolicy no_return_policy = NoReturnPolicy::kFreeToRange;
+  /// A point seen at a pixel with a return counts as free only if it is nearer than the
+  /// measured depth by at least this margin [m] (NanoMap: no margin, which lets noise on a
+  /// surface call points on it free). Default 0.1 m.
+  double occlusion_margin_m = 0.1;
+  /// The vehicle's own neighbourhood [m]: a point within this distance of a frame's camera
+  /// centre counts as seen free by that frame, whatever the image says, because the vehicle
+  /// occupied that space when it took the frame, and a depth camera sees nothing nearer than
+  /// its min_range_m (D455: 0.4 m). Obstacle points are still checked as usual. This replaces
+  /// NanoMap's special case for the newest frame (a 0.7 m dead band, 0.5 m behind allowed).
+  /// Keep it at most the vehicle's radius. Default 0.3 m; 0 disables the rule.
+  double self_radius_m = 0.3;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("history_s", &history_s);
+    a->Visit("max_frames", &max_frames);
+    a->VisitEnum("no_return_policy", &no_return_policy,
+                 EnumNames<NoReturnPolicy>{{NoReturnPolicy::kFreeToRange, "free_to_range"},
+                                           {NoReturnPolicy::kUnknown, "unknown"}});
+    a->Visit("occlusion_margin_m", &occlusion_margin_m);
+    a->Visit("self_radius_m", &self_radius_m);
+  }
+  /// Throws InputError naming the key: history_s in (0, 60], max_frames in [1, 1000],
+  /// occlusion_margin_m and self_radius_m finite and >= 0.
+  void Validate(const std::string& path = "depth_history") const;
+};
+
+/// Outcome of a query. Only kFree means "verified free"; everything else is infeasible for a
+/// planner.
+enum class QueryStatus {
+  kFree,          ///< seen free by some frame and no obstacle point within r_coll there
+  kNearObstacle,  ///< seen free, but an obstacle point of the answering frame is within r_coll
+  kOccluded,      ///< (newest frame) at or behind the measured surface, or no return + kUnknown
+  kOutsideView,   ///< (newest frame) projects outside the image
+  kBeyondRange,   ///< (newest frame) farther along z_C than max_range_m
+  kBehind,        ///< (newest frame) behind the camera (z_C <= 0)
+  kNoData,        ///< the history is empty
+};
+
+/// "free", "near_obstacle", "occluded", "outside_view", "beyond_range", "behind", "no_data".
+const char* ToString(QueryStatus status);
+
+/// Full answer of DepthHistory::Query.
+struct QueryResult {
+  QueryStatus status = QueryStatus::kNoData;
+  /// Distance [m] from p to the nearest obstacle point of the answering frame; +inf if that
+  /// frame has no point; 0 when no frame answered (treat as blocked).
+  double nearest_distance_m = 0.0;
+  /// Index of the answering frame, 0 = newest; -1 when no frame sees the point free.
+  int frame_index = -1;
+  /// Stamp of the answering frame; 0 when frame_index == -1.
+  TimeNs frame_stamp_ns = 0;
+};
+
+/// Answer of DepthHistory::IsFreeBatch.
+struct BatchResult {
+  int first_failure = -1;  ///< index of the first sample that is not kFree; -1 if all are
+  QueryStatus status = QueryStatus::kFree;  ///< that sample's status; kFree if all are free
+  int samples_checked = 0;  ///< samples queried (first_failure + 1 on failure)
+};
+
+class DepthHistory {
+ public:
+  /// Throws InputError if the options do not validate.
+  explicit DepthHistory(const DepthHistoryOptions& options = {});
+  ~DepthHistory();
+  DepthHistory(DepthHistory&&) noexcept;
+  DepthHistory& operator=(DepthHistory&&) noexcept;
+  DepthHistory(const DepthHistory&) = delete;
+  DepthHistory& operator=(const DepthHistory&) = delete;
+
+  /// Adds a frame as the newest and drops frames that fall out of the window (or beyond
+  /// max_frames). Throws InputError if the frame does not validate (DepthFrame::Validate: size
+  /// mismatch, bad intrinsics, NaN or non-rigid pose, bad depth) or if its stamp is older than
+  /// the newest frame's (an equal stamp is accepted). Cost: O(pixels), ~0.2 ms at 424x240.
+  void Insert(const DepthFrame& frame);
+
+  /// Drops every frame (queries then return kNoData). Keeps the query count.
+  void Clear();
+
+  int size() const { return static_cast<int>(frames_.size()); }
+  bool empty() const { return frames_.empty(); }
+  /// Stamp of frame i (0 = newest). Throws InputError if i is out of range.
+  TimeNs stamp_ns(int i) const;
+  /// Pose of the camera of frame i in W. Throws InputError if i is out of range.
+  const Eigen::Isometry3d& X_WC(int i) const;
+  /// Relative transform X_CiCj between the cameras of frames i and j (NanoMap's edges).
+  Eigen::Isometry3d X_CiCj(int i, int j) const;
+
+  /// How frame i alone sees p_W: kFree ("seen free", step 1 above), kOccluded, kOutsideView,
+  /// kBeyondRange or kBehind. Does not look at obstacle points and is not counted.
+  QueryStatus Visibility(const Eigen::Vector3d& p_W, int i) const;
+
+  /// Full query with the exact nearest obstacle distance (branch and bound, ~1-5 µs).
+  /// kNearObstacle if that distance < r_coll_m (default 0: never). Throws InputError on a
+  /// non-finite p_W or a negative / non-finite r_coll_m.
+  QueryResult Query(const Eigen::Vector3d& p_W, double r_coll_m = 0.0) const;
+
+  /// The collision fast path: the status of Query(p_W, r_coll_m) without computing the
+  /// distance (a search that stops at the first obstacle point within r_coll_m). Exact.
+  QueryStatus IsFree(const Eigen::Vector3d& p_W, double r_coll_m) const;
+
+  /// IsFree over the samples of a trajectory in order; stops at the first sample that is not
+  /// kFree. An empty span gives {-1, kFree, 0}.
+  BatchResult IsFreeBatch(std::span<const Eigen::Vector3d> p_W, double r_coll_m) const;
+
+  /// Number of point queries made (Query, IsFree, each sample IsFreeBatch checked), for
+  /// deterministic compute budgets.
+  std::int64_t query_count() const { return query_count_; }
+  void ResetQueryCount() { query_count_ = 0; }
+
+  /// Heap bytes held for frame i (depth copy, pyramid, tables).
+  std::size_t FrameMemoryBytes(int i) const;
+
+  const DepthHistoryOptions& options() const { return options_; }
+
+ private:
+  struct Frame;
+  const Frame& frame(int i) const;
+  QueryStatus FirstFree(const Eigen::Vector3d& p_W, int* index, Eigen::Vector3d* p_C) const;
+
+  DepthHistoryOptions options_;
+  TimeNs window_ns_ = 0;
+  std::deque<std::unique_ptr<Frame>> frames_;  // newest first
+  std::vector<std::unique_ptr<Frame>> pool_;   // dropped frames, reused to avoid allocation
+  mutable std::int64_t query_count_ = 0;
+};
+
+}  // namespace arcnav

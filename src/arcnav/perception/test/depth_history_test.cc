@@ -1,0 +1,481 @@
+#include "arcnav/perception/depth_history.h"
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <random>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "arcnav/common/check.h"
+#include "arcnav/common/yaml_archive.h"
+#include "arcnav/perception/test/analytic_scene.h"
+
+namespace arcnav {
+namespace {
+
+using ::testing::HasSubstr;
+using test::AnalyticScene;
+using test::CameraPose;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Rounding tolerance of the pyramid against brute force (DepthHistory header: < 1e-9 m).
+constexpr double kTolM = 1e-9;
+
+CameraIntrinsics SmallCamera(int w, int h) {
+  CameraIntrinsics k;
+  k.width_px = w;
+  k.height_px = h;
+  k.fx_px = k.fy_px = 212.5 * w / 424.0;
+  k.cx_px = w / 2.0;
+  k.cy_px = h / 2.0;
+  return k;
+}
+
+// ---- Brute-force reference: the semantics of depth_history.h, coded independently. ----
+
+QueryStatus RefSee(const DepthFrame& f, const DepthHistoryOptions& o, const Eigen::Vector3d& p_W) {
+  const Eigen::Vector3d p_C = f.X_WC.inverse() * p_W;
+  const CameraIntrinsics& K = f.intrinsics;
+  if (p_C.norm() <= o.self_radius_m) return QueryStatus::kFree;
+  if (p_C.z() <= 0.0) return QueryStatus::kBehind;
+  const Eigen::Vector2d uv = K.Project(p_C);
+  const double u = std::round(uv.x()), v = std::round(uv.y());
+  if (!(u >= 0 && u < K.width_px && v >= 0 && v < K.height_px)) return QueryStatus::kOutsideView;
+  if (p_C.z() > K.max_range_m) return QueryStatus::kBeyondRange;
+  const double d = f.Depth(static_cast<int>(u), static_cast<int>(v));
+  if (d == 0.0) {
+    return o.no_return_policy == NoReturnPolicy::kFreeToRange ? QueryStatus::kFree
+                                                              : QueryStatus::kOccluded;
+  }
+  return p_C.z() < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
+}
+
+double RefNearest(const DepthFrame& f, const Eigen::Vector3d& p_W) {
+  const Eigen::Vector3d p_C = f.X_WC.inverse() * p_W;
+  double best = kInf;
+  for (int v = 0; v < f.intrinsics.height_px; ++v) {
+    for (int u = 0; u < f.intrinsics.width_px; ++u) {
+      const double d = f.Depth(u, v);
+      if (d > 0.0) best = std::min(best, (f.intrinsics.BackProject(u, v, d) - p_C).norm());
+    }
+  }
+  return best;
+}
+
+struct RefResult {
+  QueryStatus status = QueryStatus::kNoData;
+  double distance = 0.0;
+  int index = -1;
+};
+
+// frames: newest first.
+RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthHistoryOptions& o,
+                   const Eigen::Vector3d& p_W, double r) {
+  RefResult out;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const QueryStatus s = RefSee(frames[i], o, p_W);
+    if (s == QueryStatus::kFree) {
+      out.index = static_cast<int>(i);
+      out.distance = RefNearest(frames[i], p_W);
+      out.status = out.distance < r ? QueryStatus::kNearObstacle : QueryStatus::kFree;
+      return out;
+    }
+    if (i == 0) out.status = s;
+  }
+  return out;
+}
+
+// ---- Random scenes ----
+
+AnalyticScene RandomScene(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> x(0.5, 9.0), y(-4.0, 4.0), z(-2.0, 2.0), rad(0.1, 1.0);
+  AnalyticScene s;
+  const int n = std::uniform_int_distribution<int>(2, 8)(rng);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d c(x(rng), y(rng), z(rng));
+    if (rng() % 2) {
+      s.spheres.push_back({c, rad(rng)});
+    } else {
+      const Eigen::Vector3d h(rad(rng), rad(rng), rad(rng));
+      s.boxes.push_back({c - h, c + h});
+    }
+  }
+  if (rng() % 2) s.ground_z_m = -std::uniform_real_distribution<double>(1.0, 2.5)(rng);
+  return s;
+}
+
+// A sequence of frames (oldest first) from a camera drifting forward with random yaw/pitch.
+std::vector<DepthFrame> RandomFrames(const AnalyticScene& scene, const CameraIntrinsics& K,
+                                     int count, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::vector<DepthFrame> out;
+  Eigen::Vector3d p(-1.0, 0.3 * unit(rng), 0.3 * unit(rng));
+  TimeNs t = 5 * kNsPerSecond + static_cast<TimeNs>(rng() % 1000);
+  for (int i = 0; i < count; ++i) {
+    p += Eigen::Vector3d(0.1 + 0.1 * unit(rng), 0.1 * unit(rng), 0.05 * unit(rng));
+    out.push_back(scene.Render(K, CameraPose(p, 0.4 * unit(rng), 0.2 * unit(rng)), t));
+    t += 33'333'333 + static_cast<TimeNs>(rng() % 1000);
+  }
+  return out;
+}
+
+// Query points: uniform in the scene box, near obstacle points of a frame, and near cameras.
+std::vector<Eigen::Vector3d> QueryPoints(const std::vector<DepthFrame>& frames, int n,
+                                         std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> x(-2.0, 11.0), y(-5.0, 5.0), z(-3.0, 3.0),
+      off(-0.8, 0.8), unit(0.0, 1.0);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < n; ++i) {
+    const int kind = i % 3;
+    const DepthFrame& f = frames[rng() % frames.size()];
+    if (kind == 0) {
+      pts.emplace_back(x(rng), y(rng), z(rng));
+    } else if (kind == 1) {
+      // Near a (random) obstacle point, or at a random depth along a pixel ray.
+      const int u = static_cast<int>(rng() % f.intrinsics.width_px);
+      const int v = static_cast<int>(rng() % f.intrinsics.height_px);
+      const double d = f.Depth(u, v) > 0 ? f.Depth(u, v) : 10.0 * unit(rng);
+      const Eigen::Vector3d q_C = f.intrinsics.BackProject(u, v, d * (0.5 + 0.6 * unit(rng)));
+      pts.push_back(f.X_WC * q_C + Eigen::Vector3d(off(rng), off(rng), off(rng)) * 0.5);
+    } else {
+      pts.push_back(f.X_WC.translation() + Eigen::Vector3d(off(rng), off(rng), off(rng)));
+    }
+  }
+  return pts;
+}
+
+// Runs history vs brute force on one random scene; returns the status histogram of Query.
+void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int frames_count,
+                          int queries, std::map<QueryStatus, int>* histogram,
+                          std::map<int, int>* answering) {
+  std::mt19937_64 rng(seed);
+  DepthHistoryOptions o;
+  o.occlusion_margin_m = std::uniform_real_distribution<double>(0.0, 0.3)(rng);
+  o.self_radius_m = std::uniform_real_distribution<double>(0.0, 0.5)(rng);
+  o.no_return_policy = rng() % 2 ? NoReturnPolicy::kFreeToRange : NoReturnPolicy::kUnknown;
+  o.max_frames = 1 + static_cast<int>(rng() % 8);
+  const AnalyticScene scene = RandomScene(rng);
+  const std::vector<DepthFrame> all = RandomFrames(scene, K, frames_count, rng);
+  DepthHistory history(o);
+  for (const DepthFrame& f : all) history.Insert(f);
+  std::vector<DepthFrame> ref;  // newest first, window applied independently
+  for (int i = static_cast<int>(all.size()) - 1; i >= 0; --i) {
+    if (static_cast<int>(ref.size()) < o.max_frames &&
+        all.back().stamp_ns - all[i].stamp_ns < FromSeconds(o.history_s)) {
+      ref.push_back(all[i]);
+    }
+  }
+  ASSERT_EQ(history.size(), static_cast<int>(ref.size()));
+  for (int i = 0; i < history.size(); ++i) ASSERT_EQ(history.stamp_ns(i), ref[i].stamp_ns);
+
+  std::uniform_real_distribution<double> radius(0.05, 1.5);
+  for (const Eigen::Vector3d& p : QueryPoints(all, queries, rng)) {
+    const double r = radius(rng);
+    const RefResult want = RefQuery(ref, o, p, r);
+    const QueryResult got = history.Query(p, r);
+    SCOPED_TRACE(::testing::Message() << "seed " << seed << " p " << p.transpose() << " r " << r);
+    ASSERT_EQ(got.frame_index, want.index);
+    if (want.index >= 0) {
+      ASSERT_EQ(got.frame_stamp_ns, ref[want.index].stamp_ns);
+      if (std::isinf(want.distance)) {
+        ASSERT_TRUE(std::isinf(got.nearest_distance_m));
+      } else {
+        ASSERT_NEAR(got.nearest_distance_m, want.distance, kTolM);
+      }
+      for (int i = 0; i < want.index; ++i) ASSERT_NE(history.Visibility(p, i), QueryStatus::kFree);
+      ASSERT_EQ(history.Visibility(p, want.index), QueryStatus::kFree);
+    }
+    const QueryStatus fast = history.IsFree(p, r);
+    if (std::abs(want.distance - r) > kTolM) {
+      ASSERT_EQ(got.status, want.status);
+      ASSERT_EQ(fast, want.status);
+    }
+    // The conservative guarantee, stated on its own: never free when brute force finds an
+    // obstacle point within r - tolerance.
+    if (want.index >= 0 && want.distance < r - kTolM) {
+      ASSERT_NE(fast, QueryStatus::kFree);
+    }
+    (*histogram)[want.status]++;
+    (*answering)[want.index]++;
+  }
+}
+
+TEST(DepthHistory, MatchesBruteForceOnSmallRandomScenes) {
+  std::map<QueryStatus, int> histogram;
+  std::map<int, int> answering;
+  // Sizes that are and are not multiples of the 4x4 leaf tiles, down to a single pixel.
+  const int sizes[4][2] = {{48, 28}, {37, 23}, {13, 6}, {1, 1}};
+  for (std::uint64_t seed = 1; seed <= 80; ++seed) {
+    const int* wh = sizes[seed % 4];
+    CompareOnRandomScene(seed, SmallCamera(wh[0], wh[1]), 10, 300, &histogram, &answering);
+  }
+  // The scenes must exercise every status and older answering frames, or the test is weak.
+  for (QueryStatus s : {QueryStatus::kFree, QueryStatus::kNearObstacle, QueryStatus::kOccluded,
+                        QueryStatus::kOutsideView, QueryStatus::kBeyondRange,
+                        QueryStatus::kBehind}) {
+    EXPECT_GE(histogram[s], 50) << ToString(s);
+  }
+  int older = 0;
+  for (const auto& [index, n] : answering) older += index >= 1 ? n : 0;
+  EXPECT_GE(older, 500);
+  EXPECT_GE(answering[-1], 500);
+}
+
+TEST(DepthHistory, MatchesBruteForceOnFullSizeFrames) {
+  std::map<QueryStatus, int> histogram;
+  std::map<int, int> answering;
+  for (std::uint64_t seed = 100; seed < 103; ++seed) {
+    CompareOnRandomScene(seed, CameraIntrinsics{}, 3, 150, &histogram, &answering);
+  }
+  EXPECT_GE(histogram[QueryStatus::kNearObstacle], 20);
+  EXPECT_GE(histogram[QueryStatus::kFree], 20);
+}
+
+TEST(DepthHistory, EmptyHistoryIsNoData) {
+  DepthHistory h;
+  const Eigen::Vector3d p(1, 2, 3);
+  const QueryResult q = h.Query(p, 0.5);
+  EXPECT_EQ(q.status, QueryStatus::kNoData);
+  EXPECT_EQ(q.frame_index, -1);
+  EXPECT_EQ(h.IsFree(p, 0.5), QueryStatus::kNoData);
+  const std::vector<Eigen::Vector3d> pts{p, p};
+  const BatchResult b = h.IsFreeBatch(pts, 0.5);
+  EXPECT_EQ(b.first_failure, 0);
+  EXPECT_EQ(b.status, QueryStatus::kNoData);
+  EXPECT_EQ(b.samples_checked, 1);
+  const BatchResult e = h.IsFreeBatch({}, 0.5);
+  EXPECT_EQ(e.first_failure, -1);
+  EXPECT_EQ(e.status, QueryStatus::kFree);
+  EXPECT_THROW(h.stamp_ns(0), InputError);
+  EXPECT_THROW(h.Visibility(p, 0), InputError);
+  EXPECT_EQ(h.query_count(), 3);
+}
+
+DepthFrame FlatFrame(const CameraIntrinsics& K, float depth, TimeNs t,
+                     const Eigen::Isometry3d& X_WC = Eigen::Isometry3d::Identity()) {
+  return DepthFrame::FromMetres(
+      std::vector<float>(static_cast<std::size_t>(K.width_px) * K.height_px, depth), K, X_WC, t);
+}
+
+TEST(DepthHistory, FrameWithOneValidPoint) {
+  const CameraIntrinsics K = SmallCamera(40, 24);
+  std::vector<float> depth(40 * 24, 0.0f);
+  depth[7 * 40 + 31] = 3.0f;
+  const Eigen::Isometry3d X_WC = CameraPose(Eigen::Vector3d(1, 2, 3), 0.3, 0.1);
+  DepthHistory h;
+  h.Insert(DepthFrame::FromMetres(depth, K, X_WC, 10));
+  const Eigen::Vector3d q_W = X_WC * K.BackProject(31, 7, 3.0);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> off(-1.0, 1.0);
+  for (int i = 0; i < 500; ++i) {
+    const Eigen::Vector3d p = X_WC * Eigen::Vector3d(off(rng) * 2, off(rng) * 2, 2.0 + off(rng));
+    const QueryResult q = h.Query(p, 0.0);
+    if (q.frame_index != 0) continue;  // occluded by the point itself or outside: no answer
+    const double d = (p - q_W).norm();
+    EXPECT_NEAR(q.nearest_distance_m, d, kTolM);
+    EXPECT_EQ(h.IsFree(p, d + 1e-6), QueryStatus::kNearObstacle);
+    EXPECT_EQ(h.IsFree(p, d - 1e-6), QueryStatus::kFree);
+  }
+  // Every other pixel has no return: free to range by default, occluded when unknown.
+  const Eigen::Vector3d p_far = X_WC * Eigen::Vector3d(0, 0, 9.0);
+  EXPECT_EQ(h.IsFree(p_far, 0.5), QueryStatus::kFree);
+  DepthHistoryOptions o;
+  o.no_return_policy = NoReturnPolicy::kUnknown;
+  DepthHistory u(o);
+  u.Insert(DepthFrame::FromMetres(depth, K, X_WC, 10));
+  EXPECT_EQ(u.IsFree(p_far, 0.5), QueryStatus::kOccluded);
+  // A frame without any return: nearest distance is +inf, never NaN.
+  DepthHistory none;
+  none.Insert(FlatFrame(K, 0.0f, 1, X_WC));
+  const QueryResult qn = none.Query(p_far, 0.5);
+  EXPECT_EQ(qn.status, QueryStatus::kFree);
+  EXPECT_TRUE(std::isinf(qn.nearest_distance_m));
+}
+
+TEST(DepthHistory, TimestampsAcrossASecondBoundary) {
+  const CameraIntrinsics K = SmallCamera(8, 6);
+  DepthHistory h;
+  h.Insert(FlatFrame(K, 5.0f, 999'999'999));
+  h.Insert(FlatFrame(K, 5.0f, 1'000'000'001));
+  ASSERT_EQ(h.size(), 2);
+  EXPECT_EQ(h.stamp_ns(0), 1'000'000'001);
+  EXPECT_EQ(h.stamp_ns(1), 999'999'999);
+  // 1.999999998 s: the oldest is 0.999999999 s old, inside the window.
+  h.Insert(FlatFrame(K, 5.0f, 1'999'999'998));
+  EXPECT_EQ(h.size(), 3);
+  // 1.999999999 s: the oldest is exactly 1 s old, at the window edge: dropped.
+  h.Insert(FlatFrame(K, 5.0f, 1'999'999'999));
+  ASSERT_EQ(h.size(), 3);
+  EXPECT_EQ(h.stamp_ns(2), 1'000'000'001);
+  // Going backwards across the boundary throws and leaves the history as it was.
+  EXPECT_THROW(h.Insert(FlatFrame(K, 5.0f, 1'000'000'000)), InputError);
+  EXPECT_EQ(h.size(), 3);
+  // An equal stamp is accepted.
+  h.Insert(FlatFrame(K, 5.0f, 1'999'999'999));
+  EXPECT_EQ(h.size(), 4);
+}
+
+TEST(DepthHistory, WindowEdgeAndFrameCap) {
+  const CameraIntrinsics K = SmallCamera(8, 6);
+  DepthHistoryOptions o;
+  o.history_s = 0.5;
+  o.max_frames = 1000;
+  DepthHistory h(o);
+  h.Insert(FlatFrame(K, 5.0f, 0));
+  h.Insert(FlatFrame(K, 5.0f, 500'000'000 - 1));
+  EXPECT_EQ(h.size(), 2);
+  h.Insert(FlatFrame(K, 5.0f, 500'000'000));  // frame 0 is exactly 0.5 s old
+  EXPECT_EQ(h.size(), 2);
+  EXPECT_EQ(h.stamp_ns(1), 500'000'000 - 1);
+  h.Insert(FlatFrame(K, 5.0f, 10 * kNsPerSecond));  // a gap empties the rest
+  EXPECT_EQ(h.size(), 1);
+
+  // 30 Hz for 2 s with the defaults: 30 frames, the oldest 29/30 s old.
+  DepthHistory d;
+  for (int i = 0; i <= 60; ++i) d.Insert(FlatFrame(K, 5.0f, i * kNsPerSecond / 30));
+  EXPECT_EQ(d.size(), 30);
+  EXPECT_EQ(d.stamp_ns(29), 31 * kNsPerSecond / 30);
+  o.max_frames = 3;
+  DepthHistory c(o);
+  for (int i = 0; i < 10; ++i) c.Insert(FlatFrame(K, 5.0f, i));
+  EXPECT_EQ(c.size(), 3);
+  EXPECT_EQ(c.stamp_ns(2), 7);
+  c.Clear();
+  EXPECT_TRUE(c.empty());
+  EXPECT_EQ(c.IsFree(Eigen::Vector3d(0, 0, 1), 0.1), QueryStatus::kNoData);
+}
+
+TEST(DepthHistory, RejectsMalformedFrames) {
+  const CameraIntrinsics K = SmallCamera(8, 6);
+  DepthHistory h;
+  h.Insert(FlatFrame(K, 5.0f, 100));
+  DepthFrame bad = FlatFrame(K, 5.0f, 200);
+  bad.depth_m.pop_back();
+  EXPECT_THROW(h.Insert(bad), InputError);
+  DepthFrame nan_pose = FlatFrame(K, 5.0f, 200);
+  nan_pose.X_WC.translation().y() = std::nan("");
+  EXPECT_THROW(h.Insert(nan_pose), InputError);
+  DepthFrame nan_depth = FlatFrame(K, 5.0f, 200);
+  nan_depth.depth_m[3] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(h.Insert(nan_depth), InputError);
+  DepthFrame bad_k = FlatFrame(K, 5.0f, 200);
+  bad_k.intrinsics.fy_px = -1.0;
+  EXPECT_THROW(h.Insert(bad_k), InputError);
+  try {
+    h.Insert(FlatFrame(K, 5.0f, 50));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("older than the newest"));
+  }
+  EXPECT_EQ(h.size(), 1);
+  EXPECT_THROW(h.Query(Eigen::Vector3d(0, std::nan(""), 1)), InputError);
+  EXPECT_THROW(h.IsFree(Eigen::Vector3d(0, 0, 1), -0.1), InputError);
+  EXPECT_THROW(h.IsFree(Eigen::Vector3d(0, 0, 1), kInf), InputError);
+}
+
+TEST(DepthHistory, SelfNeighbourhoodRule) {
+  const CameraIntrinsics K = SmallCamera(16, 10);
+  const Eigen::Isometry3d X_WC = CameraPose(Eigen::Vector3d(0, 0, 1), 0.0, 0.0);
+  DepthHistory h;  // self_radius_m = 0.3
+  h.Insert(FlatFrame(K, 4.0f, 0, X_WC));
+  const Eigen::Vector3d under(0.05, 0, 0.8);  // 0.2 m below the camera: outside the view
+  EXPECT_EQ(h.Query(under).frame_index, 0);
+  EXPECT_EQ(h.IsFree(under, 0.5), QueryStatus::kFree);
+  const Eigen::Vector3d behind(-0.35, 0, 1);  // beyond the self radius
+  EXPECT_EQ(h.IsFree(behind, 0.5), QueryStatus::kBehind);
+  DepthHistoryOptions o;
+  o.self_radius_m = 0.0;
+  DepthHistory strict(o);
+  strict.Insert(FlatFrame(K, 4.0f, 0, X_WC));
+  EXPECT_EQ(strict.IsFree(under, 0.5), QueryStatus::kOutsideView);
+}
+
+TEST(DepthHistory, OcclusionMarginAndRelativeTransforms) {
+  const CameraIntrinsics K = SmallCamera(16, 10);
+  const Eigen::Isometry3d X_WC0 = CameraPose(Eigen::Vector3d(0, 0, 1), 0.0, 0.0);
+  const Eigen::Isometry3d X_WC1 = CameraPose(Eigen::Vector3d(0.5, 0.1, 1), 0.2, 0.0);
+  DepthHistory h;  // margin 0.1 m
+  h.Insert(FlatFrame(K, 4.0f, 0, X_WC0));
+  h.Insert(FlatFrame(K, 4.0f, 1, X_WC1));
+  EXPECT_TRUE(h.X_CiCj(0, 1).isApprox(X_WC1.inverse() * X_WC0, 1e-12));
+  EXPECT_TRUE((h.X_CiCj(0, 1) * h.X_CiCj(1, 0)).isApprox(Eigen::Isometry3d::Identity(), 1e-12));
+  const Eigen::Vector3d in_margin = X_WC1 * Eigen::Vector3d(0, 0, 3.95);
+  const Eigen::Vector3d clear = X_WC1 * Eigen::Vector3d(0, 0, 3.85);
+  EXPECT_EQ(h.Visibility(in_margin, 0), QueryStatus::kOccluded);
+  EXPECT_EQ(h.Visibility(clear, 0), QueryStatus::kFree);
+}
+
+TEST(DepthHistory, BatchStopsAtFirstFailureAndCounts) {
+  std::mt19937_64 rng(42);
+  const AnalyticScene scene = RandomScene(rng);
+  const std::vector<DepthFrame> frames = RandomFrames(scene, SmallCamera(48, 28), 6, rng);
+  DepthHistory h;
+  for (const DepthFrame& f : frames) h.Insert(f);
+  int failures = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    // A straight segment from near the camera forward.
+    const Eigen::Vector3d a = h.X_WC(0) * Eigen::Vector3d(0, 0, 0.1);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    const Eigen::Vector3d b = h.X_WC(0) * Eigen::Vector3d(4 * unit(rng), 2 * unit(rng), 6 + 3 * unit(rng));
+    std::vector<Eigen::Vector3d> samples;
+    for (int k = 0; k < 30; ++k) samples.push_back(a + (b - a) * (k / 29.0));
+    const double r = 0.3;
+    h.ResetQueryCount();
+    const BatchResult got = h.IsFreeBatch(samples, r);
+    EXPECT_EQ(h.query_count(), got.samples_checked);
+    int want = -1;
+    QueryStatus want_status = QueryStatus::kFree;
+    for (int k = 0; k < 30; ++k) {
+      const QueryStatus s = h.IsFree(samples[k], r);
+      if (s != QueryStatus::kFree) {
+        want = k;
+        want_status = s;
+        break;
+      }
+    }
+    EXPECT_EQ(got.first_failure, want);
+    EXPECT_EQ(got.status, want_status);
+    EXPECT_EQ(got.samples_checked, want < 0 ? 30 : want + 1);
+    failures += want >= 0 ? 1 : 0;
+  }
+  EXPECT_GT(failures, 20);
+  EXPECT_LT(failures, 190);
+}
+
+TEST(DepthHistoryOptions, DefaultsYamlAndValidation) {
+  DepthHistoryOptions d;
+  d.Validate();
+  const DepthHistoryOptions f =
+      LoadOptions<DepthHistoryOptions>(LoadYamlFile(ARCNAV_SOURCE_DIR "/config/depth_history.yaml"),
+                                       "depth_history");
+  EXPECT_EQ(f.history_s, d.history_s);
+  EXPECT_EQ(f.max_frames, d.max_frames);
+  EXPECT_EQ(f.no_return_policy, d.no_return_policy);
+  EXPECT_EQ(f.occlusion_margin_m, d.occlusion_margin_m);
+  EXPECT_EQ(f.self_radius_m, d.self_radius_m);
+  const auto load = [](const std::string& text) {
+    return LoadOptions<DepthHistoryOptions>(ParseYaml(text, "test"), "depth_history");
+  };
+  EXPECT_EQ(load("no_return_policy: unknown").no_return_policy, NoReturnPolicy::kUnknown);
+  const DepthHistoryOptions round = load(CanonicalYaml(SaveOptions(load("history_s: 0.5"))));
+  EXPECT_EQ(round.history_s, 0.5);
+  for (const char* bad : {"history_s: 0", "history_s: -1", "max_frames: 0",
+                          "occlusion_margin_m: -0.1", "self_radius_m: .nan",
+                          "no_return_policy: maybe", "colour: red"}) {
+    try {
+      load(bad);
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      const std::string key = std::string(bad).substr(0, std::string(bad).find(':'));
+      EXPECT_THAT(e.what(), HasSubstr(key)) << bad;
+    }
+  }
+  DepthHistoryOptions bad;
+  bad.max_frames = 0;
+  EXPECT_THROW(DepthHistory{bad}, InputError);
+}
+
+}  // namespace
+}  // namespace arcnav
