@@ -6,6 +6,8 @@ arcnav_add_library(baselines
     mueller_feasibility.cc
     rappids_pyramid.cc
     rappids_planner.cc
+    florence_motion.cc
+    florence_planner.cc
   DEPS arcnav::common arcnav::perception arcnav::primitives arcnav::planning)
 
 arcnav_add_test(mueller_test
@@ -19,4 +21,10 @@ arcnav_add_test(rappids_test
   SOURCES
     test/rappids_pyramid_test.cc
     test/rappids_planner_test.cc
+  DEPS arcnav::baselines)
+
+arcnav_add_test(florence_test
+  SOURCES
+    test/florence_motion_test.cc
+    test/florence_planner_test.cc
   DEPS arcnav::baselines)

@@ -8,5 +8,10 @@ namespace arcnav::cli {
 
 // Add one line per subcommand (and its file to CMakeLists.txt).
 void AddVersionCommand(CLI::App* app);
+void AddFlyCommand(CLI::App* app);
+void AddConfigCommand(CLI::App* app);
+void AddCampaignCommand(CLI::App* app);
+void AddSceneCommand(CLI::App* app);
+void AddPrimitivesCommand(CLI::App* app);
 
 }  // namespace arcnav::cli

@@ -11,6 +11,11 @@ int main(int argc, char** argv) {
   CLI::App app{"arcnav: forward-arc motion primitives on a depth-frame history"};
   app.require_subcommand(1);
   arcnav::cli::AddVersionCommand(&app);
+  arcnav::cli::AddFlyCommand(&app);
+  arcnav::cli::AddConfigCommand(&app);
+  arcnav::cli::AddCampaignCommand(&app);
+  arcnav::cli::AddSceneCommand(&app);
+  arcnav::cli::AddPrimitivesCommand(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,6 +1,6 @@
 arcnav_add_library(common
-  SOURCES check.cc yaml_archive.cc
-  DEPS Eigen3::Eigen yaml-cpp)
+  SOURCES check.cc yaml_archive.cc png.cc
+  DEPS Eigen3::Eigen yaml-cpp PNG::PNG)
 
 arcnav_add_test(common_test
   SOURCES test/yaml_archive_test.cc

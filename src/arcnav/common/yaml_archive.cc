@@ -18,14 +18,22 @@ std::string FormatValue(double value) {
 void EmitCanonical(const YAML::Node& node, YAML::Emitter* out) {
   switch (node.Type()) {
     case YAML::NodeType::Map: {
-      std::vector<std::pair<std::string, YAML::Node>> items;
-      for (const auto& kv : node) items.emplace_back(kv.first.as<std::string>(), kv.second);
-      std::sort(items.begin(), items.end(),
-                [](const auto& a, const auto& b) { return a.first < b.first; });
+      // Sort indices, never the nodes: assigning a YAML::Node writes through to the node it
+      // refers to, so std::sort on nodes would scramble the document.
+      std::vector<std::string> keys;
+      std::vector<YAML::Node> values;
+      for (const auto& kv : node) {
+        keys.push_back(kv.first.as<std::string>());
+        values.push_back(kv.second);
+      }
+      std::vector<std::size_t> order(keys.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::sort(order.begin(), order.end(),
+                [&](std::size_t a, std::size_t b) { return keys[a] < keys[b]; });
       *out << YAML::BeginMap;
-      for (const auto& [k, v] : items) {
-        *out << YAML::Key << k << YAML::Value;
-        EmitCanonical(v, out);
+      for (std::size_t i : order) {
+        *out << YAML::Key << keys[i] << YAML::Value;
+        EmitCanonical(values[i], out);
       }
       *out << YAML::EndMap;
       break;

@@ -107,43 +107,43 @@ class YamlReadArchive {
   std::set<std::string> used_;
 };
 
-/// Writes a struct to a YAML map.
+/// Writes a struct as a YAML map through an emitter (no yaml-cpp node assignment, whose
+/// write-through semantics alias nodes that share a handle).
 class YamlWriteArchive {
  public:
+  explicit YamlWriteArchive(YAML::Emitter* out) : out_(out) {}
+
   template <typename T>
   void Visit(const std::string& key, T* value) {
-    node_[key] = ToNode(*value);
+    *out_ << YAML::Key << key << YAML::Value;
+    Write(*value);
   }
   template <typename E>
   void VisitEnum(const std::string& key, E* value, const EnumNames<E>& names) {
     for (const auto& [e, name] : names) {
-      if (e == *value) node_[key] = name;
+      if (e == *value) *out_ << YAML::Key << key << YAML::Value << name;
     }
   }
-  const YAML::Node& node() const { return node_; }
+
+  template <typename T>
+  void Write(const T& value) {
+    if constexpr (Serializable<T, YamlWriteArchive>) {
+      *out_ << YAML::BeginMap;
+      const_cast<T&>(value).Serialize(this);
+      *out_ << YAML::EndMap;
+    } else if constexpr (std::is_same_v<T, Eigen::Vector3d>) {
+      *out_ << YAML::Flow << YAML::BeginSeq << value[0] << value[1] << value[2] << YAML::EndSeq;
+    } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+      *out_ << YAML::Flow << YAML::BeginSeq;
+      for (double x : value) *out_ << x;
+      *out_ << YAML::EndSeq;
+    } else {
+      *out_ << value;
+    }
+  }
 
  private:
-  template <typename T>
-  static YAML::Node ToNode(const T& value) {
-    if constexpr (Serializable<T, YamlWriteArchive>) {
-      YamlWriteArchive child;
-      const_cast<T&>(value).Serialize(&child);
-      return child.node_;
-    } else if constexpr (std::is_same_v<T, Eigen::Vector3d>) {
-      YAML::Node n;
-      for (int i = 0; i < 3; ++i) n.push_back(value[i]);
-      n.SetStyle(YAML::EmitterStyle::Flow);
-      return n;
-    } else if constexpr (std::is_same_v<T, std::vector<double>>) {
-      YAML::Node n = YAML::Node(YAML::NodeType::Sequence);
-      for (double x : value) n.push_back(x);
-      n.SetStyle(YAML::EmitterStyle::Flow);
-      return n;
-    } else {
-      return YAML::Node(value);
-    }
-  }
-  YAML::Node node_{YAML::NodeType::Map};
+  YAML::Emitter* out_;
 };
 
 /// Reads `T` from `node` (a map, or null for all defaults), then calls `T::Validate()`.
@@ -160,9 +160,11 @@ T LoadOptions(const YAML::Node& node, const std::string& path) {
 /// `T` as a YAML map (the resolved configuration, for results and hashes).
 template <typename T>
 YAML::Node SaveOptions(const T& value) {
-  YamlWriteArchive archive;
-  const_cast<T&>(value).Serialize(&archive);
-  return archive.node();
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  YamlWriteArchive archive(&out);
+  archive.Write(value);
+  return YAML::Load(out.c_str());
 }
 
 /// Parses a YAML file; a missing file or a syntax error throws InputError naming the file and

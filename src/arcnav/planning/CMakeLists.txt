@@ -3,3 +3,7 @@ arcnav_add_library(planning
     planner.cc
     forward_arc_planner.cc
   DEPS arcnav::common arcnav::perception arcnav::primitives)
+
+arcnav_add_test(planning_test
+  SOURCES test/forward_arc_planner_test.cc
+  DEPS arcnav::planning)

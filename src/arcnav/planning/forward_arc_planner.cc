@@ -19,6 +19,8 @@ void ForwardArcOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".collision_radius_m", collision_radius_m, 0.05, 5.0);
   history.Validate(path + ".history");
   CheckPositive(path + ".goal_tolerance_m", goal_tolerance_m);
+  CheckInRange(path + ".recovery_yaw_rate_radps", recovery_yaw_rate_radps, 0.0,
+               library.max_yaw_rate_radps);
 }
 
 const char* ToString(PrimitiveVerdict verdict) {
@@ -51,6 +53,7 @@ void ForwardArcPlanner::Reset(const FlatState& start, TimeNs t_ns) {
   p_WG_.reset();
   has_odometry_ = false;
   goal_reached_ = false;
+  recovery_sense_ = 0.0;
   round_ = ForwardArcRound();
 }
 
@@ -214,8 +217,27 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
   d.chosen_index = chosen;
   if (chosen < 0) {
     d.status = PlanStatus::kNoFeasiblePlan;
+    // Recovery: at rest with nothing feasible, turn in place to look around. Zero translation,
+    // so the schedule stays on the point that was verified when the stop was committed.
+    constexpr double kRestSpeed = 0.05, kRestAccel = 0.1;
+    if (options_.recovery_yaw_rate_radps > 0.0 && S.v_W.norm() < kRestSpeed &&
+        S.a_W.norm() < kRestAccel) {
+      if (recovery_sense_ == 0.0) {
+        const Eigen::Vector3d to_goal = g - S.p_W;
+        const double cross = std::cos(S.yaw) * to_goal.y() - std::sin(S.yaw) * to_goal.x();
+        recovery_sense_ = cross >= 0.0 ? 1.0 : -1.0;
+      }
+      const ArcCommand turn{0.0, 0.0, recovery_sense_ * options_.recovery_yaw_rate_radps};
+      auto primitive = std::make_shared<const ForwardArcPrimitive>(
+          S, turn, options_.library.duration_s, options_.library.yaw_ramp_s);
+      auto stop = std::make_shared<const ForwardArcPrimitive>(
+          MakeStopPrimitive(primitive->Evaluate(t_p), options_.library.stop));
+      schedule_.Commit(t_k, t_p, primitive, stop);
+      round_.recovery_turn = true;
+    }
     return d;
   }
+  recovery_sense_ = 0.0;
   chosen_primitive = std::make_shared<const ForwardArcPrimitive>(library_[chosen].trajectory);
   schedule_.Commit(t_k, t_p, chosen_primitive, chosen_stop);
   d.cost = cost[chosen];

@@ -43,6 +43,11 @@ struct ForwardArcOptions {
   bool check_all_primitives = true;
   /// Keep per-primitive details of the last round (for snapshots and diagnostics).
   bool keep_round_details = false;
+  /// Recovery (arcnav's extension, not in the paper): when nothing is feasible and the
+  /// takeover state is at rest, turn in place at this yaw rate [rad/s] (toward the goal's side
+  /// first, then on in the same sense) so the camera sees new space; 0 disables. A turn in
+  /// place never leaves the point where the verified schedule stopped.
+  double recovery_yaw_rate_radps = 0.8;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -53,6 +58,7 @@ struct ForwardArcOptions {
     a->Visit("goal_tolerance_m", &goal_tolerance_m);
     a->Visit("check_all_primitives", &check_all_primitives);
     a->Visit("keep_round_details", &keep_round_details);
+    a->Visit("recovery_yaw_rate_radps", &recovery_yaw_rate_radps);
   }
   void Validate(const std::string& path = "forward_arc") const;
 };
@@ -83,6 +89,7 @@ struct ForwardArcRound {
   std::vector<PrimitiveRecord> primitives;
   int chosen = -1;
   int count_collision = 0, count_unknown = 0, count_limits = 0;
+  bool recovery_turn = false;  ///< nothing feasible: a turn in place was committed
 };
 
 class ForwardArcPlanner final : public Planner {
@@ -117,6 +124,7 @@ class ForwardArcPlanner final : public Planner {
   TimeNs last_odometry_ns_ = 0;
   bool has_odometry_ = false;
   bool goal_reached_ = false;
+  double recovery_sense_ = 0.0;  ///< +1 / −1 while recovering, 0 otherwise
   ForwardArcRound round_;
   std::vector<LibraryPrimitive> library_;
   std::vector<Eigen::Vector3d> samples_;

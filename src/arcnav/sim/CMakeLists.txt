@@ -5,3 +5,7 @@ arcnav_add_library(sim
     planner_factory.cc
     flight.cc
   DEPS arcnav::planning arcnav::baselines arcnav::scene arcnav::vehicle nlohmann_json::nlohmann_json)
+
+arcnav_add_test(sim_test
+  SOURCES test/trial_test.cc test/forward_arc_safety_test.cc
+  DEPS arcnav::sim)

@@ -70,12 +70,21 @@ ResolvedFlight ResolveFlight(const FlightRequest& request) {
   // Validate the planner section now (the planner is built again for the flight).
   MakePlanner(request.planner, Section(request.config, request.planner), request.speed_mps,
               request.seed, &r.planner_options);
-  r.document = YAML::Node(YAML::NodeType::Map);
-  r.document["trial"] = SaveOptions(r.trial);
-  r.document["vehicle"] = SaveOptions(r.vehicle);
-  r.document["camera"] = SaveOptions(r.camera);
-  r.document["scene"] = SaveOptions(r.scene);
-  r.document[request.planner] = r.planner_options;
+  // Assembled through an emitter and parsed once. The section nodes must stay alive while
+  // emitting: yaml-cpp's emitter recognises nodes by address and would alias a temporary's
+  // successor allocated at the same address.
+  const std::vector<std::pair<std::string, YAML::Node>> sections{
+      {"trial", SaveOptions(r.trial)},
+      {"vehicle", SaveOptions(r.vehicle)},
+      {"camera", SaveOptions(r.camera)},
+      {"scene", SaveOptions(r.scene)},
+      {request.planner, r.planner_options}};
+  YAML::Emitter emitter;
+  emitter.SetDoublePrecision(17);
+  emitter << YAML::BeginMap;
+  for (const auto& [key, node] : sections) emitter << YAML::Key << key << YAML::Value << node;
+  emitter << YAML::EndMap;
+  r.document.reset(YAML::Load(emitter.c_str()));
   r.config_hash = HashHex(CanonicalYaml(r.document));
   return r;
 }

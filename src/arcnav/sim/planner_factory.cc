@@ -4,6 +4,7 @@
 
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
+#include "arcnav/baselines/florence_planner.h"
 #include "arcnav/baselines/rappids_planner.h"
 #include "arcnav/planning/forward_arc_planner.h"
 
@@ -27,7 +28,7 @@ std::string Number(double x) {
 
 }  // namespace
 
-std::vector<std::string> PlannerNames() { return {"forward_arc", "rappids"}; }
+std::vector<std::string> PlannerNames() { return {"forward_arc", "rappids", "florence"}; }
 
 std::unique_ptr<Planner> MakePlanner(const std::string& name, const YAML::Node& section,
                                      double speed_mps, std::uint64_t seed,
@@ -36,15 +37,22 @@ std::unique_ptr<Planner> MakePlanner(const std::string& name, const YAML::Node& 
   if (name == "forward_arc") {
     const auto options = LoadOptions<ForwardArcOptions>(
         WithValue(section, "library.speed_mps=" + Number(speed_mps)), "forward_arc");
-    if (resolved != nullptr) *resolved = SaveOptions(options);
+    if (resolved != nullptr) resolved->reset(SaveOptions(options));
     return std::make_unique<ForwardArcPlanner>(options);
   }
   if (name == "rappids") {
     YAML::Node node = WithValue(section, "speed_mps=" + Number(speed_mps));
     ApplyOverride(&node, "seed=" + std::to_string(seed));
     const auto options = LoadOptions<RappidsOptions>(node, "rappids");
-    if (resolved != nullptr) *resolved = SaveOptions(options);
+    if (resolved != nullptr) resolved->reset(SaveOptions(options));
     return std::make_unique<RappidsPlanner>(options);
+  }
+  if (name == "florence") {
+    // Florence is deterministic (no random stream): only the speed comes from the arguments.
+    const auto options =
+        LoadOptions<FlorenceOptions>(WithValue(section, "speed_mps=" + Number(speed_mps)), "florence");
+    if (resolved != nullptr) resolved->reset(SaveOptions(options));
+    return std::make_unique<FlorencePlanner>(options);
   }
   std::string known;
   for (const auto& n : PlannerNames()) known += (known.empty() ? "" : ", ") + n;

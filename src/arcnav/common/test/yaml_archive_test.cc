@@ -102,5 +102,18 @@ TEST(YamlArchive, RoundTripAndOverride) {
   EXPECT_NE(HashHex("a"), HashHex("b"));
 }
 
+// Regression: CanonicalYaml once sorted YAML::Node handles, and yaml-cpp's assignment writes
+// through, so hashing a document scrambled it (every section became the first one).
+TEST(YamlArchive, CanonicalYamlLeavesTheDocumentIntact) {
+  YAML::Node doc = ParseYaml("b: {y: 2, x: 1}\na: {z: 3}\nc: [3, 1]", "t");
+  const std::string before = YAML::Dump(doc);
+  const std::string canonical = CanonicalYaml(doc);
+  EXPECT_EQ(YAML::Dump(doc), before);
+  EXPECT_EQ(canonical, CanonicalYaml(ParseYaml("a: {z: 3}\nc: [3, 1]\nb: {x: 1, y: 2}", "t")));
+  EXPECT_LT(canonical.find("a:"), canonical.find("b:"));
+  EXPECT_EQ(doc["b"]["y"].as<int>(), 2);
+  EXPECT_EQ(doc["a"]["z"].as<int>(), 3);
+}
+
 }  // namespace
 }  // namespace arcnav

@@ -1,0 +1,31 @@
+# Forward-Arc planner (the paper §III; docs/forward_arc.md). These are the built-in defaults;
+# a test checks that this file matches them. Use it as a starting point:
+#   arcnav fly --config config/forward_arc.yaml --set forward_arc.collision_radius_m=0.7
+forward_arc:
+  library:
+    speed_mps: 3.0               # v_x; `arcnav fly --speed` overrides it
+    omega_count: 15              # odd: keeps omega = 0
+    max_lateral_accel_mps2: 3.0  # |omega| <= a_lat / v_x ...
+    max_yaw_rate_radps: 1.5      # ... and <= this
+    vz_values_mps: [0.0]         # the paper removed z primitives in simulation
+    duration_s: 2.0              # T
+    yaw_ramp_s: 0.3              # Yang's yaw-rate ramp
+    sample_spacing_m: 0.15       # <= r_coll / 2
+    stop:
+      max_decel_mps2: 5.0
+      max_jerk_mps3: 20.0
+      min_duration_s: 0.5
+      max_duration_s: 10.0
+      yaw_ramp_s: 0.3
+  period_s: 0.083333333333333329  # t_p = 1/12 s (12 Hz)
+  collision_radius_m: 0.6        # r_coll: vehicle sphere 0.3 m + margins
+  history:
+    history_s: 1.0               # 30 frames at 30 Hz
+    max_frames: 30
+    no_return_policy: free_to_range  # or: unknown
+    occlusion_margin_m: 0.1
+    self_radius_m: 0.3
+  goal_tolerance_m: 1.0
+  check_all_primitives: true
+  keep_round_details: false
+  recovery_yaw_rate_radps: 0.8   # arcnav extension: turn in place when stuck; 0 = paper

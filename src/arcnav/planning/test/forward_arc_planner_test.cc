@@ -1,0 +1,194 @@
+#include "arcnav/planning/forward_arc_planner.h"
+
+#include <random>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "arcnav/common/check.h"
+#include "arcnav/common/yaml_archive.h"
+#include "arcnav/perception/test/analytic_scene.h"
+
+namespace arcnav {
+namespace {
+
+using test::AnalyticScene;
+using test::CameraPose;
+
+const Eigen::Vector3d kStart(0, 0, 1.5);
+
+DepthFrame Frame(const AnalyticScene& scene, TimeNs t, const Eigen::Vector3d& p = kStart,
+                 double yaw = 0.0) {
+  return scene.Render(CameraIntrinsics(), CameraPose(p, yaw, 0.0), t);
+}
+
+AnalyticScene Ground() {
+  AnalyticScene s;
+  s.ground_z_m = 0.0;
+  return s;
+}
+
+TEST(ForwardArcPlanner, WaitsForDataAndHoldsTheStart) {
+  ForwardArcPlanner planner;
+  planner.Reset(FlatState::Hover(kStart, 0.3), 0);
+  EXPECT_EQ(planner.Plan(0).status, PlanStatus::kWaitingForData);
+  planner.SetGoal({20, 0, 1.5});
+  EXPECT_EQ(planner.Plan(0).status, PlanStatus::kWaitingForData);
+  const FlatState ref = planner.Reference(FromSeconds(5.0));
+  EXPECT_EQ(ref.p_W, kStart);
+  EXPECT_DOUBLE_EQ(ref.yaw, 0.3);
+  EXPECT_TRUE(planner.schedule().EndsAtRest());
+}
+
+TEST(ForwardArcPlanner, OpenFieldCommitsTheStraightArcTowardTheGoal) {
+  ForwardArcOptions options;
+  options.keep_round_details = true;
+  ForwardArcPlanner planner(options);
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal({30, 0, 1.5});
+  planner.AddDepthFrame(Frame(Ground(), 0));
+  const PlanDiagnostics d = planner.Plan(0);
+  ASSERT_EQ(d.status, PlanStatus::kCommitted);
+  EXPECT_EQ(d.candidates_evaluated, options.library.omega_count);
+  // From one frame, the sharpest arcs leave the 90° field of view: unknown, not feasible.
+  const auto& round = planner.last_round();
+  EXPECT_GE(d.feasible_count, 5);
+  EXPECT_EQ(round.count_unknown, options.library.omega_count - d.feasible_count);
+  ASSERT_EQ(round.chosen, d.chosen_index);
+  EXPECT_EQ(round.primitives[round.chosen].command.omega_radps, 0.0);
+  EXPECT_EQ(round.primitives[round.chosen].verdict, PrimitiveVerdict::kFeasible);
+  EXPECT_GT(d.queries, 15 * 10);
+  EXPECT_TRUE(planner.schedule().EndsAtRest());
+  // The reference holds the start for one period, flies the primitive for one period, then
+  // runs its stop (nothing was re-committed): it moves straight toward the goal and rests.
+  EXPECT_NEAR((planner.Reference(FromSeconds(options.period_s)).p_W - kStart).norm(), 0.0, 1e-9);
+  const FlatState moving = planner.Reference(FromSeconds(2.0 * options.period_s));
+  EXPECT_GT(moving.v_W.x(), 0.0);
+  const FlatState end = planner.Reference(FromSeconds(planner.schedule().end_time_s()));
+  EXPECT_GT(end.p_W.x(), kStart.x());
+  EXPECT_NEAR(end.p_W.y(), 0.0, 1e-9);
+  EXPECT_NEAR(end.v_W.norm(), 0.0, 1e-9);
+}
+
+TEST(ForwardArcPlanner, WallAheadLeavesTheScheduleAndReportsNoFeasiblePlan) {
+  AnalyticScene wall = Ground();
+  wall.boxes.push_back({Eigen::Vector3d(2.0, -50, -1), Eigen::Vector3d(3.0, 50, 20)});
+  ForwardArcOptions options;
+  options.keep_round_details = true;
+  options.recovery_yaw_rate_radps = 0.0;  // the paper's behaviour: nothing is committed
+  ForwardArcPlanner planner(options);
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal({30, 0, 1.5});
+  planner.AddDepthFrame(Frame(wall, 0));
+  const PlanDiagnostics d = planner.Plan(0);
+  EXPECT_EQ(d.status, PlanStatus::kNoFeasiblePlan);
+  EXPECT_EQ(d.feasible_count, 0);
+  EXPECT_EQ(planner.last_round().count_collision + planner.last_round().count_unknown,
+            options.library.omega_count);
+  EXPECT_EQ(planner.schedule().commit_count(), 0);
+  EXPECT_EQ(planner.Reference(FromSeconds(3.0)).p_W, kStart);
+}
+
+TEST(ForwardArcPlanner, RecoveryTurnsInPlaceTowardTheGoalSide) {
+  AnalyticScene wall = Ground();
+  wall.boxes.push_back({Eigen::Vector3d(2.0, -50, -1), Eigen::Vector3d(3.0, 50, 20)});
+  ForwardArcPlanner planner;  // recovery on by default
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal({30, 10, 1.5});  // to the left: turn counter-clockwise
+  planner.AddDepthFrame(Frame(wall, 0));
+  const PlanDiagnostics d = planner.Plan(0);
+  EXPECT_EQ(d.status, PlanStatus::kNoFeasiblePlan);
+  EXPECT_TRUE(planner.last_round().recovery_turn);
+  EXPECT_TRUE(planner.schedule().EndsAtRest());
+  double max_offset = 0.0;
+  for (double t = 0.0; t <= planner.schedule().end_time_s(); t += 0.01) {
+    max_offset = std::max(max_offset, (planner.Reference(FromSeconds(t)).p_W - kStart).norm());
+  }
+  EXPECT_LT(max_offset, 1e-9);
+  EXPECT_GT(planner.Reference(FromSeconds(planner.schedule().end_time_s())).yaw, 0.01);
+  EXPECT_NEAR(planner.Reference(FromSeconds(30.0)).yaw_rate, 0.0, 1e-9);
+}
+
+TEST(ForwardArcPlanner, StopsAtTheGoal) {
+  ForwardArcPlanner planner;
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal(kStart + Eigen::Vector3d(0.5, 0, 0));
+  planner.AddDepthFrame(Frame(Ground(), 0));
+  EXPECT_EQ(planner.Plan(0).status, PlanStatus::kGoalReached);
+  EXPECT_TRUE(planner.schedule().EndsAtRest());
+  EXPECT_EQ(planner.Plan(FromSeconds(0.1)).status, PlanStatus::kGoalReached);
+}
+
+TEST(ForwardArcPlanner, RejectsBadInput) {
+  ForwardArcPlanner planner;
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  EXPECT_THROW(planner.SetGoal({std::nan(""), 0, 0}), InputError);
+  planner.AddDepthFrame(Frame(Ground(), FromSeconds(1.0)));
+  EXPECT_THROW(planner.AddDepthFrame(Frame(Ground(), FromSeconds(0.5))), InputError);
+  Odometry odom;
+  odom.stamp_ns = 10;
+  planner.AddOdometry(odom);
+  odom.stamp_ns = 5;
+  EXPECT_THROW(planner.AddOdometry(odom), InputError);
+  odom.stamp_ns = 20;
+  odom.p_WB.x() = std::nan("");
+  EXPECT_THROW(planner.AddOdometry(odom), InputError);
+  FlatState bad = FlatState::Hover(kStart, 0.0);
+  bad.v_W.y() = std::nan("");
+  EXPECT_THROW(planner.Reset(bad, 0), InputError);
+}
+
+TEST(ForwardArcPlanner, CheckingOnlyUntilTheFirstFeasibleChoosesTheSamePrimitive) {
+  std::mt19937_64 rng(20261214);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  int disagreements = 0, committed = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    AnalyticScene scene = Ground();
+    for (int k = 0; k < 12; ++k) {
+      scene.cylinders.push_back({2.0 + 10.0 * uni(rng), -6.0 + 12.0 * uni(rng), 0.375, 8.0});
+    }
+    const Eigen::Vector3d goal(30.0, -10.0 + 20.0 * uni(rng), 1.5);
+    ForwardArcOptions all, first;
+    first.check_all_primitives = false;
+    ForwardArcPlanner a(all), b(first);
+    for (ForwardArcPlanner* p : {&a, &b}) {
+      p->Reset(FlatState::Hover(kStart, 0.0), 0);
+      p->SetGoal(goal);
+      p->AddDepthFrame(Frame(scene, 0));
+    }
+    const PlanDiagnostics da = a.Plan(0), db = b.Plan(0);
+    disagreements += da.chosen_index != db.chosen_index ? 1 : 0;
+    committed += da.status == PlanStatus::kCommitted ? 1 : 0;
+    EXPECT_LE(db.queries, da.queries);
+  }
+  EXPECT_EQ(disagreements, 0);
+  EXPECT_GT(committed, 6);
+}
+
+TEST(ForwardArcOptions, ValidationNamesTheKey) {
+  auto error = [](const std::string& text) -> std::string {
+    try {
+      LoadOptions<ForwardArcOptions>(ParseYaml(text, "t"), "forward_arc");
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  using ::testing::HasSubstr;
+  EXPECT_THAT(error("period: 0.1"), HasSubstr("forward_arc.period: unknown key"));
+  EXPECT_THAT(error("period_s: 3"), HasSubstr("forward_arc.period_s"));
+  EXPECT_THAT(error("collision_radius_m: -1"), HasSubstr("forward_arc.collision_radius_m"));
+  EXPECT_THAT(error("library: {omega_count: 4}"), HasSubstr("forward_arc.library.omega_count"));
+  EXPECT_THAT(error("library: {duration_s: -2}"), HasSubstr("forward_arc.library.duration_s"));
+  EXPECT_THAT(error("history: {history_s: .nan}"), HasSubstr("forward_arc.history.history_s"));
+  EXPECT_EQ(error(""), "");
+}
+
+TEST(ForwardArcOptions, ShippedConfigIsTheDefaults) {
+  const YAML::Node file = LoadYamlFile(std::string(ARCNAV_SOURCE_DIR) + "/config/forward_arc.yaml");
+  const ForwardArcOptions loaded = LoadOptions<ForwardArcOptions>(file["forward_arc"], "forward_arc");
+  EXPECT_EQ(CanonicalYaml(SaveOptions(loaded)), CanonicalYaml(SaveOptions(ForwardArcOptions())));
+}
+
+}  // namespace
+}  // namespace arcnav

@@ -1,1 +1,0 @@
-#include "arcnav/primitives/trajectory.h"

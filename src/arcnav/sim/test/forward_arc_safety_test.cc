@@ -1,0 +1,83 @@
+// The safety invariant of the Forward-Arc planner (the paper §III-A; DESIGN §4) against the
+// ground truth of the simulator: at every round, the committed schedule ends at rest, and
+// every point of it keeps at least r_coll − δ from the true scene.
+//
+// δ: the planner samples each primitive at spacing s (library.sample_spacing_m), so a point of
+// the schedule between two verified samples lies within s/2 of one of them; the depth points
+// it is checked against are the scene's surface quantized to 1 mm along the ray, and the
+// nearest depth point can be farther than the nearest surface point by at most half the
+// surface distance between neighbouring pixel rays (d/f per pixel at depth d, and at most
+// 10 m / 212.5 px = 4.7 cm at the range limit, ≤ 3.4 cm to the nearest ray on the diagonal).
+// So δ = s/2 + 0.001 + 0.034 m.
+
+#include <gtest/gtest.h>
+
+#include "arcnav/planning/forward_arc_planner.h"
+#include "arcnav/scene/scene_registry.h"
+#include "arcnav/sim/trial.h"
+
+namespace arcnav {
+namespace {
+
+struct Violation {
+  double t_k_s = 0.0;
+  double t_s = 0.0;
+  double clearance_m = 0.0;
+};
+
+TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
+  ForwardArcOptions options;
+  const double r_coll = options.collision_radius_m;
+  const double delta = options.library.sample_spacing_m / 2.0 + 0.001 + 0.034;
+  SceneOptions scene_options;
+  scene_options.forest.density_per_m2 = 0.1;
+  scene_options.forest.goal_distance_m = 25.0;
+  scene_options.forest.length_m = 35.0;
+  scene_options.forest.width_m = 30.0;
+  scene_options.forest.pair_spread_m = 20.0;
+
+  int rounds_checked = 0, commits = 0, successes = 0, flights = 0;
+  std::vector<Violation> violations;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const SceneInstance instance = MakeScene("forest", scene_options, seed);
+    for (int pair : {1, 4, 7}) {
+      ForwardArcPlanner planner(options);
+      TrialSetup setup;
+      setup.scene = &instance.scene;
+      setup.start_W = instance.pairs[pair].start_W;
+      setup.start_yaw_rad = instance.pairs[pair].start_yaw_rad;
+      setup.goal_W = instance.pairs[pair].goal_W;
+      setup.speed_mps = options.library.speed_mps;
+      TrialObservers observers;
+      observers.on_round = [&](TimeNs t, const PlanDiagnostics& d) {
+        ++rounds_checked;
+        const Schedule& schedule = planner.schedule();
+        ASSERT_TRUE(schedule.EndsAtRest()) << "round at " << ToSeconds(t);
+        if (d.status != PlanStatus::kCommitted) return;
+        ++commits;
+        const double t_k = ToSeconds(t);
+        for (double ts = t_k; ts <= schedule.end_time_s() + 1e-9; ts += 0.01) {
+          const double clearance = instance.scene.DistanceToSurface(schedule.Evaluate(ts).p_W);
+          if (clearance < r_coll - delta) violations.push_back({t_k, ts, clearance});
+        }
+      };
+      const TrialResult r = RunTrial(setup, &planner, TrialOptions(), observers);
+      ++flights;
+      successes += r.metrics.outcome == TrialOutcome::kSuccess ? 1 : 0;
+      EXPECT_NE(r.metrics.outcome, TrialOutcome::kCollision) << "seed " << seed << " pair " << pair;
+    }
+  }
+  for (std::size_t i = 0; i < std::min<std::size_t>(violations.size(), 10); ++i) {
+    ADD_FAILURE() << "round t_k = " << violations[i].t_k_s << " s: schedule at "
+                  << violations[i].t_s << " s is " << violations[i].clearance_m
+                  << " m from the scene (< r_coll - delta = " << r_coll - delta << ")";
+  }
+  EXPECT_TRUE(violations.empty()) << violations.size() << " violating samples";
+  EXPECT_GT(commits, 200);
+  EXPECT_GE(successes, flights - 1);
+  std::printf("safety: %d flights, %d successes, %d rounds, %d commits, %zu violations\n", flights,
+              successes, rounds_checked, commits, violations.size());
+}
+
+}  // namespace
+}  // namespace arcnav
