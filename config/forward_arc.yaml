@@ -25,6 +25,7 @@ forward_arc:
     no_return_policy: free_to_range  # or: unknown
     occlusion_margin_m: 0.1
     self_radius_m: 0.3
+    view_margin_m: 0.6           # frames answer only for samples r_coll inside their view (0 = NanoMap)
   goal_tolerance_m: 1.0
   check_all_primitives: true
   keep_round_details: false

@@ -1,6 +1,8 @@
 # The arcnav command line: one binary, one file per subcommand.
 add_executable(arcnav main.cc python_plot.cc version_command.cc
   fly_command.cc
+  snapshot.cc
+  bench_command.cc
   config_command.cc
   campaign_command.cc
   scene_files.cc

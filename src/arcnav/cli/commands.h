@@ -9,6 +9,7 @@ namespace arcnav::cli {
 // Add one line per subcommand (and its file to CMakeLists.txt).
 void AddVersionCommand(CLI::App* app);
 void AddFlyCommand(CLI::App* app);
+void AddBenchCommand(CLI::App* app);
 void AddConfigCommand(CLI::App* app);
 void AddCampaignCommand(CLI::App* app);
 void AddSceneCommand(CLI::App* app);

@@ -9,8 +9,10 @@
 #include "arcnav/cli/commands.h"
 #include "arcnav/cli/python_plot.h"
 #include "arcnav/cli/scene_files.h"
+#include "arcnav/cli/snapshot.h"
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
+#include "arcnav/planning/forward_arc_planner.h"
 #include "arcnav/sim/flight.h"
 
 namespace arcnav::cli {
@@ -22,6 +24,7 @@ struct FlyArgs {
   std::vector<std::string> sets;
   std::string out = "out/fly";
   bool plot = true;
+  int snapshot_every = 0;
 };
 
 void Run(const FlyArgs& args) {
@@ -29,8 +32,15 @@ void Run(const FlyArgs& args) {
   YAML::Node config = args.config_file.empty() ? YAML::Node(YAML::NodeType::Map)
                                                : LoadYamlFile(args.config_file);
   for (const auto& s : args.sets) ApplyOverride(&config, s);
+  const bool snapshots = args.snapshot_every > 0 && request.planner == "forward_arc";
+  if (snapshots) ApplyOverride(&config, "forward_arc.keep_round_details=true");
   request.config = config;
   std::filesystem::create_directories(args.out);
+  const std::string snapshot_dir = args.out + "/snapshots";
+  if (snapshots) std::filesystem::create_directories(snapshot_dir);
+  std::vector<std::string> snapshot_paths;
+  DepthFrame newest;
+  int round = 0;
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   auto last_print = std::chrono::steady_clock::now();
@@ -44,6 +54,16 @@ void Run(const FlyArgs& args) {
                  d.feasible_count, d.candidates_evaluated);
     std::fflush(stderr);
   };
+  if (snapshots) {
+    observers.on_frame = [&](const DepthFrame& f) { newest = f; };
+    observers.on_planner = [&](TimeNs, const Planner& planner) {
+      const auto* fa = dynamic_cast<const ForwardArcPlanner*>(&planner);
+      if (fa != nullptr && !fa->last_round().primitives.empty() &&
+          round++ % args.snapshot_every == 0) {
+        snapshot_paths.push_back(WriteSnapshot(snapshot_dir, round - 1, *fa, newest));
+      }
+    };
+  }
   const FlightOutput out = Fly(request, observers);
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
 
@@ -67,6 +87,11 @@ void Run(const FlyArgs& args) {
     plot.insert(plot.end(), {"--trajectory", args.out + "/trajectory.csv", "--title", title,
                              "--out", args.out + "/topdown.png"});
     RunPythonScript("plot_scene.py", plot);
+    for (const auto& base : snapshot_paths) {
+      std::vector<std::string> snap{"--round", base, "--out", base + ".png"};
+      if (!out.scene.obstacles.empty()) snap.insert(snap.end(), {"--obstacles", args.out + "/obstacles.csv"});
+      RunPythonScript("plot_snapshot.py", snap);
+    }
   }
   const TrialMetrics& m = out.trial.metrics;
   std::printf(
@@ -93,6 +118,8 @@ void AddFlyCommand(CLI::App* app) {
   cmd->add_option("--set", args->sets, "Override: section.key=value (repeatable)");
   cmd->add_option("--out", args->out, "Output directory")->capture_default_str();
   cmd->add_flag("!--no-plot", args->plot, "Skip the picture");
+  cmd->add_option("--snapshots", args->snapshot_every,
+                  "Forward-Arc: picture every K-th planning round (library over depth and from above)");
   cmd->callback([args] { Run(*args); });
 }
 

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   arcnav::cli::AddVersionCommand(&app);
   arcnav::cli::AddFlyCommand(&app);
+  arcnav::cli::AddBenchCommand(&app);
   arcnav::cli::AddConfigCommand(&app);
   arcnav::cli::AddCampaignCommand(&app);
   arcnav::cli::AddSceneCommand(&app);

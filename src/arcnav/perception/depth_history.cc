@@ -50,6 +50,9 @@ struct DepthHistory::Frame {
 
   void Build(const DepthFrame& f);
   QueryStatus See(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
+  /// True when p_C lies at least o.view_margin_m inside each side plane of the frustum (or
+  /// within the self radius of the camera).
+  bool InsideWithMargin(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
   bool AnyWithin(const Eigen::Vector3d& p_C, double r) const;
   double NearestDistance(const Eigen::Vector3d& p_C) const;
   std::size_t Bytes() const;
@@ -161,6 +164,17 @@ QueryStatus DepthHistory::Frame::See(const Eigen::Vector3d& p_C,
   if (d > 0.0) return z < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
   return o.no_return_policy == NoReturnPolicy::kFreeToRange ? QueryStatus::kFree
                                                             : QueryStatus::kOccluded;
+}
+
+bool DepthHistory::Frame::InsideWithMargin(const Eigen::Vector3d& p_C,
+                                           const DepthHistoryOptions& o) const {
+  if (p_C.squaredNorm() <= o.self_radius_m * o.self_radius_m) return true;
+  // Side planes through the optical centre and the outer pixel edges: x = a z, y = b z.
+  const double a0 = (-0.5 - K.cx_px) / K.fx_px, a1 = (W - 0.5 - K.cx_px) / K.fx_px;
+  const double b0 = (-0.5 - K.cy_px) / K.fy_px, b1 = (H - 0.5 - K.cy_px) / K.fy_px;
+  const double x = p_C.x(), y = p_C.y(), z = p_C.z(), m = o.view_margin_m;
+  return (x - a0 * z) >= m * std::sqrt(1.0 + a0 * a0) && (a1 * z - x) >= m * std::sqrt(1.0 + a1 * a1) &&
+         (y - b0 * z) >= m * std::sqrt(1.0 + b0 * b0) && (b1 * z - y) >= m * std::sqrt(1.0 + b1 * b1);
 }
 
 inline double DepthHistory::Frame::BoxDist2(int level, int tx, int ty, const Node& n,
@@ -339,6 +353,7 @@ void DepthHistoryOptions::Validate(const std::string& path) const {
   CheckNonNegative(path + ".occlusion_margin_m", occlusion_margin_m);
   CheckFinite(path + ".self_radius_m", self_radius_m);
   CheckNonNegative(path + ".self_radius_m", self_radius_m);
+  CheckInRange(path + ".view_margin_m", view_margin_m, 0.0, 5.0);
   ARCNAV_THROW_UNLESS(no_return_policy == NoReturnPolicy::kFreeToRange ||
                           no_return_policy == NoReturnPolicy::kUnknown,
                       path << ".no_return_policy: unknown value");
@@ -425,16 +440,29 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index,
   *index = -1;
   if (frames_.empty()) return QueryStatus::kNoData;
   QueryStatus newest_status = QueryStatus::kNoData;
+  int fallback = -1;
+  Eigen::Vector3d fallback_p_C;
   for (std::size_t i = 0; i < frames_.size(); ++i) {
     const Frame& f = *frames_[i];
     const Eigen::Vector3d q = f.R_CW * p_W + f.p_CW;
     const QueryStatus s = f.See(q, options_);
     if (s == QueryStatus::kFree) {
-      *index = static_cast<int>(i);
-      *p_C = q;
-      return s;
+      if (options_.view_margin_m <= 0.0 || f.InsideWithMargin(q, options_)) {
+        *index = static_cast<int>(i);
+        *p_C = q;
+        return s;
+      }
+      if (fallback < 0) {
+        fallback = static_cast<int>(i);
+        fallback_p_C = q;
+      }
     }
     if (i == 0) newest_status = s;
+  }
+  if (fallback >= 0) {
+    *index = fallback;
+    *p_C = fallback_p_C;
+    return QueryStatus::kFree;
   }
   return newest_status;
 }

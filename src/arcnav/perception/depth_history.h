@@ -69,6 +69,13 @@ struct DepthHistoryOptions {
   /// NanoMap's special case for the newest frame (a 0.7 m dead band, 0.5 m behind allowed).
   /// Keep it at most the vehicle's radius. Default 0.3 m; 0 disables the rule.
   double self_radius_m = 0.3;
+  /// View margin [m] (arcnav's extension of NanoMap): prefer, for each query, the newest frame
+  /// that sees the point free with the point at least this far inside each side plane of its
+  /// frustum, so that every surface within this distance of the point lies in that frame's
+  /// field of view and the obstacle check cannot miss one beside the view. Only when no frame
+  /// contains the point with this margin does the query fall back to NanoMap's rule (the newest
+  /// frame that sees the point free). Set it to the collision radius; 0 = NanoMap exactly.
+  double view_margin_m = 0.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -79,6 +86,7 @@ struct DepthHistoryOptions {
                                            {NoReturnPolicy::kUnknown, "unknown"}});
     a->Visit("occlusion_margin_m", &occlusion_margin_m);
     a->Visit("self_radius_m", &self_radius_m);
+    a->Visit("view_margin_m", &view_margin_m);
   }
   /// Throws InputError naming the key: history_s in (0, 60], max_frames in [1, 1000],
   /// occlusion_margin_m and self_radius_m finite and >= 0.

@@ -34,8 +34,14 @@ struct ForwardArcOptions {
   /// [m]. The simulated vehicle's sphere is 0.3 m; the rest is margin for tracking error,
   /// sampling and depth quantization (docs/forward_arc.md derives it).
   double collision_radius_m = 0.6;
-  /// The depth history (1 s of frames, policies).
-  DepthHistoryOptions history;
+  /// The depth history (1 s of frames, policies). The planner's default view margin equals
+  /// the collision radius, so a frame answers for a sample only when every surface that could
+  /// be within r_coll of it lies in that frame's view (NanoMap's rule is the fallback).
+  DepthHistoryOptions history = [] {
+    DepthHistoryOptions h;
+    h.view_margin_m = 0.6;
+    return h;
+  }();
   /// A stop is committed when the takeover state is this close to the goal [m].
   double goal_tolerance_m = 1.0;
   /// Check every primitive (true: full diagnostics, the paper's behaviour) or only until the

@@ -108,6 +108,7 @@ TrialResult RunTrial(const TrialSetup& setup, Planner* planner, const TrialOptio
       result.planner_wall_s += d.compute_ms * 1e-3;
       metrics.AddPlanRound(d);
       if (observers.on_round) observers.on_round(t, d);
+      if (observers.on_planner) observers.on_planner(t, *planner);
       next_plan = CeilToTick(++plan_k * plan_ns, tick_ns);
     }
     if (control_tick) {

@@ -80,6 +80,8 @@ struct TrialSetup {
 struct TrialObservers {
   std::function<void(const DepthFrame&)> on_frame;
   std::function<void(TimeNs, const PlanDiagnostics&)> on_round;
+  /// After each round, with the planner itself (for planner-specific diagnostics).
+  std::function<void(TimeNs, const Planner&)> on_planner;
 };
 
 /// Flies `planner` from start to goal. Throws InputError on a bad setup.

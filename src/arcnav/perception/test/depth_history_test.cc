@@ -444,6 +444,43 @@ TEST(DepthHistory, BatchStopsAtFirstFailureAndCounts) {
   EXPECT_LT(failures, 190);
 }
 
+// NanoMap's rule answers from the newest frame that sees a point free, even when the obstacle
+// within r_coll lies just beside that frame's view. The view margin makes an older frame that
+// holds the whole r_coll-ball answer instead (DESIGN §5: do better than the original).
+TEST(DepthHistory, ViewMarginCatchesAnObstacleBesideTheNewestView) {
+  test::AnalyticScene scene;
+  scene.spheres.push_back({Eigen::Vector3d(4.0, -1.3, 1.5), 0.2});
+  const CameraIntrinsics K;
+  const DepthFrame older = scene.Render(K, test::CameraPose({0, 0, 1.5}, 0.0, 0.0), 0);
+  const DepthFrame newest = scene.Render(K, test::CameraPose({3, 0, 1.5}, 0.0, 0.0), 100'000'000);
+  ASSERT_EQ(newest.CountValid(), 0) << "the sphere must be outside the newest view";
+  ASSERT_GT(older.CountValid(), 0);
+  const Eigen::Vector3d p(4.0, -0.6, 1.5);  // 0.5 m from the sphere's surface
+  const double r_coll = 0.6;
+  for (double margin : {0.0, 0.6}) {
+    DepthHistoryOptions o;
+    o.view_margin_m = margin;
+    DepthHistory h(o);
+    h.Insert(older);
+    h.Insert(newest);
+    const QueryResult q = h.Query(p, r_coll);
+    if (margin == 0.0) {
+      EXPECT_EQ(q.frame_index, 0);
+      EXPECT_EQ(h.IsFree(p, r_coll), QueryStatus::kFree);  // NanoMap misses it
+    } else {
+      EXPECT_EQ(q.frame_index, 1);
+      EXPECT_NEAR(q.nearest_distance_m, 0.5, 0.03);
+      EXPECT_EQ(h.IsFree(p, r_coll), QueryStatus::kNearObstacle);
+    }
+  }
+  // With only the newest frame there is nothing better: the NanoMap rule is the fallback.
+  DepthHistoryOptions o;
+  o.view_margin_m = 0.6;
+  DepthHistory h(o);
+  h.Insert(newest);
+  EXPECT_EQ(h.Query(p, r_coll).frame_index, 0);
+}
+
 TEST(DepthHistoryOptions, DefaultsYamlAndValidation) {
   DepthHistoryOptions d;
   d.Validate();

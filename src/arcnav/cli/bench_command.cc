@@ -1,0 +1,131 @@
+// arcnav bench: the numbers a user needs to know whether arcnav fits their computer, measured
+// on frames of a forest flight at 424x240 (ρ = 0.1, 3 m/s). Single-threaded; pin it to one
+// core with `taskset -c 0 arcnav bench` for the per-core figures.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "arcnav/cli/commands.h"
+#include "arcnav/common/check.h"
+#include "arcnav/perception/depth_history.h"
+#include "arcnav/primitives/library.h"
+#include "arcnav/sim/flight.h"
+#include "arcnav/sim/metrics.h"
+
+namespace arcnav::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+nlohmann::json Bench(std::uint64_t seed) {
+  FlightRequest request;
+  request.scene = "forest";
+  request.density_per_m2 = 0.1;
+  request.speed_mps = 3.0;
+  request.seed = seed;
+  request.pair = 4;
+  std::vector<DepthFrame> frames;
+  std::vector<Eigen::Isometry3d> X_WB;
+  std::vector<double> plan_ms;
+  TrialObservers observers;
+  observers.on_frame = [&](const DepthFrame& f) { frames.push_back(f); };
+  observers.on_round = [&](TimeNs, const PlanDiagnostics& d) {
+    if (d.status == PlanStatus::kCommitted || d.status == PlanStatus::kNoFeasiblePlan) {
+      plan_ms.push_back(d.compute_ms);
+    }
+  };
+  const auto t0 = Clock::now();
+  const FlightOutput out = Fly(request, observers);
+  const double flight_wall_s = Since(t0);
+  ARCNAV_THROW_UNLESS(frames.size() > 40, "bench: the flight produced too few frames");
+
+  // Frame insertion into a 1 s history, in flight order.
+  DepthHistory history;
+  std::vector<double> insert_ms;
+  for (const DepthFrame& f : frames) {
+    const auto t = Clock::now();
+    history.Insert(f);
+    insert_ms.push_back(Since(t) * 1e3);
+  }
+  // Collision queries: the samples of the default library from states along the flight,
+  // against the history as it stood (rebuilt per probe point).
+  std::vector<double> query_us;
+  DepthHistory probe;
+  LibraryOptions library;
+  std::vector<Eigen::Vector3d> samples;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    probe.Insert(frames[i]);
+    if (i % 15 != 14) continue;
+    const Eigen::Isometry3d X_WC = frames[i].X_WC;
+    const Eigen::Vector3d z_W = X_WC.linear().col(2);
+    FlatState s = FlatState::Hover(X_WC.translation(), std::atan2(z_W.y(), z_W.x()));
+    s.v_W = 3.0 * Eigen::Vector3d(std::cos(s.yaw), std::sin(s.yaw), 0.0);
+    for (const auto& p : BuildLibrary(s, library)) {
+      samples.clear();
+      SamplePositions(p.trajectory, library.sample_spacing_m, &samples);
+      for (const auto& q : samples) {
+        const auto t = Clock::now();
+        const QueryStatus status = probe.IsFree(q, 0.6);
+        const double us = Since(t) * 1e6;
+        (void)status;
+        query_us.push_back(us);
+      }
+    }
+  }
+  // Rendering at the flight's poses.
+  DepthCamera camera(out.resolved.camera);
+  std::vector<double> render_ms;
+  const Eigen::Isometry3d X_BC = camera.X_BC();
+  for (std::size_t i = 0; i < frames.size(); i += 3) {
+    const Eigen::Isometry3d X_WB = frames[i].X_WC * X_BC.inverse();
+    const auto t = Clock::now();
+    const DepthFrame f = camera.Render(out.scene.scene, X_WB, frames[i].stamp_ns);
+    render_ms.push_back(Since(t) * 1e3);
+  }
+  nlohmann::json j;
+  j["depth_insert_ms_p50"] = Percentile(insert_ms, 0.5);
+  j["query_us_p50"] = Percentile(query_us, 0.5);
+  j["query_us_p99"] = Percentile(query_us, 0.99);
+  j["plan_ms_p50"] = Percentile(plan_ms, 0.5);
+  j["plan_ms_p99"] = Percentile(plan_ms, 0.99);
+  j["render_ms_p50"] = Percentile(render_ms, 0.5);
+  j["sim_realtime_factor"] = out.trial.sim_time_s / flight_wall_s;
+  j["flight_outcome"] = ToString(out.trial.metrics.outcome);
+  j["flight_sim_s"] = out.trial.sim_time_s;
+  j["frames"] = frames.size();
+  j["queries"] = query_us.size();
+  j["rounds"] = plan_ms.size();
+  j["image"] = std::to_string(out.resolved.camera.intrinsics.width_px) + "x" +
+               std::to_string(out.resolved.camera.intrinsics.height_px);
+  return j;
+}
+
+}  // namespace
+
+void AddBenchCommand(CLI::App* app) {
+  struct Args {
+    std::string out;
+    std::uint64_t seed = 1;
+  };
+  auto args = std::make_shared<Args>();
+  auto* cmd = app->add_subcommand("bench", "Measure insertion, query, planning, rendering and simulation speed");
+  cmd->add_option("--out", args->out, "Also write the JSON to this file");
+  cmd->add_option("--seed", args->seed, "Forest seed")->capture_default_str();
+  cmd->callback([args] {
+    const nlohmann::json j = Bench(args->seed);
+    std::printf("%s\n", j.dump(2).c_str());
+    if (!args->out.empty()) {
+      std::ofstream f(args->out);
+      f << j.dump(2) << "\n";
+      ARCNAV_THROW_UNLESS(f.good(), "cannot write " << args->out);
+    }
+  });
+}
+
+}  // namespace arcnav::cli
