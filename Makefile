@@ -26,8 +26,8 @@ test: build
 
 # The test suite once more under AddressSanitizer + UndefinedBehaviorSanitizer.
 test-sanitize: setup
-	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARCNAV_SANITIZE=ON \
-	  -DARCNAV_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS)
+	cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
+	  -DARCNAV_SANITIZE=ON -DARCNAV_BUILD_BENCHMARKS=OFF -DARCNAV_BUILD_CLI=OFF $(CMAKE_FLAGS)
 	cmake --build $(ASAN_DIR) -j $(JOBS)
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j $(JOBS)

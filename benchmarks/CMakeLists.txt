@@ -27,3 +27,7 @@ arcnav_add_benchmark(florence_benchmark
 arcnav_add_benchmark(disaster_benchmark
   SOURCES disaster_benchmark.cc
   DEPS arcnav::scene)
+
+arcnav_add_benchmark(sim_benchmark
+  SOURCES sim_benchmark.cc
+  DEPS arcnav::sim)
