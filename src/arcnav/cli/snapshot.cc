@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "arcnav/common/check.h"
-#include "arcnav/common/png.h"
+#include "arcnav/scene/depth_png.h"
 
 namespace arcnav::cli {
 namespace {
@@ -64,11 +64,7 @@ std::string WriteSnapshot(const std::string& dir, int round, const ForwardArcPla
                  {"limits", r.count_limits}};
   std::ofstream(path + ".json") << j.dump(2) << "\n";
 
-  std::vector<std::uint16_t> mm(newest.depth_m.size());
-  for (std::size_t i = 0; i < mm.size(); ++i) {
-    mm[i] = static_cast<std::uint16_t>(std::lround(newest.depth_m[i] * 1000.0f));
-  }
-  WritePngGray16(path + "_depth.png", k.width_px, k.height_px, mm);
+  WriteDepthPngMillimetres(path + "_depth.png", newest);
   return path;
 }
 

@@ -1,7 +1,7 @@
 # scene: static geometry (ground, cylinders, boxes, meshes), the forest generator, the scene
 # registry and the ray-cast depth camera. DESIGN §7.
 arcnav_add_library(scene
-  SOURCES scene.cc forest.cc scene_registry.cc depth_camera.cc
+  SOURCES scene.cc forest.cc scene_registry.cc depth_camera.cc depth_png.cc
   DEPS arcnav::common arcnav::perception embree assimp::assimp)
 target_sources(arcnav_scene PRIVATE disaster_mesh.cc disaster_reachability.cc disaster_scenes.cc)
 

@@ -12,18 +12,11 @@
 
 #include "arcnav/common/png.h"
 #include "arcnav/scene/depth_camera.h"
+#include "arcnav/scene/depth_png.h"
 #include "arcnav/scene/disaster_scenes.h"
 
 namespace arcnav {
 namespace {
-
-std::array<std::uint8_t, 3> FalseColour(float depth_m, float max_m) {
-  if (depth_m <= 0.0f) return {0, 0, 0};
-  const float s = std::clamp(depth_m / max_m, 0.0f, 1.0f);
-  auto ramp = [](float x) { return static_cast<std::uint8_t>(255.0f * std::clamp(x, 0.0f, 1.0f)); };
-  return {ramp(1.5f - std::abs(4.0f * s - 1.0f)), ramp(1.5f - std::abs(4.0f * s - 2.0f)),
-          ramp(1.5f - std::abs(4.0f * s - 3.0f))};
-}
 
 void TopDown(const SceneInstance& s, const std::string& path) {
   const double cell = 0.5;
@@ -113,12 +106,7 @@ int main(int argc, char** argv) {
     X_WB.translation() = p.start_W;
     X_WB.linear() = Eigen::AngleAxisd(p.start_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const DepthFrame f = DepthCamera().Render(s.scene, X_WB, 0);
-    std::vector<std::uint8_t> rgb(f.depth_m.size() * 3);
-    for (std::size_t i = 0; i < f.depth_m.size(); ++i) {
-      const auto c = FalseColour(f.depth_m[i], static_cast<float>(f.intrinsics.max_range_m));
-      for (int k = 0; k < 3; ++k) rgb[3 * i + k] = c[k];
-    }
-    WritePngRgb8(out + "/" + info.name + "_depth.png", f.intrinsics.width_px, f.intrinsics.height_px, rgb);
+    WriteDepthPreviewPng(out + "/" + info.name + "_depth.png", f);
     const Eigen::Vector3d size = s.region.sizes();
     std::printf("| %s | %zu | %zu | %zu | %zu | %.0f x %.0f x %.0f | %.2f |\n", info.name.c_str(),
                 s.pairs.size(), s.scene.triangle_count(), s.scene.boxes().size(),
