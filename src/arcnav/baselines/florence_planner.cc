@@ -105,7 +105,7 @@ void FlorencePlanner::Reset(const FlatState& start, TimeNs t_ns) {
   emergency_until_ns_ = t_ns;
   in_emergency_ = false;
   goal_reached_ = false;
-  has_odometry_ = false;
+  odometry_.Reset();
   emergency_stop_count_ = 0;
   round_ = FlorenceRound();
 }
@@ -119,14 +119,7 @@ void FlorencePlanner::SetGoal(const Eigen::Vector3d& p_WG) {
 void FlorencePlanner::AddDepthFrame(const DepthFrame& frame) { history_.Insert(frame); }
 
 void FlorencePlanner::AddOdometry(const Odometry& odometry) {
-  ARCNAV_THROW_UNLESS(odometry.p_WB.allFinite() && odometry.v_WB.allFinite() &&
-                          odometry.q_WB.coeffs().allFinite() && odometry.w_B.allFinite(),
-                      "florence: odometry at t=" << odometry.stamp_ns << " ns is not finite");
-  ARCNAV_THROW_UNLESS(!has_odometry_ || odometry.stamp_ns >= last_odometry_ns_,
-                      "florence: odometry time went backwards (" << odometry.stamp_ns << " ns after "
-                                                                << last_odometry_ns_ << " ns)");
-  has_odometry_ = true;
-  last_odometry_ns_ = odometry.stamp_ns;
+  odometry_.Check(odometry, "florence");
 }
 
 FlatState FlorencePlanner::Reference(TimeNs t_ns) const {

@@ -200,8 +200,7 @@ class FlorencePlanner final : public Planner {
   TimeNs emergency_until_ns_ = 0;  // an emergency stop is held while t < this
   bool in_emergency_ = false;
   bool goal_reached_ = false;
-  bool has_odometry_ = false;
-  TimeNs last_odometry_ns_ = 0;
+  OdometryMonitor odometry_;
   int emergency_stop_count_ = 0;
   FlorenceRound round_;
 };

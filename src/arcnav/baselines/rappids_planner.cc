@@ -68,7 +68,7 @@ void RappidsPlanner::Reset(const FlatState& start, TimeNs t_ns) {
   frame_.reset();
   committed_ = MuellerTrajectory::Hold(start.p_W, start.yaw);
   committed_start_ns_ = t_ns;
-  last_odometry_ns_ = std::numeric_limits<TimeNs>::min();
+  odometry_.Reset();
   stats_ = {};
 }
 
@@ -86,12 +86,7 @@ void RappidsPlanner::AddDepthFrame(const DepthFrame& frame) {
 }
 
 void RappidsPlanner::AddOdometry(const Odometry& odometry) {
-  ARCNAV_THROW_UNLESS(odometry.p_WB.allFinite() && odometry.v_WB.allFinite() &&
-                          odometry.w_B.allFinite() && odometry.q_WB.coeffs().allFinite(),
-                      "RappidsPlanner::AddOdometry: non-finite odometry");
-  ARCNAV_THROW_UNLESS(odometry.stamp_ns >= last_odometry_ns_,
-                      "RappidsPlanner::AddOdometry: time went backwards");
-  last_odometry_ns_ = odometry.stamp_ns;
+  odometry_.Check(odometry, "rappids");
 }
 
 TimeNs RappidsPlanner::period_ns() const {

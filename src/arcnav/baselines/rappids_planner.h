@@ -127,7 +127,7 @@ class RappidsPlanner final : public Planner {
   std::optional<DepthFrame> frame_;
   MuellerTrajectory committed_;
   TimeNs committed_start_ns_ = 0;
-  TimeNs last_odometry_ns_ = std::numeric_limits<TimeNs>::min();
+  OdometryMonitor odometry_;
   RappidsRoundStats stats_;
 };
 

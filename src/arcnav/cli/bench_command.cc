@@ -31,7 +31,6 @@ nlohmann::json Bench(std::uint64_t seed) {
   request.seed = seed;
   request.pair = 4;
   std::vector<DepthFrame> frames;
-  std::vector<Eigen::Isometry3d> X_WB;
   std::vector<double> plan_ms;
   TrialObservers observers;
   observers.on_frame = [&](const DepthFrame& f) { frames.push_back(f); };
@@ -45,22 +44,18 @@ nlohmann::json Bench(std::uint64_t seed) {
   const double flight_wall_s = Since(t0);
   ARCNAV_THROW_UNLESS(frames.size() > 40, "bench: the flight produced too few frames");
 
-  // Frame insertion into a 1 s history, in flight order.
-  DepthHistory history;
+  // Frame insertion into a 1 s history, in flight order; every 15th frame, the collision
+  // queries of the default library from that pose against the history as it stands.
   std::vector<double> insert_ms;
-  for (const DepthFrame& f : frames) {
-    const auto t = Clock::now();
-    history.Insert(f);
-    insert_ms.push_back(Since(t) * 1e3);
-  }
-  // Collision queries: the samples of the default library from states along the flight,
-  // against the history as it stood (rebuilt per probe point).
   std::vector<double> query_us;
-  DepthHistory probe;
+  int free_queries = 0;
+  DepthHistory history;
   LibraryOptions library;
   std::vector<Eigen::Vector3d> samples;
   for (std::size_t i = 0; i < frames.size(); ++i) {
-    probe.Insert(frames[i]);
+    const auto t_insert = Clock::now();
+    history.Insert(frames[i]);
+    insert_ms.push_back(Since(t_insert) * 1e3);
     if (i % 15 != 14) continue;
     const Eigen::Isometry3d X_WC = frames[i].X_WC;
     const Eigen::Vector3d z_W = X_WC.linear().col(2);
@@ -71,10 +66,8 @@ nlohmann::json Bench(std::uint64_t seed) {
       SamplePositions(p.trajectory, library.sample_spacing_m, &samples);
       for (const auto& q : samples) {
         const auto t = Clock::now();
-        const QueryStatus status = probe.IsFree(q, 0.6);
-        const double us = Since(t) * 1e6;
-        (void)status;
-        query_us.push_back(us);
+        free_queries += history.IsFree(q, 0.6) == QueryStatus::kFree ? 1 : 0;
+        query_us.push_back(Since(t) * 1e6);
       }
     }
   }
@@ -100,6 +93,8 @@ nlohmann::json Bench(std::uint64_t seed) {
   j["flight_sim_s"] = out.trial.sim_time_s;
   j["frames"] = frames.size();
   j["queries"] = query_us.size();
+  j["query_free_fraction"] =
+      query_us.empty() ? 0.0 : static_cast<double>(free_queries) / query_us.size();
   j["rounds"] = plan_ms.size();
   j["image"] = std::to_string(out.resolved.camera.intrinsics.width_px) + "x" +
                std::to_string(out.resolved.camera.intrinsics.height_px);

@@ -168,6 +168,13 @@ void ApplyOverride(YAML::Node* root, const std::string& assignment) {
   chain.back()[parts.back()] = value;
 }
 
+std::string ExactNumber(double value) {
+  std::ostringstream s;
+  s.precision(17);
+  s << value;
+  return s.str();
+}
+
 std::string CanonicalYaml(const YAML::Node& node) {
   YAML::Emitter out;
   EmitCanonical(node, &out);

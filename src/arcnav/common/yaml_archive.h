@@ -178,6 +178,10 @@ YAML::Node ParseYaml(const std::string& text, const std::string& what);
 /// "[1, 2]" and strings all work). Throws on a malformed assignment.
 void ApplyOverride(YAML::Node* root, const std::string& assignment);
 
+/// A double as YAML text that reads back to the same value (17 significant digits), for
+/// building "--set"-style assignments.
+std::string ExactNumber(double value);
+
 /// Stable text of a node (sorted keys) and its 64-bit FNV-1a hash as 16 hex digits, for
 /// `config_hash` in results.
 std::string CanonicalYaml(const YAML::Node& node);

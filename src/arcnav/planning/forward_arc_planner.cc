@@ -51,7 +51,7 @@ void ForwardArcPlanner::Reset(const FlatState& start, TimeNs t_ns) {
   schedule_.Reset(start, ToSeconds(t_ns));
   history_.Clear();
   p_WG_.reset();
-  has_odometry_ = false;
+  odometry_.Reset();
   goal_reached_ = false;
   recovery_sense_ = 0.0;
   round_ = ForwardArcRound();
@@ -68,15 +68,7 @@ void ForwardArcPlanner::AddDepthFrame(const DepthFrame& frame) { history_.Insert
 void ForwardArcPlanner::AddOdometry(const Odometry& odometry) {
   // The planner plans on its own reference (the paper); odometry is validated so that a
   // broken estimator is reported, and kept for adapters.
-  ARCNAV_THROW_UNLESS(odometry.p_WB.allFinite() && odometry.v_WB.allFinite() &&
-                          odometry.q_WB.coeffs().allFinite() && odometry.w_B.allFinite(),
-                      "forward_arc: odometry at t=" << odometry.stamp_ns << " ns is not finite");
-  ARCNAV_THROW_UNLESS(!has_odometry_ || odometry.stamp_ns >= last_odometry_ns_,
-                      "forward_arc: odometry time went backwards (" << odometry.stamp_ns
-                                                                    << " ns after "
-                                                                    << last_odometry_ns_ << " ns)");
-  has_odometry_ = true;
-  last_odometry_ns_ = odometry.stamp_ns;
+  odometry_.Check(odometry, "forward_arc");
 }
 
 FlatState ForwardArcPlanner::Reference(TimeNs t_ns) const {

@@ -127,8 +127,7 @@ class ForwardArcPlanner final : public Planner {
   DepthHistory history_;
   Schedule schedule_;
   std::optional<Eigen::Vector3d> p_WG_;
-  TimeNs last_odometry_ns_ = 0;
-  bool has_odometry_ = false;
+  OdometryMonitor odometry_;
   bool goal_reached_ = false;
   double recovery_sense_ = 0.0;  ///< +1 / −1 while recovering, 0 otherwise
   ForwardArcRound round_;

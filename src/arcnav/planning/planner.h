@@ -8,6 +8,7 @@
 // on the machine. Wall-clock per round is measured and reported in the diagnostics.
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -26,6 +27,18 @@ struct Odometry {
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
   Eigen::Vector3d v_WB = Eigen::Vector3d::Zero();
   Eigen::Vector3d w_B = Eigen::Vector3d::Zero();
+};
+
+/// Checks odometry at a planner's boundary, for every planner alike: every field finite, and
+/// time never going backwards (an equal stamp is accepted). Throws InputError naming `who`.
+class OdometryMonitor {
+ public:
+  void Check(const Odometry& odometry, const std::string& who);
+  void Reset() { last_stamp_ns_.reset(); }
+  std::optional<TimeNs> last_stamp_ns() const { return last_stamp_ns_; }
+
+ private:
+  std::optional<TimeNs> last_stamp_ns_;
 };
 
 /// What a planning round did. Expected failures are statuses, never exceptions.

@@ -27,13 +27,6 @@ YAML::Node Section(const YAML::Node& document, const std::string& key) {
   return child;
 }
 
-std::string Number(double x) {
-  std::ostringstream s;
-  s.precision(17);
-  s << x;
-  return s.str();
-}
-
 }  // namespace
 
 void CheckConfigDocument(const YAML::Node& document) {
@@ -64,27 +57,19 @@ ResolvedFlight ResolveFlight(const FlightRequest& request) {
   YAML::Node scene_node = scene_section.IsNull() ? YAML::Node(YAML::NodeType::Map)
                                                  : YAML::Clone(scene_section);
   if (request.scene == "forest") {
-    ApplyOverride(&scene_node, "forest.density_per_m2=" + Number(request.density_per_m2));
+    ApplyOverride(&scene_node, "forest.density_per_m2=" + ExactNumber(request.density_per_m2));
   }
   r.scene = LoadOptions<SceneOptions>(scene_node, "scene");
   // Validate the planner section now (the planner is built again for the flight).
   MakePlanner(request.planner, Section(request.config, request.planner), request.speed_mps,
               request.seed, &r.planner_options);
-  // Assembled through an emitter and parsed once. The section nodes must stay alive while
-  // emitting: yaml-cpp's emitter recognises nodes by address and would alias a temporary's
-  // successor allocated at the same address.
-  const std::vector<std::pair<std::string, YAML::Node>> sections{
-      {"trial", SaveOptions(r.trial)},
-      {"vehicle", SaveOptions(r.vehicle)},
-      {"camera", SaveOptions(r.camera)},
-      {"scene", SaveOptions(r.scene)},
-      {request.planner, r.planner_options}};
-  YAML::Emitter emitter;
-  emitter.SetDoublePrecision(17);
-  emitter << YAML::BeginMap;
-  for (const auto& [key, node] : sections) emitter << YAML::Key << key << YAML::Value << node;
-  emitter << YAML::EndMap;
-  r.document.reset(YAML::Load(emitter.c_str()));
+  YAML::Node document(YAML::NodeType::Map);
+  document["trial"] = SaveOptions(r.trial);
+  document["vehicle"] = SaveOptions(r.vehicle);
+  document["camera"] = SaveOptions(r.camera);
+  document["scene"] = SaveOptions(r.scene);
+  document[request.planner] = r.planner_options;
+  r.document.reset(document);  // rebind the handle (operator= would write through)
   r.config_hash = HashHex(CanonicalYaml(r.document));
   return r;
 }

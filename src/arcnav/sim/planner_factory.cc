@@ -19,13 +19,6 @@ YAML::Node WithValue(const YAML::Node& section, const std::string& assignment) {
   return copy;
 }
 
-std::string Number(double x) {
-  std::ostringstream s;
-  s.precision(17);
-  s << x;
-  return s.str();
-}
-
 }  // namespace
 
 std::vector<std::string> PlannerNames() { return {"forward_arc", "rappids", "florence"}; }
@@ -36,12 +29,12 @@ std::unique_ptr<Planner> MakePlanner(const std::string& name, const YAML::Node& 
   CheckInRange("speed_mps", speed_mps, 0.1, 20.0);
   if (name == "forward_arc") {
     const auto options = LoadOptions<ForwardArcOptions>(
-        WithValue(section, "library.speed_mps=" + Number(speed_mps)), "forward_arc");
+        WithValue(section, "library.speed_mps=" + ExactNumber(speed_mps)), "forward_arc");
     if (resolved != nullptr) resolved->reset(SaveOptions(options));
     return std::make_unique<ForwardArcPlanner>(options);
   }
   if (name == "rappids") {
-    YAML::Node node = WithValue(section, "speed_mps=" + Number(speed_mps));
+    YAML::Node node = WithValue(section, "speed_mps=" + ExactNumber(speed_mps));
     ApplyOverride(&node, "seed=" + std::to_string(seed));
     const auto options = LoadOptions<RappidsOptions>(node, "rappids");
     if (resolved != nullptr) resolved->reset(SaveOptions(options));
@@ -50,7 +43,7 @@ std::unique_ptr<Planner> MakePlanner(const std::string& name, const YAML::Node& 
   if (name == "florence") {
     // Florence is deterministic (no random stream): only the speed comes from the arguments.
     const auto options =
-        LoadOptions<FlorenceOptions>(WithValue(section, "speed_mps=" + Number(speed_mps)), "florence");
+        LoadOptions<FlorenceOptions>(WithValue(section, "speed_mps=" + ExactNumber(speed_mps)), "florence");
     if (resolved != nullptr) resolved->reset(SaveOptions(options));
     return std::make_unique<FlorencePlanner>(options);
   }
