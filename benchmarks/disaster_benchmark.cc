@@ -24,7 +24,8 @@ const Built& Get(const std::string& name) {
   auto& slot = cache[name];
   if (!slot) {
     slot = std::make_unique<Built>(Built{MakeDisasterScene(name, 1), {}});
-    const ClearanceGrid grid(slot->scene.scene, DisasterSearchRegion(slot->scene), DisasterReachability());
+    const ClearanceGrid grid(slot->scene.scene, DisasterSearchRegion(slot->scene),
+                             DisasterReachability());
     for (const StartGoalPair& p : slot->scene.pairs) {
       const auto path = grid.FindPath(p.start_W, p.goal_W);
       if (!path) continue;
@@ -32,7 +33,8 @@ const Built& Get(const std::string& name) {
         const Eigen::Vector3d d = (*path)[i + 4] - (*path)[i];
         Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
         X.translation() = (*path)[i];
-        X.linear() = Eigen::AngleAxisd(std::atan2(d.y(), d.x()), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        X.linear() = Eigen::AngleAxisd(std::atan2(d.y(), d.x()), Eigen::Vector3d::UnitZ())
+                         .toRotationMatrix();
         slot->poses.push_back(X);
       }
     }

@@ -1,6 +1,7 @@
 // Wall time of one Florence planning round (66 motions x 20 samples, each a NanoMap query with
 // the exact nearest distance) at 424x240 with a full 30-frame history, on forest-like synthetic
-// frames (trunks 0.75 m, ground plane), mid-flight at 3 m/s. Run: build/benchmarks/florence_benchmark
+// frames (trunks 0.75 m, ground plane), mid-flight at 3 m/s. Run:
+// build/benchmarks/florence_benchmark
 #include <memory>
 #include <vector>
 
@@ -24,19 +25,22 @@ struct Setup {
     for (int k = 0; k < frames; ++k) {
       t_ns = k * planner.period_ns();
       const FlatState ref = planner.Reference(t_ns);
-      planner.AddDepthFrame(test::Render(forest, CameraIntrinsics{}, test::CameraPose(ref.p_W, ref.yaw), t_ns));
+      planner.AddDepthFrame(
+          test::Render(forest, CameraIntrinsics{}, test::CameraPose(ref.p_W, ref.yaw), t_ns));
       planner.Plan(t_ns);
     }
     t_ns += planner.period_ns();
     const FlatState ref = planner.Reference(t_ns);
-    planner.AddDepthFrame(test::Render(forest, CameraIntrinsics{}, test::CameraPose(ref.p_W, ref.yaw), t_ns));
+    planner.AddDepthFrame(
+        test::Render(forest, CameraIntrinsics{}, test::CameraPose(ref.p_W, ref.yaw), t_ns));
   }
 };
 
 void BM_FlorencePlanRound(benchmark::State& state) {
   const double rho = state.range(0) / 1000.0;
   std::vector<std::unique_ptr<Setup>> setups;
-  for (std::uint64_t seed = 1; seed <= 3; ++seed) setups.push_back(std::make_unique<Setup>(rho, seed, 60));
+  for (std::uint64_t seed = 1; seed <= 3; ++seed)
+    setups.push_back(std::make_unique<Setup>(rho, seed, 60));
   double queries = 0, rounds = 0, history = 0, estops = 0;
   std::size_t i = 0;
   for (auto _ : state) {

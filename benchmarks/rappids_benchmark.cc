@@ -70,7 +70,8 @@ void BM_RappidsCollisionCheck(benchmark::State& state) {
   const DepthFrame frame = test::Render(forest, CameraIntrinsics{}, test::CameraPose(p, 0.0), 0);
   FlatState start = FlatState::Hover(p, 0.0);
   start.v_W = Eigen::Vector3d(3, 0, 0);
-  const MuellerTrajectory tr = MuellerTrajectory::ToRest(start, p + Eigen::Vector3d(2.5, 0.2, 0.3), 1.0, {});
+  const MuellerTrajectory tr =
+      MuellerTrajectory::ToRest(start, p + Eigen::Vector3d(2.5, 0.2, 0.3), 1.0, {});
   for (auto _ : state) {
     PyramidPartitioner partitioner(frame, RappidsCollisionOptions{});
     benchmark::DoNotOptimize(partitioner.IsCollisionFree(tr));
@@ -81,7 +82,8 @@ BENCHMARK(BM_RappidsCollisionCheck)->Unit(benchmark::kMicrosecond);
 void BM_MuellerFeasibility(benchmark::State& state) {
   FlatState start;
   start.v_W = Eigen::Vector3d(3, 0, 0);
-  const MuellerTrajectory tr = MuellerTrajectory::ToRest(start, Eigen::Vector3d(2.5, 0.5, 0.2), 1.0, {});
+  const MuellerTrajectory tr =
+      MuellerTrajectory::ToRest(start, Eigen::Vector3d(2.5, 0.5, 0.2), 1.0, {});
   for (auto _ : state) benchmark::DoNotOptimize(CheckInputFeasibility(tr, MuellerInputLimits{}));
 }
 BENCHMARK(BM_MuellerFeasibility)->Unit(benchmark::kMicrosecond);

@@ -89,9 +89,9 @@ void BM_CullForestView(benchmark::State& state) {
     const Eigen::Isometry3d X_WC = poses[i++ % poses.size()] * camera.X_BC();
     // A 90 deg x 60 deg frustum to 10 m.
     planes.clear();
-    for (const Eigen::Vector4d& pl : {Eigen::Vector4d(1, 0, 1, 0), Eigen::Vector4d(-1, 0, 1, 0),
-                                      Eigen::Vector4d(0, 1, 0.58, 0), Eigen::Vector4d(0, -1, 0.58, 0),
-                                      Eigen::Vector4d(0, 0, -1, 10)}) {
+    for (const Eigen::Vector4d& pl :
+         {Eigen::Vector4d(1, 0, 1, 0), Eigen::Vector4d(-1, 0, 1, 0), Eigen::Vector4d(0, 1, 0.58, 0),
+          Eigen::Vector4d(0, -1, 0.58, 0), Eigen::Vector4d(0, 0, -1, 10)}) {
       const Eigen::Vector3d n = X_WC.linear() * pl.head<3>();
       planes.emplace_back(n.x(), n.y(), n.z(), pl.w() - n.dot(X_WC.translation()));
     }

@@ -40,8 +40,7 @@ void FlyFor(benchmark::State& state, bool render) {
     benchmark::DoNotOptimize(r.metrics.path_length_m);
   }
   state.counters["sim_s_per_iteration"] = total_sim / static_cast<double>(state.iterations());
-  state.counters["realtime_factor"] =
-      benchmark::Counter(total_sim, benchmark::Counter::kIsRate);
+  state.counters["realtime_factor"] = benchmark::Counter(total_sim, benchmark::Counter::kIsRate);
 }
 
 void BM_SimSecondIncludingRendering(benchmark::State& state) { FlyFor(state, true); }
@@ -59,8 +58,7 @@ void BM_ForestTrial(benchmark::State& state) {
     const FlightOutput out = Fly(request);
     total_sim += out.trial.sim_time_s;
   }
-  state.counters["realtime_factor"] =
-      benchmark::Counter(total_sim, benchmark::Counter::kIsRate);
+  state.counters["realtime_factor"] = benchmark::Counter(total_sim, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ForestTrial)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
 

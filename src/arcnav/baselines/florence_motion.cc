@@ -13,9 +13,11 @@ double HorizontalNorm(const Eigen::Vector3d& x) { return std::hypot(x.x(), x.y()
 }  // namespace
 
 FlorenceMotion FlorenceMotion::Hold(const Eigen::Vector3d& p_W, double yaw) {
-  ARCNAV_THROW_UNLESS(p_W.allFinite() && std::isfinite(yaw), "FlorenceMotion::Hold: non-finite input");
+  ARCNAV_THROW_UNLESS(p_W.allFinite() && std::isfinite(yaw),
+                      "FlorenceMotion::Hold: non-finite input");
   FlorenceMotion m;
-  m.pieces_.push_back({0.0, p_W, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+  m.pieces_.push_back(
+      {0.0, p_W, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
   m.yaw0_ = yaw;
   m.t_sat_s_ = 0.0;
   return m;
@@ -46,9 +48,10 @@ FlorenceMotion FlorenceMotion::Acceleration(const FlatState& start, const Eigen:
                                             const FlorenceMotionParams& params) {
   ARCNAV_THROW_UNLESS(start.AllFinite() && a_cmd_W.allFinite(),
                       "FlorenceMotion::Acceleration: non-finite input");
-  ARCNAV_THROW_UNLESS(params.ramp_s > 0.0 && params.horizon_s > 0.0 && params.speed_limit_mps > 0.0 &&
-                          std::isfinite(params.yaw_min_speed_mps) && params.yaw_min_speed_mps >= 0.0,
-                      "FlorenceMotion::Acceleration: ramp_s, horizon_s, speed_limit_mps must be > 0");
+  ARCNAV_THROW_UNLESS(
+      params.ramp_s > 0.0 && params.horizon_s > 0.0 && params.speed_limit_mps > 0.0 &&
+          std::isfinite(params.yaw_min_speed_mps) && params.yaw_min_speed_mps >= 0.0,
+      "FlorenceMotion::Acceleration: ramp_s, horizon_s, speed_limit_mps must be > 0");
   const double tau = params.ramp_s;
   const double v_lim = params.speed_limit_mps;
   FlorenceMotion m;
@@ -126,17 +129,17 @@ FlorenceMotion FlorenceMotion::Acceleration(const FlatState& start, const Eigen:
 FlorenceMotion FlorenceMotion::Stop(const FlatState& start, double decel_mps2, double ramp_s,
                                     double yaw_min_speed_mps) {
   ARCNAV_THROW_UNLESS(start.AllFinite(), "FlorenceMotion::Stop: non-finite start");
-  ARCNAV_THROW_UNLESS(decel_mps2 > 0.0 && ramp_s > 0.0 && std::isfinite(decel_mps2) &&
-                          std::isfinite(ramp_s),
-                      "FlorenceMotion::Stop: decel_mps2 and ramp_s must be finite and > 0");
+  ARCNAV_THROW_UNLESS(
+      decel_mps2 > 0.0 && ramp_s > 0.0 && std::isfinite(decel_mps2) && std::isfinite(ramp_s),
+      "FlorenceMotion::Stop: decel_mps2 and ramp_s must be finite and > 0");
   const double tau = ramp_s;
   FlorenceMotion m;
   m.yaw0_ = start.yaw;
   m.yaw_min_speed_mps_ = yaw_min_speed_mps;
   const Eigen::Vector3d w = start.v_W + 0.5 * tau * start.a_W;
   double t_hold = w.norm() / decel_mps2;  // from 0 to the start of the ramp-down
-  Eigen::Vector3d a_brake = w.norm() > 0.0 ? Eigen::Vector3d(-decel_mps2 * w.normalized())
-                                           : Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_brake =
+      w.norm() > 0.0 ? Eigen::Vector3d(-decel_mps2 * w.normalized()) : Eigen::Vector3d::Zero();
   if (t_hold < tau) {
     t_hold = tau;
     a_brake = -w / tau;
@@ -145,8 +148,10 @@ FlorenceMotion FlorenceMotion::Stop(const FlatState& start, double decel_mps2, d
   m.a_cmd_W_ = a_brake;
   m.pieces_.push_back({0.0, start.p_W, start.v_W, start.a_W, (a_brake - start.a_W) / tau});
   m.AddPiece(tau, Eigen::Vector3d::Zero());
-  if (t_hold > tau) m.AddPiece(t_hold, -a_brake / tau);
-  else m.pieces_.back().j = -a_brake / tau;
+  if (t_hold > tau)
+    m.AddPiece(t_hold, -a_brake / tau);
+  else
+    m.pieces_.back().j = -a_brake / tau;
   m.AddPiece(t_hold + tau, Eigen::Vector3d::Zero());
   // Remove the rounding residue so that the end is exactly at rest.
   m.pieces_.back().v.setZero();

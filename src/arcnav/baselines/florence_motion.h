@@ -16,8 +16,9 @@
 // When the start is already at or over that point (a replan taken mid-ramp-down), t_sat = 0
 // and the ramp-down is shortened (to no less than 0.1·τ) so that it still ends at the limit;
 // otherwise every replan would add a little overshoot. So a motion never ends faster than the
-// limit unless it started faster than it (then it ends as close to it as that ramp allows). A motion that
-// slows down is not saturated (its speed falls), and may later saturate in the other direction.
+// limit unless it started faster than it (then it ends as close to it as that ramp allows). A
+// motion that slows down is not saturated (its speed falls), and may later saturate in the other
+// direction.
 //
 // Yaw tracks the horizontal velocity heading (the camera looks where the vehicle goes) when the
 // horizontal speed is at least yaw_min_speed_mps, and holds the start yaw below it; yaw rate
@@ -39,10 +40,10 @@ namespace arcnav {
 
 /// Parameters shared by every motion of a round.
 struct FlorenceMotionParams {
-  double ramp_s = 0.2;              ///< jerk ramp τ [s], > 0
-  double horizon_s = 1.5;           ///< duration_s() of acceleration motions [s], > 0
-  double speed_limit_mps = 3.0;     ///< horizontal speed limit [m/s], > 0
-  double yaw_min_speed_mps = 0.3;   ///< yaw tracks the heading at or above this speed [m/s]
+  double ramp_s = 0.2;             ///< jerk ramp τ [s], > 0
+  double horizon_s = 1.5;          ///< duration_s() of acceleration motions [s], > 0
+  double speed_limit_mps = 3.0;    ///< horizontal speed limit [m/s], > 0
+  double yaw_min_speed_mps = 0.3;  ///< yaw tracks the heading at or above this speed [m/s]
 };
 
 class FlorenceMotion final : public Trajectory {
@@ -80,7 +81,7 @@ class FlorenceMotion final : public Trajectory {
   };
   FlorenceMotion() = default;
   void AddPiece(double t0_s, const Eigen::Vector3d& jerk);  // starts at the chain's state at t0
-  Piece StateAt(double t_s) const;                           // p, v, a, j at t (j of its piece)
+  Piece StateAt(double t_s) const;                          // p, v, a, j at t (j of its piece)
 
   std::vector<Piece> pieces_;
   double duration_s_ = 0.0;

@@ -57,7 +57,8 @@ double FlorenceOptions::MaxAccel(double speed_mps) const {
 
 double FlorenceCollisionProbability(double distance_m, double robot_radius_m, double sigma_m) {
   if (std::isnan(distance_m)) return 1.0;
-  return std::clamp(0.5 * std::erfc((distance_m - robot_radius_m) / (std::sqrt(2.0) * sigma_m)), 0.0, 1.0);
+  return std::clamp(0.5 * std::erfc((distance_m - robot_radius_m) / (std::sqrt(2.0) * sigma_m)),
+                    0.0, 1.0);
 }
 
 double CombineProbabilities(const std::vector<double>& p) {
@@ -73,8 +74,8 @@ std::vector<Eigen::Vector3d> FlorenceCommands(const FlatState& start, const Eige
   std::vector<Eigen::Vector3d> out;
   out.reserve(o.MotionCount());
   const Eigen::Vector2d to_goal = (p_WG - start.p_W).head<2>();
-  const Eigen::Vector2d g_hat = to_goal.norm() > 1e-9 ? Eigen::Vector2d(to_goal.normalized())
-                                                      : Eigen::Vector2d::Zero();
+  const Eigen::Vector2d g_hat =
+      to_goal.norm() > 1e-9 ? Eigen::Vector2d(to_goal.normalized()) : Eigen::Vector2d::Zero();
   Eigen::Vector2d a_goal = o.goal_gain_per_s * (o.speed_mps * g_hat - v_h);
   if (a_goal.norm() > a_max) a_goal *= a_max / a_goal.norm();
   out.emplace_back(a_goal.x(), a_goal.y(), 0.0);
@@ -165,8 +166,9 @@ PlanDiagnostics FlorencePlanner::Plan(TimeNs t_ns) {
   auto finish = [&](PlanStatus status) {
     d.status = status;
     d.queries = history_.query_count() - queries_before;
-    d.compute_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
-                                                             wall_start).count();
+    d.compute_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start)
+            .count();
     return d;
   };
   const FlorenceOptions& o = options_;
@@ -204,8 +206,8 @@ PlanDiagnostics FlorencePlanner::Plan(TimeNs t_ns) {
     const FlatState end = motion.Evaluate(o.horizon_s);
     const double progress = dist0 - (g - end.p_W).head<2>().norm();
     const double speed = -std::abs(end.v_W.head<2>().norm() - o.speed_mps);
-    const double J = (o.goal_weight * progress + o.speed_weight * speed) * (1.0 - P) -
-                     o.collision_weight * P;
+    const double J =
+        (o.goal_weight * progress + o.speed_weight * speed) * (1.0 - P) - o.collision_weight * P;
     round_.motions[m] = {commands[m], P, J};
     round_.min_probability = std::min(round_.min_probability, P);
     ++d.candidates_evaluated;

@@ -71,32 +71,32 @@ struct FlorenceUncertainty {
 
 /// Florence parameters. Defaults: DESIGN §6 and the papers; see config/florence.yaml.
 struct FlorenceOptions {
-  double speed_mps = 3.0;            ///< desired speed v_des, also the speed limit [m/s]
-  double period_s = 1.0 / 30.0;      ///< planning period: one round per depth frame [s]
-  double horizon_s = 1.5;            ///< motion horizon T [s]
-  int samples = 20;                  ///< collision samples per motion
-  double jerk_ramp_s = 0.2;          ///< jerk ramp τ to the commanded acceleration [s]
-  double accel_base_mps2 = 3.0;      ///< a_max at rest [m/s²]
-  double accel_gain_per_s = 1.0;     ///< a_max growth per m/s of horizontal speed [1/s]
-  double accel_max_mps2 = 8.0;       ///< cap of a_max [m/s²]
+  double speed_mps = 3.0;         ///< desired speed v_des, also the speed limit [m/s]
+  double period_s = 1.0 / 30.0;   ///< planning period: one round per depth frame [s]
+  double horizon_s = 1.5;         ///< motion horizon T [s]
+  int samples = 20;               ///< collision samples per motion
+  double jerk_ramp_s = 0.2;       ///< jerk ramp τ to the commanded acceleration [s]
+  double accel_base_mps2 = 3.0;   ///< a_max at rest [m/s²]
+  double accel_gain_per_s = 1.0;  ///< a_max growth per m/s of horizontal speed [1/s]
+  double accel_max_mps2 = 8.0;    ///< cap of a_max [m/s²]
   std::vector<double> circle_radii = {1.0, 0.6, 0.4, 0.15};  ///< circle radii as fractions of a_max
-  int circle_headings = 16;          ///< headings per circle
-  double goal_gain_per_s = 2.0;      ///< gain of the goal-seeking acceleration [1/s]
-  double robot_radius_m = 0.45;      ///< r: vehicle sphere (0.3 m) plus tracking margin [m]
-  double depth_sigma_m = 0.05;       ///< depth noise std at zero depth [m]
-  double depth_sigma_per_m2 = 0.002; ///< quadratic growth of depth noise [1/m]
-  FlorenceUncertainty uncertainty;   ///< propagation to older frames
-  double p_fov = 0.5;                ///< probability for behind / outside view / beyond range
-  double p_occluded = 0.999;         ///< probability for occluded samples
-  double goal_weight = 1.0;          ///< w_goal [1/m]
-  double speed_weight = 1.0;         ///< w_speed [s/m]
-  double collision_weight = 10000.0; ///< weight of P in the objective
-  double emergency_threshold = 0.6;  ///< emergency stop when every motion's P >= this
+  int circle_headings = 16;                                  ///< headings per circle
+  double goal_gain_per_s = 2.0;       ///< gain of the goal-seeking acceleration [1/s]
+  double robot_radius_m = 0.45;       ///< r: vehicle sphere (0.3 m) plus tracking margin [m]
+  double depth_sigma_m = 0.05;        ///< depth noise std at zero depth [m]
+  double depth_sigma_per_m2 = 0.002;  ///< quadratic growth of depth noise [1/m]
+  FlorenceUncertainty uncertainty;    ///< propagation to older frames
+  double p_fov = 0.5;                 ///< probability for behind / outside view / beyond range
+  double p_occluded = 0.999;          ///< probability for occluded samples
+  double goal_weight = 1.0;           ///< w_goal [1/m]
+  double speed_weight = 1.0;          ///< w_speed [s/m]
+  double collision_weight = 10000.0;  ///< weight of P in the objective
+  double emergency_threshold = 0.6;   ///< emergency stop when every motion's P >= this
   double emergency_tilt_rad = 1.0471975511965976;  ///< 60°: braking at g·tan(tilt)
   double gravity_mps2 = 9.81;
-  double yaw_min_speed_mps = 0.3;    ///< yaw tracks the velocity heading above this [m/s]
-  double goal_tolerance_m = 1.0;     ///< terminal stop this close to the goal [m]
-  DepthHistoryOptions history;       ///< the NanoMap-style depth history (1 s, 30 frames)
+  double yaw_min_speed_mps = 0.3;  ///< yaw tracks the velocity heading above this [m/s]
+  double goal_tolerance_m = 1.0;   ///< terminal stop this close to the goal [m]
+  DepthHistoryOptions history;     ///< the NanoMap-style depth history (1 s, 30 frames)
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -160,8 +160,8 @@ struct FlorenceRound {
   FlatState start;                            ///< S = Σ(t_k)
   std::vector<FlorenceMotionRecord> motions;  ///< empty on rounds that evaluate nothing
   int chosen = -1;
-  double min_probability = 1.0;               ///< smallest P over the motions
-  bool emergency_triggered = false;           ///< this round started an emergency stop
+  double min_probability = 1.0;      ///< smallest P over the motions
+  bool emergency_triggered = false;  ///< this round started an emergency stop
 };
 
 class FlorencePlanner final : public Planner {

@@ -66,7 +66,8 @@ class Checker {
     if (t2 - t1 < limits_.min_section_s) return InputFeasibility::kIndeterminate;
     const double mid = 0.5 * (t1 + t2);
     const InputFeasibility first = Check(t1, mid);
-    if (first == InputFeasibility::kInfeasibleThrust || first == InputFeasibility::kInfeasibleRates) {
+    if (first == InputFeasibility::kInfeasibleThrust ||
+        first == InputFeasibility::kInfeasibleRates) {
       return first;
     }
     const InputFeasibility second = Check(mid, t2);
@@ -123,8 +124,7 @@ double BodyRateAt(const MuellerTrajectory& trajectory, double t_s, double gravit
 }
 
 InputFeasibility CheckInputFeasibility(const MuellerTrajectory& trajectory,
-                                       const MuellerInputLimits& limits,
-                                       int* sections_checked) {
+                                       const MuellerInputLimits& limits, int* sections_checked) {
   if (trajectory.duration_s() <= 0.0) {
     const double f = ThrustAt(trajectory, 0.0, limits.gravity_mps2);
     return f >= limits.thrust_min_mps2 && f <= limits.thrust_max_mps2

@@ -22,11 +22,11 @@ namespace arcnav {
 
 /// Input limits of the vehicle. Defaults: RAPPIDS' (DESIGN §6).
 struct MuellerInputLimits {
-  double thrust_min_mps2 = 0.0;         ///< minimum mass-normalized thrust [m/s^2]
-  double thrust_max_mps2 = 30.0;        ///< maximum mass-normalized thrust [m/s^2]
-  double body_rate_max_radps = 20.0;    ///< maximum roll/pitch body rate magnitude [rad/s]
-  double min_section_s = 0.02;          ///< bisection stops below this section length [s]
-  double gravity_mps2 = 9.81;           ///< gravitational acceleration [m/s^2]
+  double thrust_min_mps2 = 0.0;       ///< minimum mass-normalized thrust [m/s^2]
+  double thrust_max_mps2 = 30.0;      ///< maximum mass-normalized thrust [m/s^2]
+  double body_rate_max_radps = 20.0;  ///< maximum roll/pitch body rate magnitude [rad/s]
+  double min_section_s = 0.02;        ///< bisection stops below this section length [s]
+  double gravity_mps2 = 9.81;         ///< gravitational acceleration [m/s^2]
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -41,10 +41,10 @@ struct MuellerInputLimits {
 };
 
 enum class InputFeasibility {
-  kFeasible,           ///< provably within all limits
-  kIndeterminate,      ///< neither proven (sections shorter than min_section_s)
-  kInfeasibleThrust,   ///< thrust provably outside [f_min, f_max] somewhere
-  kInfeasibleRates,    ///< body rates provably above the limit somewhere
+  kFeasible,          ///< provably within all limits
+  kIndeterminate,     ///< neither proven (sections shorter than min_section_s)
+  kInfeasibleThrust,  ///< thrust provably outside [f_min, f_max] somewhere
+  kInfeasibleRates,   ///< body rates provably above the limit somewhere
 };
 
 const char* ToString(InputFeasibility f);

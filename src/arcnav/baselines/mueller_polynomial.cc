@@ -17,8 +17,7 @@ int EffectiveDegree(std::span<const double> c) {
   return n;
 }
 
-void QuadraticRoots(double c0, double c1, double c2, double a, double b,
-                    std::vector<double>* out) {
+void QuadraticRoots(double c0, double c1, double c2, double a, double b, std::vector<double>* out) {
   const double disc = c1 * c1 - 4.0 * c2 * c0;
   if (disc < 0.0) return;
   const double s = std::sqrt(disc);

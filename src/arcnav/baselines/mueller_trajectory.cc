@@ -19,10 +19,11 @@ double FallingFactorial(int k, int order) {
 
 }  // namespace
 
-MuellerAxisCoefficients SolveMuellerAxis(double p0, double v0, double a0,
-                                         std::optional<double> p_f, std::optional<double> v_f,
-                                         std::optional<double> a_f, double T) {
-  ARCNAV_THROW_UNLESS(T > 0.0 && std::isfinite(T), "Mueller primitive: duration must be > 0, got " << T);
+MuellerAxisCoefficients SolveMuellerAxis(double p0, double v0, double a0, std::optional<double> p_f,
+                                         std::optional<double> v_f, std::optional<double> a_f,
+                                         double T) {
+  ARCNAV_THROW_UNLESS(T > 0.0 && std::isfinite(T),
+                      "Mueller primitive: duration must be > 0, got " << T);
   const double T2 = T * T, T3 = T2 * T, T4 = T3 * T, T5 = T4 * T;
   const double dp = p_f ? *p_f - p0 - v0 * T - 0.5 * a0 * T2 : 0.0;
   const double dv = v_f ? *v_f - v0 - a0 * T : 0.0;
@@ -73,9 +74,9 @@ MuellerTrajectory::MuellerTrajectory(const FlatState& start, const MuellerEndSta
       if (!v) return std::nullopt;
       return (*v)[i];
     };
-    const MuellerAxisCoefficients k = SolveMuellerAxis(
-        start.p_W[i], start.v_W[i], start.a_W[i], comp(end.p_W), comp(end.v_W), comp(end.a_W),
-        duration_s);
+    const MuellerAxisCoefficients k =
+        SolveMuellerAxis(start.p_W[i], start.v_W[i], start.a_W[i], comp(end.p_W), comp(end.v_W),
+                         comp(end.a_W), duration_s);
     c_(i, 0) = start.p_W[i];
     c_(i, 1) = start.v_W[i];
     c_(i, 2) = 0.5 * start.a_W[i];
@@ -86,9 +87,8 @@ MuellerTrajectory::MuellerTrajectory(const FlatState& start, const MuellerEndSta
   BuildYawTable();
 }
 
-MuellerTrajectory MuellerTrajectory::ToRest(const FlatState& start,
-                                            const Eigen::Vector3d& p_end_W, double duration_s,
-                                            const YawRule& yaw) {
+MuellerTrajectory MuellerTrajectory::ToRest(const FlatState& start, const Eigen::Vector3d& p_end_W,
+                                            double duration_s, const YawRule& yaw) {
   MuellerEndState end;
   end.p_W = p_end_W;
   end.v_W = Eigen::Vector3d::Zero();
@@ -97,7 +97,8 @@ MuellerTrajectory MuellerTrajectory::ToRest(const FlatState& start,
 }
 
 MuellerTrajectory MuellerTrajectory::Hold(const Eigen::Vector3d& p_W, double yaw) {
-  ARCNAV_THROW_UNLESS(p_W.allFinite() && std::isfinite(yaw), "MuellerTrajectory::Hold: non-finite input");
+  ARCNAV_THROW_UNLESS(p_W.allFinite() && std::isfinite(yaw),
+                      "MuellerTrajectory::Hold: non-finite input");
   MuellerTrajectory t;
   t.c_.col(0) = p_W;
   t.yaw_.yaw_start = yaw;
@@ -151,7 +152,8 @@ void MuellerTrajectory::BuildYawTable() {
 }
 
 double MuellerTrajectory::HeldYaw(double t) const {
-  if (held_yaw_.size() <= 1 || duration_s_ <= 0.0) return held_yaw_.empty() ? yaw_.yaw_start : held_yaw_[0];
+  if (held_yaw_.size() <= 1 || duration_s_ <= 0.0)
+    return held_yaw_.empty() ? yaw_.yaw_start : held_yaw_[0];
   const double s = std::clamp(t / duration_s_, 0.0, 1.0) * (kYawTableSize - 1);
   return held_yaw_[static_cast<std::size_t>(std::floor(s))];
 }

@@ -46,16 +46,16 @@ struct MuellerAxisCoefficients {
   double beta = 0.0;
   double gamma = 0.0;
 };
-MuellerAxisCoefficients SolveMuellerAxis(double p0, double v0, double a0,
-                                         std::optional<double> p_f, std::optional<double> v_f,
-                                         std::optional<double> a_f, double T);
+MuellerAxisCoefficients SolveMuellerAxis(double p0, double v0, double a0, std::optional<double> p_f,
+                                         std::optional<double> v_f, std::optional<double> a_f,
+                                         double T);
 
 class MuellerTrajectory final : public Trajectory {
  public:
   /// Yaw rule parameters (velocity tracking).
   struct YawRule {
-    double yaw_start = 0.0;         ///< heading held until the speed first reaches the threshold [rad]
-    double yaw_min_speed_mps = 0.3; ///< horizontal speed above which yaw tracks velocity [m/s]
+    double yaw_start = 0.0;  ///< heading held until the speed first reaches the threshold [rad]
+    double yaw_min_speed_mps = 0.3;  ///< horizontal speed above which yaw tracks velocity [m/s]
   };
 
   /// A hover at `p_W` (duration 0).

@@ -17,7 +17,8 @@ void RappidsOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".depth_speed_exponent", depth_speed_exponent, 0.0, 1.0);
   CheckPositive(path + ".depth_min_m", depth_min_m);
   CheckPositive(path + ".depth_max_m", depth_max_m);
-  if (!(depth_max_m >= depth_min_m)) throw InputError(path + ".depth_max_m: must be >= depth_min_m");
+  if (!(depth_max_m >= depth_min_m))
+    throw InputError(path + ".depth_max_m: must be >= depth_min_m");
   CheckPositive(path + ".duration_min_s", duration_min_s);
   CheckPositive(path + ".duration_max_s", duration_max_s);
   if (!(duration_max_s >= duration_min_s)) {
@@ -80,18 +81,15 @@ void RappidsPlanner::SetGoal(const Eigen::Vector3d& p_WG) {
 void RappidsPlanner::AddDepthFrame(const DepthFrame& frame) {
   frame.Validate();
   ARCNAV_THROW_UNLESS(!frame_ || frame.stamp_ns >= frame_->stamp_ns,
-                      "RappidsPlanner::AddDepthFrame: stamp_ns " << frame.stamp_ns
-                          << " is older than the previous frame's " << frame_->stamp_ns);
+                      "RappidsPlanner::AddDepthFrame: stamp_ns "
+                          << frame.stamp_ns << " is older than the previous frame's "
+                          << frame_->stamp_ns);
   frame_ = frame;
 }
 
-void RappidsPlanner::AddOdometry(const Odometry& odometry) {
-  odometry_.Check(odometry, "rappids");
-}
+void RappidsPlanner::AddOdometry(const Odometry& odometry) { odometry_.Check(odometry, "rappids"); }
 
-TimeNs RappidsPlanner::period_ns() const {
-  return FromSeconds(1.0 / options_.camera_rate_hz);
-}
+TimeNs RappidsPlanner::period_ns() const { return FromSeconds(1.0 / options_.camera_rate_hz); }
 
 FlatState RappidsPlanner::Reference(TimeNs t_ns) const {
   return committed_.Evaluate(ToSeconds(t_ns - committed_start_ns_));
@@ -103,8 +101,9 @@ PlanDiagnostics RappidsPlanner::Plan(TimeNs t_ns) {
   stats_ = {};
   auto finish = [&](PlanStatus status) {
     diag.status = status;
-    diag.compute_ms = std::chrono::duration<double, std::milli>(
-                          std::chrono::steady_clock::now() - wall_start).count();
+    diag.compute_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start)
+            .count();
     return diag;
   };
   if (!goal_W_ || !frame_) return finish(PlanStatus::kWaitingForData);
@@ -127,7 +126,9 @@ PlanDiagnostics RappidsPlanner::Plan(TimeNs t_ns) {
                              goal_depth <= d_hi && (g - start.p_W).norm() <= 2.0 * d_hi;
   const int n = options_.budget_candidates;
   const int n_goal =
-      goal_in_reach ? std::max(1, static_cast<int>(std::lround(options_.goal_candidate_fraction * n))) : 0;
+      goal_in_reach
+          ? std::max(1, static_cast<int>(std::lround(options_.goal_candidate_fraction * n)))
+          : 0;
 
   struct Candidate {
     Eigen::Vector3d p_W;

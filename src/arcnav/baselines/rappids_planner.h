@@ -43,22 +43,24 @@ namespace arcnav {
 
 /// RAPPIDS parameters. Defaults: DESIGN §6 and the paper; see config/rappids.yaml.
 struct RappidsOptions {
-  double speed_mps = 3.0;                ///< desired cruise speed [m/s]
-  double reference_speed_mps = 2.0;      ///< open-field cruise speed of the unscaled ranges [m/s] (measured, docs/rappids.md)
-  double depth_speed_exponent = 0.0;     ///< k_d = ρ^exponent (0: scale durations only)
-  double depth_min_m = 1.5;              ///< candidate depth range along z_C, before scaling [m]
+  double speed_mps = 3.0;  ///< desired cruise speed [m/s]
+  double reference_speed_mps =
+      2.0;  ///< open-field cruise speed of the unscaled ranges [m/s] (measured, docs/rappids.md)
+  double depth_speed_exponent = 0.0;  ///< k_d = ρ^exponent (0: scale durations only)
+  double depth_min_m = 1.5;           ///< candidate depth range along z_C, before scaling [m]
   double depth_max_m = 3.0;
-  double duration_min_s = 2.0;           ///< candidate duration range, before scaling [s]
+  double duration_min_s = 2.0;  ///< candidate duration range, before scaling [s]
   double duration_max_s = 3.0;
-  int budget_candidates = 1000;          ///< candidates drawn per frame (deterministic budget)
-  std::uint64_t seed = 1;                ///< seed of the candidate stream (std::mt19937_64)
-  double camera_rate_hz = 30.0;          ///< depth frame rate = planning rate [Hz]
-  double r_phys_m = 0.26;                ///< physical vehicle radius [m] (r_plan must be >= it)
-  double yaw_min_speed_mps = 0.3;        ///< horizontal speed above which yaw tracks velocity [m/s]
-  double goal_tolerance_m = 0.2;         ///< committed end this close to the goal: goal reached [m]
-  double goal_candidate_fraction = 0.1;  ///< share of candidates ending at the goal when it is within reach
-  RappidsCollisionOptions collision;     ///< pyramid generation and collision check
-  MuellerInputLimits limits;             ///< thrust / body-rate limits (Mueller's test)
+  int budget_candidates = 1000;    ///< candidates drawn per frame (deterministic budget)
+  std::uint64_t seed = 1;          ///< seed of the candidate stream (std::mt19937_64)
+  double camera_rate_hz = 30.0;    ///< depth frame rate = planning rate [Hz]
+  double r_phys_m = 0.26;          ///< physical vehicle radius [m] (r_plan must be >= it)
+  double yaw_min_speed_mps = 0.3;  ///< horizontal speed above which yaw tracks velocity [m/s]
+  double goal_tolerance_m = 0.2;   ///< committed end this close to the goal: goal reached [m]
+  double goal_candidate_fraction =
+      0.1;  ///< share of candidates ending at the goal when it is within reach
+  RappidsCollisionOptions collision;  ///< pyramid generation and collision check
+  MuellerInputLimits limits;          ///< thrust / body-rate limits (Mueller's test)
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -90,10 +92,10 @@ struct RappidsOptions {
 
 /// Extra per-round counters (beyond PlanDiagnostics).
 struct RappidsRoundStats {
-  int candidates_checked = 0;      ///< candidates that got the input and/or collision check
-  int input_infeasible = 0;        ///< rejected by Mueller's test (incl. indeterminate)
-  int collision_blocked = 0;       ///< rejected by the pyramid check
-  int goal_candidates = 0;         ///< candidates ending at the goal
+  int candidates_checked = 0;  ///< candidates that got the input and/or collision check
+  int input_infeasible = 0;    ///< rejected by Mueller's test (incl. indeterminate)
+  int collision_blocked = 0;   ///< rejected by the pyramid check
+  int goal_candidates = 0;     ///< candidates ending at the goal
   long long pyramids_grown = 0;
   long long pyramids_failed = 0;
 };

@@ -65,9 +65,10 @@ PyramidPartitioner::PyramidPartitioner(const DepthFrame& frame,
     : frame_(frame), options_(options) {
   options_.Validate();
   const CameraIntrinsics& k = frame.intrinsics;
-  ARCNAV_THROW_UNLESS(k.width_px > 0 && k.height_px > 0 &&
-                          frame.depth_m.size() == static_cast<std::size_t>(k.width_px) * k.height_px,
-                      "PyramidPartitioner: depth image size does not match the intrinsics");
+  ARCNAV_THROW_UNLESS(
+      k.width_px > 0 && k.height_px > 0 &&
+          frame.depth_m.size() == static_cast<std::size_t>(k.width_px) * k.height_px,
+      "PyramidPartitioner: depth image size does not match the intrinsics");
   const int w = k.width_px, h = k.height_px;
   std::vector<float> eff(static_cast<std::size_t>(w) * h);
   for (int v = 0; v < h; ++v) {
@@ -80,7 +81,8 @@ PyramidPartitioner::PyramidPartitioner(const DepthFrame& frame,
     const int half = 1 << (l - 1);
     for (int v = 0; v < h; ++v) {
       const std::size_t r = static_cast<std::size_t>(v) * w;
-      for (int u = 0; u + (1 << l) <= w; ++u) next[r + u] = std::min(prev[r + u], prev[r + u + half]);
+      for (int u = 0; u + (1 << l) <= w; ++u)
+        next[r + u] = std::min(prev[r + u], prev[r + u + half]);
     }
     row_min_.push_back(std::move(next));
   }
@@ -186,24 +188,36 @@ std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_
   std::array<bool, 4> hit{false, false, false, false};
   while (grow[0] || grow[1] || grow[2] || grow[3]) {
     if (grow[0]) {
-      if (u0 == 0) grow[0] = false;
-      else if (RectFree(u0 - 1, u0 - 1, v0, v1, base_f)) --u0;
-      else grow[0] = false, hit[0] = true;
+      if (u0 == 0)
+        grow[0] = false;
+      else if (RectFree(u0 - 1, u0 - 1, v0, v1, base_f))
+        --u0;
+      else
+        grow[0] = false, hit[0] = true;
     }
     if (grow[1]) {
-      if (u1 == k.width_px - 1) grow[1] = false;
-      else if (RectFree(u1 + 1, u1 + 1, v0, v1, base_f)) ++u1;
-      else grow[1] = false, hit[1] = true;
+      if (u1 == k.width_px - 1)
+        grow[1] = false;
+      else if (RectFree(u1 + 1, u1 + 1, v0, v1, base_f))
+        ++u1;
+      else
+        grow[1] = false, hit[1] = true;
     }
     if (grow[2]) {
-      if (v0 == 0) grow[2] = false;
-      else if (RectFree(u0, u1, v0 - 1, v0 - 1, base_f)) --v0;
-      else grow[2] = false, hit[2] = true;
+      if (v0 == 0)
+        grow[2] = false;
+      else if (RectFree(u0, u1, v0 - 1, v0 - 1, base_f))
+        --v0;
+      else
+        grow[2] = false, hit[2] = true;
     }
     if (grow[3]) {
-      if (v1 == k.height_px - 1) grow[3] = false;
-      else if (RectFree(u0, u1, v1 + 1, v1 + 1, base_f)) ++v1;
-      else grow[3] = false, hit[3] = true;
+      if (v1 == k.height_px - 1)
+        grow[3] = false;
+      else if (RectFree(u0, u1, v1 + 1, v1 + 1, base_f))
+        ++v1;
+      else
+        grow[3] = false, hit[3] = true;
     }
   }
   // Shrink: keep the search buffer between each side plane and the obstacle that stopped it.
@@ -256,8 +270,10 @@ bool PyramidPartitioner::IsCollisionFree(const CameraPolynomial& poly) {
       shifted[0] -= d_min;
       const std::vector<double> cross = RealRootsInInterval(shifted, t_a, t_b);
       const double t_c = cross.empty() ? (za < zb ? t_a : t_b) : cross.front();
-      if (za < zb) t_a = t_c;
-      else t_b = t_c;
+      if (za < zb)
+        t_a = t_c;
+      else
+        t_b = t_c;
     }
     bool inside = false;
     for (auto it = pyramids_.rbegin(); it != pyramids_.rend() && !inside; ++it) {

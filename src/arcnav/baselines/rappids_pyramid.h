@@ -50,8 +50,9 @@ namespace arcnav {
 struct RappidsCollisionOptions {
   double r_plan_m = 0.46;                 ///< planning radius: margin to side planes and base [m]
   double min_collision_distance_m = 1.0;  ///< depth below which a trajectory is not checked [m]
-  int buffer_px = 2;                      ///< search buffer around the footprint and obstacle edges [px]
-  bool no_return_is_free = true;          ///< a 0 (no return) pixel is free up to max range (the paper's sim)
+  int buffer_px = 2;  ///< search buffer around the footprint and obstacle edges [px]
+  bool no_return_is_free =
+      true;  ///< a 0 (no return) pixel is free up to max range (the paper's sim)
 
   template <typename Archive>
   void Serialize(Archive* a) {

@@ -21,7 +21,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 nlohmann::json Bench(std::uint64_t seed) {
   FlightRequest request;
@@ -109,7 +111,8 @@ void AddBenchCommand(CLI::App* app) {
     std::uint64_t seed = 1;
   };
   auto args = std::make_shared<Args>();
-  auto* cmd = app->add_subcommand("bench", "Measure insertion, query, planning, rendering and simulation speed");
+  auto* cmd = app->add_subcommand(
+      "bench", "Measure insertion, query, planning, rendering and simulation speed");
   cmd->add_option("--out", args->out, "Also write the JSON to this file");
   cmd->add_option("--seed", args->seed, "Forest seed")->capture_default_str();
   cmd->callback([args] {

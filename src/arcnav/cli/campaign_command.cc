@@ -26,8 +26,8 @@ struct CampaignArgs {
 // The revision of the source tree this binary runs from, or "unknown".
 std::string GitRevision() {
   std::string rev = "unknown";
-  const std::string cmd = std::string("git -C '") + ARCNAV_SOURCE_DIR +
-                          "' rev-parse --short=12 HEAD 2>/dev/null";
+  const std::string cmd =
+      std::string("git -C '") + ARCNAV_SOURCE_DIR + "' rev-parse --short=12 HEAD 2>/dev/null";
   if (std::FILE* p = popen(cmd.c_str(), "r")) {
     char buf[64] = {0};
     if (std::fgets(buf, sizeof(buf), p) != nullptr) {
@@ -48,8 +48,8 @@ std::string FormatDuration(double s) {
 
 void Run(const CampaignArgs& args) {
   const CampaignSpec spec = LoadCampaignSpec(LoadYamlFile(args.spec), args.spec);
-  YAML::Node base = args.config_file.empty() ? YAML::Node(YAML::NodeType::Map)
-                                             : LoadYamlFile(args.config_file);
+  YAML::Node base =
+      args.config_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(args.config_file);
   for (const auto& s : args.sets) ApplyOverride(&base, s);
   // The spec's "overrides.trial" section applies to every trial.
   if (spec.source["overrides"] && spec.source["overrides"]["trial"]) {
@@ -67,8 +67,9 @@ void Run(const CampaignArgs& args) {
     bar.resize(width, '.');
     std::fprintf(stderr, "%s[%s] %d/%d trials, %d successes (%.0f%%), elapsed %s, left %s%s",
                  tty ? "\r" : "", bar.c_str(), p.done, p.total, p.successes,
-                 p.done > 0 ? 100.0 * p.successes / p.done : 0.0, FormatDuration(p.elapsed_s).c_str(),
-                 FormatDuration(p.remaining_s).c_str(), tty ? "" : "\n");
+                 p.done > 0 ? 100.0 * p.successes / p.done : 0.0,
+                 FormatDuration(p.elapsed_s).c_str(), FormatDuration(p.remaining_s).c_str(),
+                 tty ? "" : "\n");
     std::fflush(stderr);
   };
   auto run_trial = [&](const TrialSpec& t) {

@@ -19,7 +19,8 @@ void AddConfigCommand(CLI::App* app) {
   };
   auto args = std::make_shared<Args>();
   auto* cmd = app->add_subcommand("config", "Print the resolved, validated configuration");
-  cmd->add_option("--planner", args->request.planner, "Planner whose section to include")->capture_default_str();
+  cmd->add_option("--planner", args->request.planner, "Planner whose section to include")
+      ->capture_default_str();
   cmd->add_option("--scene", args->request.scene, "Scene")->capture_default_str();
   cmd->add_option("--speed", args->request.speed_mps, "Cruise speed [m/s]")->capture_default_str();
   cmd->add_option("--config", args->config_file, "YAML configuration");

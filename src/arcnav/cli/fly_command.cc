@@ -29,8 +29,8 @@ struct FlyArgs {
 
 void Run(const FlyArgs& args) {
   FlightRequest request = args.request;
-  YAML::Node config = args.config_file.empty() ? YAML::Node(YAML::NodeType::Map)
-                                               : LoadYamlFile(args.config_file);
+  YAML::Node config =
+      args.config_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(args.config_file);
   for (const auto& s : args.sets) ApplyOverride(&config, s);
   const bool snapshots = args.snapshot_every > 0 && request.planner == "forward_arc";
   if (snapshots) ApplyOverride(&config, "forward_arc.keep_round_details=true");
@@ -50,8 +50,8 @@ void Run(const FlyArgs& args) {
     const auto now = std::chrono::steady_clock::now();
     if (now - last_print < std::chrono::milliseconds(250)) return;
     last_print = now;
-    std::fprintf(stderr, "\r  t = %6.1f s  %-18s feasible %2d/%2d", ToSeconds(t), ToString(d.status),
-                 d.feasible_count, d.candidates_evaluated);
+    std::fprintf(stderr, "\r  t = %6.1f s  %-18s feasible %2d/%2d", ToSeconds(t),
+                 ToString(d.status), d.feasible_count, d.candidates_evaluated);
     std::fflush(stderr);
   };
   if (snapshots) {
@@ -89,7 +89,8 @@ void Run(const FlyArgs& args) {
     RunPythonScript("plot_scene.py", plot);
     for (const auto& base : snapshot_paths) {
       std::vector<std::string> snap{"--round", base, "--out", base + ".png"};
-      if (!out.scene.obstacles.empty()) snap.insert(snap.end(), {"--obstacles", args.out + "/obstacles.csv"});
+      if (!out.scene.obstacles.empty())
+        snap.insert(snap.end(), {"--obstacles", args.out + "/obstacles.csv"});
       RunPythonScript("plot_snapshot.py", snap);
     }
   }
@@ -106,20 +107,27 @@ void Run(const FlyArgs& args) {
 
 void AddFlyCommand(CLI::App* app) {
   auto args = std::make_shared<FlyArgs>();
-  auto* cmd = app->add_subcommand("fly", "Fly one simulated trial and write its metrics and picture");
-  cmd->add_option("--scene", args->request.scene, "Scene name (forest, empty, ...)")->capture_default_str();
-  cmd->add_option("--density", args->request.density_per_m2, "Forest density [trunks/m^2]")->capture_default_str();
+  auto* cmd =
+      app->add_subcommand("fly", "Fly one simulated trial and write its metrics and picture");
+  cmd->add_option("--scene", args->request.scene, "Scene name (forest, empty, ...)")
+      ->capture_default_str();
+  cmd->add_option("--density", args->request.density_per_m2, "Forest density [trunks/m^2]")
+      ->capture_default_str();
   cmd->add_option("--pair", args->request.pair, "Start-goal pair index")->capture_default_str();
-  cmd->add_option("--run", args->request.run, "Repetition (> 0 perturbs the start)")->capture_default_str();
+  cmd->add_option("--run", args->request.run, "Repetition (> 0 perturbs the start)")
+      ->capture_default_str();
   cmd->add_option("--speed", args->request.speed_mps, "Cruise speed [m/s]")->capture_default_str();
-  cmd->add_option("--planner", args->request.planner, "forward_arc, rappids or florence")->capture_default_str();
+  cmd->add_option("--planner", args->request.planner, "forward_arc, rappids or florence")
+      ->capture_default_str();
   cmd->add_option("--seed", args->request.seed, "Scene and planner seed")->capture_default_str();
-  cmd->add_option("--config", args->config_file, "YAML configuration (sections: trial, vehicle, camera, scene, <planner>)");
+  cmd->add_option("--config", args->config_file,
+                  "YAML configuration (sections: trial, vehicle, camera, scene, <planner>)");
   cmd->add_option("--set", args->sets, "Override: section.key=value (repeatable)");
   cmd->add_option("--out", args->out, "Output directory")->capture_default_str();
   cmd->add_flag("!--no-plot", args->plot, "Skip the picture");
-  cmd->add_option("--snapshots", args->snapshot_every,
-                  "Forward-Arc: picture every K-th planning round (library over depth and from above)");
+  cmd->add_option(
+      "--snapshots", args->snapshot_every,
+      "Forward-Arc: picture every K-th planning round (library over depth and from above)");
   cmd->callback([args] { Run(*args); });
 }
 

@@ -96,7 +96,8 @@ void Run(const PrimitivesArgs& args) {
         const double t = prim.duration_s() * k / n;
         WriteSampledRow(csv.get(), static_cast<int>(i), u, t, prim.Position(t), "arc");
       }
-      const ForwardArcPrimitive stop = MakeStopPrimitive(prim.Evaluate(args.period_s), options.stop);
+      const ForwardArcPrimitive stop =
+          MakeStopPrimitive(prim.Evaluate(args.period_s), options.stop);
       const int m = static_cast<int>(std::ceil(stop.duration_s() / args.sample_period_s));
       for (int k = 0; k <= m; ++k) {
         const double t = stop.duration_s() * k / m;
@@ -147,16 +148,16 @@ void Run(const PrimitivesArgs& args) {
       std::fprintf(csv.get(),
                    "%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,"
                    "%.9g,%.9g,%.9g\n",
-                   t, s.p_W.x(), s.p_W.y(), s.p_W.z(), s.v_W.x(), s.v_W.y(), s.v_W.z(),
-                   s.a_W.x(), s.a_W.y(), s.a_W.z(), s.j_W.x(), s.j_W.y(), s.j_W.z(), s.s_W.x(),
-                   s.s_W.y(), s.s_W.z(), s.yaw, s.yaw_rate);
+                   t, s.p_W.x(), s.p_W.y(), s.p_W.z(), s.v_W.x(), s.v_W.y(), s.v_W.z(), s.a_W.x(),
+                   s.a_W.y(), s.a_W.z(), s.j_W.x(), s.j_W.y(), s.j_W.z(), s.s_W.x(), s.s_W.y(),
+                   s.s_W.z(), s.yaw, s.yaw_rate);
     }
     csv.Close();
   }
   std::printf("library: %zu primitives at v_x = %.3g m/s, |omega| <= %.3g rad/s, T = %.3g s\n",
               library.size(), options.speed_mps, options.MaxYawRate_radps(), options.duration_s);
-  std::printf("schedule: %d rounds at t_p = %.4g s, ends at rest at t = %.3f s (%s)\n",
-              args.rounds, args.period_s, schedule.end_time_s(),
+  std::printf("schedule: %d rounds at t_p = %.4g s, ends at rest at t = %.3f s (%s)\n", args.rounds,
+              args.period_s, schedule.end_time_s(),
               schedule.EndsAtRest(1e-9) ? "ok" : "NOT AT REST");
   if (args.plot) {
     RunPythonScript("plot_library.py", {args.out, args.out + "/library.png"});
@@ -180,7 +181,8 @@ void AddPrimitivesCommand(CLI::App* app) {
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of the command draws")->capture_default_str();
   cmd->add_option("--period", args->period_s, "planning period t_p [s]")->capture_default_str();
-  cmd->add_option("--config", args->config, "library parameters (YAML, e.g. config/primitives.yaml)")
+  cmd->add_option("--config", args->config,
+                  "library parameters (YAML, e.g. config/primitives.yaml)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--out", args->out, "output directory")->required();
   cmd->add_flag("!--no-plot", args->plot, "skip the PNG (no python)");

@@ -14,11 +14,11 @@
 #include "arcnav/cli/commands.h"
 #include "arcnav/cli/python_plot.h"
 #include "arcnav/cli/scene_files.h"
-#include "arcnav/scene/depth_png.h"
 #include "arcnav/common/check.h"
 #include "arcnav/common/png.h"
 #include "arcnav/common/yaml_archive.h"
 #include "arcnav/scene/depth_camera.h"
+#include "arcnav/scene/depth_png.h"
 #include "arcnav/scene/scene_registry.h"
 
 namespace arcnav::cli {
@@ -51,8 +51,9 @@ void Run(const SceneArgs& args) {
     Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
     X_WB.translation() = p.start_W;
     const Eigen::Vector3d to_goal = p.goal_W - p.start_W;
-    X_WB.linear() = Eigen::AngleAxisd(std::atan2(to_goal.y(), to_goal.x()),
-                                      Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    X_WB.linear() =
+        Eigen::AngleAxisd(std::atan2(to_goal.y(), to_goal.x()), Eigen::Vector3d::UnitZ())
+            .toRotationMatrix();
     const DepthFrame f = DepthCamera().Render(s.scene, X_WB, 0);
     WriteDepthPngMillimetres(args.out + "/depth.png", f);
     WriteDepthPreviewPng(args.out + "/depth_preview.png", f);
@@ -72,12 +73,14 @@ void Run(const SceneArgs& args) {
 
 void AddSceneCommand(CLI::App* app) {
   auto args = std::make_shared<SceneArgs>();
-  auto* cmd = app->add_subcommand("scene", "Build a named scene and write its pairs, obstacles, "
-                                           "a depth frame and a top-down figure");
+  auto* cmd = app->add_subcommand("scene",
+                                  "Build a named scene and write its pairs, obstacles, "
+                                  "a depth frame and a top-down figure");
   cmd->add_option("name", args->name, "scene name (forest, empty, ...)")->required();
   cmd->add_option("--density", args->density, "forest density rho [trunks/m^2]");
   cmd->add_option("--seed", args->seed, "scene seed")->capture_default_str();
-  cmd->add_option("--config", args->config, "YAML with the scene options (e.g. config/forest.yaml)");
+  cmd->add_option("--config", args->config,
+                  "YAML with the scene options (e.g. config/forest.yaml)");
   cmd->add_option("--out", args->out, "output directory")->required();
   cmd->callback([args] { Run(*args); });
 }

@@ -30,10 +30,10 @@ std::vector<std::string> WriteSceneFiles(const SceneInstance& scene, const std::
     args.insert(args.end(), {"--obstacles", path});
   }
   if (!scene.region.isEmpty()) {
-    args.insert(args.end(), {"--region", std::to_string(scene.region.min().x()),
-                             std::to_string(scene.region.max().x()),
-                             std::to_string(scene.region.min().y()),
-                             std::to_string(scene.region.max().y())});
+    args.insert(
+        args.end(),
+        {"--region", std::to_string(scene.region.min().x()), std::to_string(scene.region.max().x()),
+         std::to_string(scene.region.min().y()), std::to_string(scene.region.max().y())});
   }
   return args;
 }

@@ -47,8 +47,12 @@ std::string WriteSnapshot(const std::string& dir, int round, const ForwardArcPla
 
   nlohmann::json j;
   const CameraIntrinsics& k = newest.intrinsics;
-  j["intrinsics"] = {{"width_px", k.width_px}, {"height_px", k.height_px}, {"fx_px", k.fx_px},
-                     {"fy_px", k.fy_px},       {"cx_px", k.cx_px},         {"cy_px", k.cy_px},
+  j["intrinsics"] = {{"width_px", k.width_px},
+                     {"height_px", k.height_px},
+                     {"fx_px", k.fx_px},
+                     {"fy_px", k.fy_px},
+                     {"cx_px", k.cx_px},
+                     {"cy_px", k.cy_px},
                      {"max_range_m", k.max_range_m}};
   nlohmann::json X = nlohmann::json::array();
   for (int row = 0; row < 4; ++row) {
@@ -60,8 +64,8 @@ std::string WriteSnapshot(const std::string& dir, int round, const ForwardArcPla
   j["t_k_s"] = r.t_k_s;
   j["takeover_p_W"] = {r.takeover.p_W.x(), r.takeover.p_W.y(), r.takeover.p_W.z()};
   j["chosen"] = r.chosen;
-  j["counts"] = {{"collision", r.count_collision}, {"unknown", r.count_unknown},
-                 {"limits", r.count_limits}};
+  j["counts"] = {
+      {"collision", r.count_collision}, {"unknown", r.count_unknown}, {"limits", r.count_limits}};
   std::ofstream(path + ".json") << j.dump(2) << "\n";
 
   WriteDepthPngMillimetres(path + "_depth.png", newest);

@@ -24,12 +24,12 @@ namespace internal {
 }  // namespace arcnav
 
 /// Throws arcnav::InputError with `message` (a streamable expression) unless `condition`.
-#define ARCNAV_THROW_UNLESS(condition, message)                                         \
-  do {                                                                                  \
-    if (!(condition)) {                                                                 \
-      std::ostringstream arcnav_throw_stream_;                                          \
-      arcnav_throw_stream_ << message;                                                  \
-      ::arcnav::internal::ThrowInputError(#condition, __FILE__, __LINE__,               \
-                                          arcnav_throw_stream_.str());                  \
-    }                                                                                   \
+#define ARCNAV_THROW_UNLESS(condition, message)                           \
+  do {                                                                    \
+    if (!(condition)) {                                                   \
+      std::ostringstream arcnav_throw_stream_;                            \
+      arcnav_throw_stream_ << message;                                    \
+      ::arcnav::internal::ThrowInputError(#condition, __FILE__, __LINE__, \
+                                          arcnav_throw_stream_.str());    \
+    }                                                                     \
   } while (false)

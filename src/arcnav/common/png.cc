@@ -49,10 +49,9 @@ FilePtr Open(const std::string& path, const char* mode) {
 
 void WritePngGray16(const std::string& path, int width, int height,
                     const std::vector<std::uint16_t>& pixels) {
-  ARCNAV_THROW_UNLESS(width > 0 && height > 0 &&
-                          pixels.size() == static_cast<std::size_t>(width) * height,
-                      "PNG '" << path << "': " << pixels.size() << " samples for " << width
-                              << "x" << height);
+  ARCNAV_THROW_UNLESS(
+      width > 0 && height > 0 && pixels.size() == static_cast<std::size_t>(width) * height,
+      "PNG '" << path << "': " << pixels.size() << " samples for " << width << "x" << height);
   FilePtr f = Open(path, "wb");
   std::vector<png_bytep> rows(static_cast<std::size_t>(height));
   for (int v = 0; v < height; ++v) {
@@ -65,10 +64,9 @@ void WritePngGray16(const std::string& path, int width, int height,
 
 void WritePngRgb8(const std::string& path, int width, int height,
                   const std::vector<std::uint8_t>& rgb) {
-  ARCNAV_THROW_UNLESS(width > 0 && height > 0 &&
-                          rgb.size() == static_cast<std::size_t>(width) * height * 3,
-                      "PNG '" << path << "': " << rgb.size() << " bytes for " << width << "x"
-                              << height << " RGB");
+  ARCNAV_THROW_UNLESS(
+      width > 0 && height > 0 && rgb.size() == static_cast<std::size_t>(width) * height * 3,
+      "PNG '" << path << "': " << rgb.size() << " bytes for " << width << "x" << height << " RGB");
   FilePtr f = Open(path, "wb");
   std::vector<png_bytep> rows(static_cast<std::size_t>(height));
   for (int v = 0; v < height; ++v) {

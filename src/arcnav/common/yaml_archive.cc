@@ -118,7 +118,8 @@ void YamlReadArchive::ReadValue(const YAML::Node& node, const std::string& path,
                                 Eigen::Vector3d* value) {
   std::vector<double> v;
   ReadValue(node, path, &v);
-  if (v.size() != 3) throw InputError(path + ": expected 3 numbers, got " + std::to_string(v.size()));
+  if (v.size() != 3)
+    throw InputError(path + ": expected 3 numbers, got " + std::to_string(v.size()));
   *value = Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
@@ -134,8 +135,8 @@ YAML::Node ParseYaml(const std::string& text, const std::string& what) {
   try {
     return YAML::Load(text);
   } catch (const YAML::ParserException& e) {
-    throw InputError(what + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML (" +
-                     e.msg + ")");
+    throw InputError(what + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML (" + e.msg +
+                     ")");
   }
 }
 

@@ -30,7 +30,9 @@
 namespace arcnav {
 
 template <typename T, typename Archive>
-concept Serializable = requires(T t, Archive* a) { t.Serialize(a); };
+concept Serializable = requires(T t, Archive* a) {
+  t.Serialize(a);
+};
 
 /// Maps an enum to the strings that name it in YAML.
 template <typename E>
@@ -95,7 +97,7 @@ class YamlReadArchive {
   static void ReadValue(const YAML::Node& node, const std::string& path, Eigen::Vector3d* value);
 
   template <typename T>
-    requires Serializable<T, YamlReadArchive>
+  requires Serializable<T, YamlReadArchive>
   static void ReadValue(const YAML::Node& node, const std::string& path, T* value) {
     YamlReadArchive child(node, path);
     value->Serialize(&child);

@@ -89,7 +89,8 @@ CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
     ARCNAV_THROW_UNLESS(sc["name"], path << ".name: required");
     const std::string scene = sc["name"].as<std::string>();
     std::vector<double> densities{0.0};
-    if (sc["densities_per_m2"]) densities = ReadList<double>(sc["densities_per_m2"], path + ".densities_per_m2");
+    if (sc["densities_per_m2"])
+      densities = ReadList<double>(sc["densities_per_m2"], path + ".densities_per_m2");
     std::vector<std::uint64_t> seeds{1};
     if (sc["seeds"]) seeds = ReadList<std::uint64_t>(sc["seeds"], path + ".seeds");
     std::vector<int> pairs;

@@ -10,22 +10,22 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 
 namespace arcnav {
 
 /// One trial of a campaign: everything needed to run it, nothing machine-dependent.
 struct TrialSpec {
-  std::string trial_id;     ///< stable: planner/scene/density/speed/seed/pair/run
-  std::string planner;      ///< "forward_arc", "rappids", "florence"
-  std::string scene;        ///< "forest", "empty", "cave1", ...
+  std::string trial_id;         ///< stable: planner/scene/density/speed/seed/pair/run
+  std::string planner;          ///< "forward_arc", "rappids", "florence"
+  std::string scene;            ///< "forest", "empty", "cave1", ...
   double density_per_m2 = 0.0;  ///< forests only, else 0
   double speed_mps = 3.0;
-  std::uint64_t seed = 1;   ///< scene seed (forest layout)
-  int pair = 0;             ///< start–goal pair index within the scene
-  int run = 0;              ///< repetition index (perturbs the start)
-  YAML::Node overrides;     ///< the spec's parameter overrides for this planner (may be null)
+  std::uint64_t seed = 1;  ///< scene seed (forest layout)
+  int pair = 0;            ///< start–goal pair index within the scene
+  int run = 0;             ///< repetition index (perturbs the start)
+  YAML::Node overrides;    ///< the spec's parameter overrides for this planner (may be null)
 };
 
 /// The spec file's contents:
@@ -73,9 +73,9 @@ struct CampaignRunOptions {
 };
 
 struct CampaignSummary {
-  int skipped = 0;   ///< already in trials.jsonl
+  int skipped = 0;  ///< already in trials.jsonl
   int ran = 0;
-  int failed = 0;    ///< trials whose function threw (recorded with "outcome": "error")
+  int failed = 0;  ///< trials whose function threw (recorded with "outcome": "error")
   bool repaired_torn_line = false;
 };
 

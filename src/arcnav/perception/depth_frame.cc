@@ -34,10 +34,9 @@ DepthFrame DepthFrame::FromMillimetres(const std::vector<std::uint16_t>& depth_m
                                        const Eigen::Isometry3d& X_WC, TimeNs stamp_ns) {
   intrinsics.Validate();
   const std::size_t n = static_cast<std::size_t>(intrinsics.width_px) * intrinsics.height_px;
-  ARCNAV_THROW_UNLESS(depth_mm.size() == n, "depth image: " << depth_mm.size()
-                                                            << " pixels, intrinsics say "
-                                                            << intrinsics.width_px << "x"
-                                                            << intrinsics.height_px);
+  ARCNAV_THROW_UNLESS(depth_mm.size() == n,
+                      "depth image: " << depth_mm.size() << " pixels, intrinsics say "
+                                      << intrinsics.width_px << "x" << intrinsics.height_px);
   DepthFrame f;
   f.stamp_ns = stamp_ns;
   f.intrinsics = intrinsics;
@@ -54,14 +53,13 @@ DepthFrame DepthFrame::FromMillimetres(const std::vector<std::uint16_t>& depth_m
 }
 
 DepthFrame DepthFrame::FromMetres(const std::vector<float>& depth_m,
-                                  const CameraIntrinsics& intrinsics,
-                                  const Eigen::Isometry3d& X_WC, TimeNs stamp_ns) {
+                                  const CameraIntrinsics& intrinsics, const Eigen::Isometry3d& X_WC,
+                                  TimeNs stamp_ns) {
   intrinsics.Validate();
   const std::size_t n = static_cast<std::size_t>(intrinsics.width_px) * intrinsics.height_px;
-  ARCNAV_THROW_UNLESS(depth_m.size() == n, "depth image: " << depth_m.size()
-                                                           << " pixels, intrinsics say "
-                                                           << intrinsics.width_px << "x"
-                                                           << intrinsics.height_px);
+  ARCNAV_THROW_UNLESS(depth_m.size() == n,
+                      "depth image: " << depth_m.size() << " pixels, intrinsics say "
+                                      << intrinsics.width_px << "x" << intrinsics.height_px);
   DepthFrame f;
   f.stamp_ns = stamp_ns;
   f.intrinsics = intrinsics;
@@ -81,10 +79,10 @@ void DepthFrame::Validate() const {
   intrinsics.Validate();
   const std::size_t n = static_cast<std::size_t>(intrinsics.width_px) * intrinsics.height_px;
   ARCNAV_THROW_UNLESS(!depth_m.empty(), "depth frame at t=" << stamp_ns << " ns: empty image");
-  ARCNAV_THROW_UNLESS(depth_m.size() == n, "depth frame at t=" << stamp_ns << " ns: "
-                                               << depth_m.size() << " pixels, intrinsics say "
-                                               << intrinsics.width_px << "x"
-                                               << intrinsics.height_px);
+  ARCNAV_THROW_UNLESS(depth_m.size() == n,
+                      "depth frame at t=" << stamp_ns << " ns: " << depth_m.size()
+                                          << " pixels, intrinsics say " << intrinsics.width_px
+                                          << "x" << intrinsics.height_px);
   ValidatePose(X_WC, "depth frame X_WC");
   const float lo = static_cast<float>(intrinsics.min_range_m) - 1e-6f;
   const float hi = static_cast<float>(intrinsics.max_range_m) + 1e-6f;

@@ -65,7 +65,9 @@ struct DepthFrame {
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
   std::vector<float> depth_m;
 
-  float Depth(int u, int v) const { return depth_m[static_cast<std::size_t>(v) * intrinsics.width_px + u]; }
+  float Depth(int u, int v) const {
+    return depth_m[static_cast<std::size_t>(v) * intrinsics.width_px + u];
+  }
 
   /// From 16-bit millimetres (RealSense 16UC1). 0 = no return. Values outside the intrinsics'
   /// range become 0 (no return).
@@ -75,8 +77,8 @@ struct DepthFrame {
   /// From 32-bit float metres (32FC1). 0 or non-finite = no return; values outside the
   /// intrinsics' range become 0.
   static DepthFrame FromMetres(const std::vector<float>& depth_m,
-                               const CameraIntrinsics& intrinsics,
-                               const Eigen::Isometry3d& X_WC, TimeNs stamp_ns);
+                               const CameraIntrinsics& intrinsics, const Eigen::Isometry3d& X_WC,
+                               TimeNs stamp_ns);
 
   /// Throws InputError: size mismatch with intrinsics, bad intrinsics, NaN or non-rigid pose,
   /// non-finite or out-of-range depth.

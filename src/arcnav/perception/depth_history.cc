@@ -32,9 +32,9 @@ struct Node {
 struct DepthHistory::Frame {
   struct Level {
     int nx = 0, ny = 0;
-    std::vector<Node> nodes;             // row-major nx * ny
-    std::vector<double> a_lo, a_hi;      // per tile column: x/z of its first and last pixel
-    std::vector<double> b_lo, b_hi;      // per tile row: y/z of its first and last pixel
+    std::vector<Node> nodes;         // row-major nx * ny
+    std::vector<double> a_lo, a_hi;  // per tile column: x/z of its first and last pixel
+    std::vector<double> b_lo, b_hi;  // per tile row: y/z of its first and last pixel
     const Node& at(int tx, int ty) const { return nodes[static_cast<std::size_t>(ty) * nx + tx]; }
   };
 
@@ -44,9 +44,9 @@ struct DepthHistory::Frame {
   Eigen::Matrix3d R_CW = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_CW = Eigen::Vector3d::Zero();  // translation of X_CW
   int W = 0, H = 0;
-  std::vector<float> depth;     // row-major, 0 = no return
-  std::vector<double> ax, by;   // (u - cx) / fx per column, (v - cy) / fy per row
-  std::vector<Level> levels;    // levels[0] = leaves, back() = the 1x1 root
+  std::vector<float> depth;    // row-major, 0 = no return
+  std::vector<double> ax, by;  // (u - cx) / fx per column, (v - cy) / fy per row
+  std::vector<Level> levels;   // levels[0] = leaves, back() = the 1x1 root
 
   void Build(const DepthFrame& f);
   QueryStatus See(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
@@ -58,7 +58,8 @@ struct DepthHistory::Frame {
   std::size_t Bytes() const;
 
  private:
-  [[gnu::always_inline]] double BoxDist2(int level, int tx, int ty, const Node& n, const Eigen::Vector3d& p) const;
+  [[gnu::always_inline]] double BoxDist2(int level, int tx, int ty, const Node& n,
+                                         const Eigen::Vector3d& p) const;
   bool LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2) const;
   double LeafNearest2(int tx, int ty, const Eigen::Vector3d& p, double best2) const;
 };
@@ -79,7 +80,8 @@ void DepthHistory::Frame::Build(const DepthFrame& f) {
   for (int v = 0; v < H; ++v) by[v] = (v - K.cy_px) / K.fy_px;
 
   int nlevels = 1;
-  while (((W - 1) >> (kLeafShift + nlevels - 1)) > 0 || ((H - 1) >> (kLeafShift + nlevels - 1)) > 0) {
+  while (((W - 1) >> (kLeafShift + nlevels - 1)) > 0 ||
+         ((H - 1) >> (kLeafShift + nlevels - 1)) > 0) {
     ++nlevels;
   }
   levels.resize(nlevels);
@@ -173,12 +175,14 @@ bool DepthHistory::Frame::InsideWithMargin(const Eigen::Vector3d& p_C,
   const double a0 = (-0.5 - K.cx_px) / K.fx_px, a1 = (W - 0.5 - K.cx_px) / K.fx_px;
   const double b0 = (-0.5 - K.cy_px) / K.fy_px, b1 = (H - 0.5 - K.cy_px) / K.fy_px;
   const double x = p_C.x(), y = p_C.y(), z = p_C.z(), m = o.view_margin_m;
-  return (x - a0 * z) >= m * std::sqrt(1.0 + a0 * a0) && (a1 * z - x) >= m * std::sqrt(1.0 + a1 * a1) &&
-         (y - b0 * z) >= m * std::sqrt(1.0 + b0 * b0) && (b1 * z - y) >= m * std::sqrt(1.0 + b1 * b1);
+  return (x - a0 * z) >= m * std::sqrt(1.0 + a0 * a0) &&
+         (a1 * z - x) >= m * std::sqrt(1.0 + a1 * a1) &&
+         (y - b0 * z) >= m * std::sqrt(1.0 + b0 * b0) &&
+         (b1 * z - y) >= m * std::sqrt(1.0 + b1 * b1);
 }
 
 inline double DepthHistory::Frame::BoxDist2(int level, int tx, int ty, const Node& n,
-                                     const Eigen::Vector3d& p) const {
+                                            const Eigen::Vector3d& p) const {
   // Every point of the node is (a d, b d, d) with a in [a_lo, a_hi], b in [b_lo, b_hi],
   // d in [lo, hi]; its bounding box has the corners below (d > 0).
   const Level& l = levels[level];
@@ -192,8 +196,7 @@ inline double DepthHistory::Frame::BoxDist2(int level, int tx, int ty, const Nod
   return dx * dx + dy * dy + dz * dz;
 }
 
-bool DepthHistory::Frame::LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p,
-                                        double r2) const {
+bool DepthHistory::Frame::LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2) const {
   const int u0 = tx << kLeafShift, u1 = std::min(u0 + kLeafPx, W);
   const int v0 = ty << kLeafShift, v1 = std::min(v0 + kLeafPx, H);
   for (int v = v0; v < v1; ++v) {
@@ -334,7 +337,8 @@ double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p) const {
 }
 
 std::size_t DepthHistory::Frame::Bytes() const {
-  std::size_t b = depth.capacity() * sizeof(float) + (ax.capacity() + by.capacity()) * sizeof(double);
+  std::size_t b =
+      depth.capacity() * sizeof(float) + (ax.capacity() + by.capacity()) * sizeof(double);
   for (const Level& l : levels) {
     b += l.nodes.capacity() * sizeof(Node) +
          (l.a_lo.capacity() + l.a_hi.capacity() + l.b_lo.capacity() + l.b_hi.capacity()) *
@@ -361,13 +365,20 @@ void DepthHistoryOptions::Validate(const std::string& path) const {
 
 const char* ToString(QueryStatus status) {
   switch (status) {
-    case QueryStatus::kFree: return "free";
-    case QueryStatus::kNearObstacle: return "near_obstacle";
-    case QueryStatus::kOccluded: return "occluded";
-    case QueryStatus::kOutsideView: return "outside_view";
-    case QueryStatus::kBeyondRange: return "beyond_range";
-    case QueryStatus::kBehind: return "behind";
-    case QueryStatus::kNoData: return "no_data";
+    case QueryStatus::kFree:
+      return "free";
+    case QueryStatus::kNearObstacle:
+      return "near_obstacle";
+    case QueryStatus::kOccluded:
+      return "occluded";
+    case QueryStatus::kOutsideView:
+      return "outside_view";
+    case QueryStatus::kBeyondRange:
+      return "beyond_range";
+    case QueryStatus::kBehind:
+      return "behind";
+    case QueryStatus::kNoData:
+      return "no_data";
   }
   return "unknown";
 }
@@ -498,8 +509,7 @@ QueryStatus DepthHistory::IsFree(const Eigen::Vector3d& p_W, double r_coll_m) co
              : QueryStatus::kFree;
 }
 
-BatchResult DepthHistory::IsFreeBatch(std::span<const Eigen::Vector3d> p_W,
-                                      double r_coll_m) const {
+BatchResult DepthHistory::IsFreeBatch(std::span<const Eigen::Vector3d> p_W, double r_coll_m) const {
   BatchResult out;
   for (std::size_t k = 0; k < p_W.size(); ++k) {
     const QueryStatus s = IsFree(p_W[k], r_coll_m);

@@ -124,7 +124,7 @@ struct QueryResult {
 struct BatchResult {
   int first_failure = -1;  ///< index of the first sample that is not kFree; -1 if all are
   QueryStatus status = QueryStatus::kFree;  ///< that sample's status; kFree if all are free
-  int samples_checked = 0;  ///< samples queried (first_failure + 1 on failure)
+  int samples_checked = 0;                  ///< samples queried (first_failure + 1 on failure)
 };
 
 class DepthHistory {

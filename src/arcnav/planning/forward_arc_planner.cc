@@ -14,8 +14,8 @@ void ForwardArcOptions::Validate(const std::string& path) const {
   library.Validate(path + ".library");
   CheckInRange(path + ".period_s", period_s, 1e-3, 1.0);
   ARCNAV_THROW_UNLESS(period_s < library.duration_s,
-                      path << ".period_s (" << period_s << ") must be shorter than "
-                           << path << ".library.duration_s (" << library.duration_s << ")");
+                      path << ".period_s (" << period_s << ") must be shorter than " << path
+                           << ".library.duration_s (" << library.duration_s << ")");
   CheckInRange(path + ".collision_radius_m", collision_radius_m, 0.05, 5.0);
   history.Validate(path + ".history");
   CheckPositive(path + ".goal_tolerance_m", goal_tolerance_m);
@@ -121,7 +121,8 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
 
   if ((S.p_W - g).norm() < options_.goal_tolerance_m) {
     // Terminal: stop here. The stop's own stop keeps the schedule continuous up to snap.
-    auto stop = std::make_shared<const ForwardArcPrimitive>(MakeStopPrimitive(S, options_.library.stop));
+    auto stop =
+        std::make_shared<const ForwardArcPrimitive>(MakeStopPrimitive(S, options_.library.stop));
     auto tail = std::make_shared<const ForwardArcPrimitive>(
         MakeStopPrimitive(stop->Evaluate(t_p), options_.library.stop));
     schedule_.Commit(t_k, t_p, stop, tail);

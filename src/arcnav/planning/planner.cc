@@ -9,8 +9,8 @@ void OdometryMonitor::Check(const Odometry& odometry, const std::string& who) {
                           odometry.q_WB.coeffs().allFinite() && odometry.w_B.allFinite(),
                       who << ": odometry at t=" << odometry.stamp_ns << " ns is not finite");
   ARCNAV_THROW_UNLESS(!last_stamp_ns_ || odometry.stamp_ns >= *last_stamp_ns_,
-                      who << ": odometry time went backwards (" << odometry.stamp_ns
-                          << " ns after " << *last_stamp_ns_ << " ns)");
+                      who << ": odometry time went backwards (" << odometry.stamp_ns << " ns after "
+                          << *last_stamp_ns_ << " ns)");
   last_stamp_ns_ = odometry.stamp_ns;
 }
 

@@ -43,11 +43,11 @@ class OdometryMonitor {
 
 /// What a planning round did. Expected failures are statuses, never exceptions.
 enum class PlanStatus {
-  kCommitted,         ///< a new plan was committed
-  kNoFeasiblePlan,    ///< nothing feasible: the committed schedule (ending in a stop) stands
-  kGoalReached,       ///< a terminal stop at the goal is committed
-  kEmergencyStop,     ///< (Florence) an emergency braking manoeuvre was committed
-  kWaitingForData,    ///< no depth frame or no goal yet: the committed hover stands
+  kCommitted,       ///< a new plan was committed
+  kNoFeasiblePlan,  ///< nothing feasible: the committed schedule (ending in a stop) stands
+  kGoalReached,     ///< a terminal stop at the goal is committed
+  kEmergencyStop,   ///< (Florence) an emergency braking manoeuvre was committed
+  kWaitingForData,  ///< no depth frame or no goal yet: the committed hover stands
 };
 
 const char* ToString(PlanStatus status);

@@ -153,8 +153,8 @@ void ForwardArcPrimitive::EvaluateYaw(double t_s, FlatState* out) const {
   const double Tr = yaw_ramp_s_;
   const double s = t_s / Tr;
   const double r0 = start_.yaw_rate;
-  out->yaw = start_.yaw +
-             Tr * s * (r0 + s * (yaw_b1_ / 2.0 + s * (yaw_b2_ / 3.0 + s * yaw_b3_ / 4.0)));
+  out->yaw =
+      start_.yaw + Tr * s * (r0 + s * (yaw_b1_ / 2.0 + s * (yaw_b2_ / 3.0 + s * yaw_b3_ / 4.0)));
   out->yaw_rate = r0 + s * (yaw_b1_ + s * (yaw_b2_ + s * yaw_b3_));
   out->yaw_acc = (yaw_b1_ + s * (2.0 * yaw_b2_ + s * 3.0 * yaw_b3_)) / Tr;
 }

@@ -63,8 +63,7 @@ void BuildLibrary(const FlatState& start, const LibraryOptions& options,
   }
 }
 
-std::vector<LibraryPrimitive> BuildLibrary(const FlatState& start,
-                                           const LibraryOptions& options) {
+std::vector<LibraryPrimitive> BuildLibrary(const FlatState& start, const LibraryOptions& options) {
   std::vector<LibraryPrimitive> out;
   BuildLibrary(start, options, &out);
   return out;
@@ -74,14 +73,14 @@ void AppendSamplePositions(const Trajectory& trajectory, double t0_s, double t1_
                            double speed_bound_mps, double spacing_m,
                            std::vector<Eigen::Vector3d>* p_W) {
   ARCNAV_THROW_UNLESS(p_W != nullptr, "AppendSamplePositions: p_W must not be null");
-  ARCNAV_THROW_UNLESS(std::isfinite(t0_s) && std::isfinite(t1_s) && t0_s <= t1_s,
-                      "AppendSamplePositions: need finite t0_s <= t1_s, got [" << t0_s << ", "
-                                                                              << t1_s << "]");
+  ARCNAV_THROW_UNLESS(
+      std::isfinite(t0_s) && std::isfinite(t1_s) && t0_s <= t1_s,
+      "AppendSamplePositions: need finite t0_s <= t1_s, got [" << t0_s << ", " << t1_s << "]");
   ARCNAV_THROW_UNLESS(std::isfinite(spacing_m) && spacing_m > 0.0,
                       "AppendSamplePositions: spacing_m must be > 0, got " << spacing_m);
-  ARCNAV_THROW_UNLESS(std::isfinite(speed_bound_mps) && speed_bound_mps >= 0.0,
-                      "AppendSamplePositions: speed_bound_mps must be >= 0, got "
-                          << speed_bound_mps);
+  ARCNAV_THROW_UNLESS(
+      std::isfinite(speed_bound_mps) && speed_bound_mps >= 0.0,
+      "AppendSamplePositions: speed_bound_mps must be >= 0, got " << speed_bound_mps);
   const double intervals_real = std::ceil((t1_s - t0_s) * speed_bound_mps / spacing_m);
   ARCNAV_THROW_UNLESS(intervals_real <= kMaxSamplesPerCall,
                       "AppendSamplePositions: " << intervals_real << " samples requested");

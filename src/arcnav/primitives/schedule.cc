@@ -18,12 +18,13 @@ double Mismatch(double x, double y) { return std::abs(x - y) / (1.0 + std::abs(y
 
 const char* WorstQuantity(const FlatState& x, const FlatState& y) {
   const std::pair<const char*, double> items[] = {
-      {"position", Mismatch(x.p_W, y.p_W)},   {"velocity", Mismatch(x.v_W, y.v_W)},
-      {"acceleration", Mismatch(x.a_W, y.a_W)}, {"jerk", Mismatch(x.j_W, y.j_W)},
-      {"snap", Mismatch(x.s_W, y.s_W)},       {"yaw_rate", Mismatch(x.yaw_rate, y.yaw_rate)},
+      {"position", Mismatch(x.p_W, y.p_W)},       {"velocity", Mismatch(x.v_W, y.v_W)},
+      {"acceleration", Mismatch(x.a_W, y.a_W)},   {"jerk", Mismatch(x.j_W, y.j_W)},
+      {"snap", Mismatch(x.s_W, y.s_W)},           {"yaw_rate", Mismatch(x.yaw_rate, y.yaw_rate)},
       {"yaw_acc", Mismatch(x.yaw_acc, y.yaw_acc)}};
-  const auto* worst = std::max_element(std::begin(items), std::end(items),
-                                       [](const auto& a, const auto& b) { return a.second < b.second; });
+  const auto* worst =
+      std::max_element(std::begin(items), std::end(items),
+                       [](const auto& a, const auto& b) { return a.second < b.second; });
   return worst->first;
 }
 
@@ -31,9 +32,12 @@ const char* WorstQuantity(const FlatState& x, const FlatState& y) {
 
 const char* ToString(SegmentKind kind) {
   switch (kind) {
-    case SegmentKind::kHover: return "hover";
-    case SegmentKind::kPrimitive: return "primitive";
-    case SegmentKind::kStop: return "stop";
+    case SegmentKind::kHover:
+      return "hover";
+    case SegmentKind::kPrimitive:
+      return "primitive";
+    case SegmentKind::kStop:
+      return "stop";
   }
   return "unknown";
 }
@@ -78,9 +82,8 @@ void Schedule::Commit(double t_k_s, double t_p_s, std::shared_ptr<const Trajecto
   ARCNAV_THROW_UNLESS(primitive != nullptr && stop != nullptr,
                       "Schedule::Commit: primitive and stop must not be null");
   ARCNAV_THROW_UNLESS(primitive->duration_s() >= t_p_s,
-                      "Schedule::Commit: primitive duration " << primitive->duration_s()
-                                                              << " s is shorter than t_p_s "
-                                                              << t_p_s);
+                      "Schedule::Commit: primitive duration "
+                          << primitive->duration_s() << " s is shorter than t_p_s " << t_p_s);
   const double t_primitive = t_k_s + t_p_s;
   const double t_stop = t_primitive + t_p_s;
   if (options_.check_seams) {
@@ -88,9 +91,9 @@ void Schedule::Commit(double t_k_s, double t_p_s, std::shared_ptr<const Trajecto
     const FlatState got = primitive->Evaluate(0.0);
     ARCNAV_THROW_UNLESS(FlatStateMismatch(got, expected) <= options_.seam_tolerance,
                         "Schedule::Commit: the primitive does not start at the schedule's "
-                        "state at t_k + t_p (worst: " << WorstQuantity(got, expected)
-                                                      << ", mismatch "
-                                                      << FlatStateMismatch(got, expected) << ")");
+                        "state at t_k + t_p (worst: "
+                            << WorstQuantity(got, expected) << ", mismatch "
+                            << FlatStateMismatch(got, expected) << ")");
     const FlatState branch = primitive->Evaluate(t_p_s);
     const FlatState stop_start = stop->Evaluate(0.0);
     ARCNAV_THROW_UNLESS(FlatStateMismatch(stop_start, branch) <= options_.seam_tolerance,

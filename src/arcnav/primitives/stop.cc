@@ -34,18 +34,18 @@ double StopDurationClosedForm(double speed_mps, const StopLimits& limits) {
 ForwardArcPrimitive MakeStopPrimitive(const FlatState& start, const StopLimits& limits,
                                       StopReport* report) {
   ARCNAV_THROW_UNLESS(start.AllFinite(), "MakeStopPrimitive: start state must be finite");
-  const bool limits_ok = limits.max_decel_mps2 > 0 && limits.max_jerk_mps3 > 0 &&
-                         limits.min_duration_s > 0 && limits.max_duration_s >= limits.min_duration_s &&
-                         std::isfinite(limits.max_duration_s) && limits.yaw_ramp_s > 0 &&
-                         std::isfinite(limits.max_decel_mps2 + limits.max_jerk_mps3 +
-                                       limits.yaw_ramp_s);
+  const bool limits_ok =
+      limits.max_decel_mps2 > 0 && limits.max_jerk_mps3 > 0 && limits.min_duration_s > 0 &&
+      limits.max_duration_s >= limits.min_duration_s && std::isfinite(limits.max_duration_s) &&
+      limits.yaw_ramp_s > 0 &&
+      std::isfinite(limits.max_decel_mps2 + limits.max_jerk_mps3 + limits.yaw_ramp_s);
   if (!limits_ok) limits.Validate();  // throws, naming the key (cheap check first: hot path)
   const ArcCommand rest{0.0, 0.0, 0.0};
   const double decel_limit = EffectiveLimit(limits.max_decel_mps2, start.a_W.norm());
   const double jerk_limit = EffectiveLimit(limits.max_jerk_mps3, start.j_W.norm());
 
-  const double closed_form = std::min(StopDurationClosedForm(start.v_W.norm(), limits),
-                                      limits.max_duration_s);
+  const double closed_form =
+      std::min(StopDurationClosedForm(start.v_W.norm(), limits), limits.max_duration_s);
   // Peaks fall with T for the speed term (1/T) but grow for start jerk (T) and snap (T²)
   // terms, so scan T upwards and keep the first within limits, else the least violating.
   double T = closed_form;

@@ -30,10 +30,10 @@ inline constexpr double kStopDecelFactor = 35.0 / 16.0;
 /// Limits that choose the stopping duration. Defaults suit a 2.8 kg quadrotor with
 /// thrust-to-weight 2–3 (0.5 g braking, gentle jerk).
 struct StopLimits {
-  double max_decel_mps2 = 5.0;   ///< bound on |a| (3-D norm) over the stop [m/s^2], > 0
-  double max_jerk_mps3 = 20.0;   ///< bound on |j| (3-D norm) over the stop [m/s^3], > 0
-  double min_duration_s = 0.5;   ///< shortest stop [s], > 0 (also lets the yaw rate settle)
-  double max_duration_s = 10.0;  ///< longest stop the lengthening may reach [s], >= min
+  double max_decel_mps2 = 5.0;           ///< bound on |a| (3-D norm) over the stop [m/s^2], > 0
+  double max_jerk_mps3 = 20.0;           ///< bound on |j| (3-D norm) over the stop [m/s^3], > 0
+  double min_duration_s = 0.5;           ///< shortest stop [s], > 0 (also lets the yaw rate settle)
+  double max_duration_s = 10.0;          ///< longest stop the lengthening may reach [s], >= min
   double yaw_ramp_s = kDefaultYawRampS;  ///< yaw-rate ramp to zero [s], > 0
 
   template <typename Archive>

@@ -28,11 +28,10 @@ Eigen::Matrix3d OpticalRotation() {
 }
 
 Eigen::Isometry3d DepthCameraOptions::X_BC() const {
-  const Eigen::Matrix3d R_BM =
-      (Eigen::AngleAxisd(rpy_BM_rad.z(), Eigen::Vector3d::UnitZ()) *
-       Eigen::AngleAxisd(rpy_BM_rad.y(), Eigen::Vector3d::UnitY()) *
-       Eigen::AngleAxisd(rpy_BM_rad.x(), Eigen::Vector3d::UnitX()))
-          .toRotationMatrix();
+  const Eigen::Matrix3d R_BM = (Eigen::AngleAxisd(rpy_BM_rad.z(), Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(rpy_BM_rad.y(), Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(rpy_BM_rad.x(), Eigen::Vector3d::UnitX()))
+                                   .toRotationMatrix();
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear() = R_BM * OpticalRotation();
   X.translation() = p_BC_m;
@@ -74,8 +73,8 @@ DepthCamera::DepthCamera(const DepthCameraOptions& options)
   // far plane z_C = max range.
   const double x0 = (-0.5 - k.cx_px) / k.fx_px, x1 = (k.width_px - 0.5 - k.cx_px) / k.fx_px;
   const double y0 = (-0.5 - k.cy_px) / k.fy_px, y1 = (k.height_px - 0.5 - k.cy_px) / k.fy_px;
-  frustum_C_ = {{1, 0, -x0, 0},  {-1, 0, x1, 0}, {0, 1, -y0, 0},
-                {0, -1, y1, 0}, {0, 0, -1, k.max_range_m}};
+  frustum_C_ = {
+      {1, 0, -x0, 0}, {-1, 0, x1, 0}, {0, 1, -y0, 0}, {0, -1, y1, 0}, {0, 0, -1, k.max_range_m}};
 }
 
 DepthFrame DepthCamera::Render(const Scene& scene, const Eigen::Isometry3d& X_WB,

@@ -39,8 +39,8 @@ namespace arcnav {
 /// put the camera at the body origin looking along body x. A positive pitch tilts the camera
 /// down (FLU: +pitch about y_B turns x_B toward -z_B).
 struct DepthCameraOptions {
-  CameraIntrinsics intrinsics;  ///< D455 at 424x240, fx = fy = 212.5, 0.4–10 m
-  double rate_hz = 30.0;        ///< frame rate the simulator renders at
+  CameraIntrinsics intrinsics;    ///< D455 at 424x240, fx = fy = 212.5, 0.4–10 m
+  double rate_hz = 30.0;          ///< frame rate the simulator renders at
   double quantization_m = 0.001;  ///< depth step; 0 = no quantisation
   Eigen::Vector3d p_BC_m = Eigen::Vector3d::Zero();      ///< camera origin in B
   Eigen::Vector3d rpy_BM_rad = Eigen::Vector3d::Zero();  ///< mount rotation, see above

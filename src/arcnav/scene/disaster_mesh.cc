@@ -54,12 +54,13 @@ TriangleMesh MarchingTetrahedra(const SdfGrid& grid) {
     const float v = grid.at(i, j, k);
     return std::abs(v) < 1e-6f ? 1e-6f : v;
   };
-  auto edge_vertex = [&](const int (&a)[3], const int (&b)[3]) -> std::uint32_t {
-    const int (&lo)[3] = (a[0] <= b[0] && a[1] <= b[1] && a[2] <= b[2]) ? a : b;
-    const int (&hi)[3] = (&lo == &a) ? b : a;
+  auto edge_vertex = [&](const int(&a)[3], const int(&b)[3]) -> std::uint32_t {
+    const int(&lo)[3] = (a[0] <= b[0] && a[1] <= b[1] && a[2] <= b[2]) ? a : b;
+    const int(&hi)[3] = (&lo == &a) ? b : a;
     const std::uint64_t bits = static_cast<std::uint64_t>((hi[0] - lo[0]) | ((hi[1] - lo[1]) << 1) |
                                                           ((hi[2] - lo[2]) << 2));
-    const std::uint64_t key = static_cast<std::uint64_t>(grid.Index(lo[0], lo[1], lo[2])) * 8 + bits;
+    const std::uint64_t key =
+        static_cast<std::uint64_t>(grid.Index(lo[0], lo[1], lo[2])) * 8 + bits;
     const auto [it, inserted] =
         vertex_of_edge.try_emplace(key, static_cast<std::uint32_t>(mesh.vertices.size()));
     if (inserted) {
@@ -130,9 +131,9 @@ std::uint64_t Mix(std::uint64_t x) {
 }
 
 double Lattice(std::int64_t i, std::int64_t j, std::int64_t k, std::uint64_t seed) {
-  const std::uint64_t h = Mix(Mix(Mix(seed ^ static_cast<std::uint64_t>(i)) ^
-                                  static_cast<std::uint64_t>(j)) ^
-                              static_cast<std::uint64_t>(k));
+  const std::uint64_t h =
+      Mix(Mix(Mix(seed ^ static_cast<std::uint64_t>(i)) ^ static_cast<std::uint64_t>(j)) ^
+          static_cast<std::uint64_t>(k));
   return static_cast<double>(h >> 11) * (2.0 / 9007199254740992.0) - 1.0;
 }
 

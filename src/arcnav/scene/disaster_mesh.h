@@ -48,9 +48,12 @@ struct SdfGrid {
   void ForEachIn(const Eigen::AlignedBox3d& box, F&& f) {
     const Eigen::Vector3d lo = ((box.min() - origin_m) / cell_m).array().floor();
     const Eigen::Vector3d hi = ((box.max() - origin_m) / cell_m).array().ceil();
-    const int i0 = std::max(0, static_cast<int>(lo.x())), i1 = std::min(nx - 1, static_cast<int>(hi.x()));
-    const int j0 = std::max(0, static_cast<int>(lo.y())), j1 = std::min(ny - 1, static_cast<int>(hi.y()));
-    const int k0 = std::max(0, static_cast<int>(lo.z())), k1 = std::min(nz - 1, static_cast<int>(hi.z()));
+    const int i0 = std::max(0, static_cast<int>(lo.x())),
+              i1 = std::min(nx - 1, static_cast<int>(hi.x()));
+    const int j0 = std::max(0, static_cast<int>(lo.y())),
+              j1 = std::min(ny - 1, static_cast<int>(hi.y()));
+    const int k0 = std::max(0, static_cast<int>(lo.z())),
+              k1 = std::min(nz - 1, static_cast<int>(hi.z()));
     for (int k = k0; k <= k1; ++k) {
       for (int j = j0; j <= j1; ++j) {
         for (int i = i0; i <= i1; ++i) f(i, j, k, Point(i, j, k));

@@ -25,13 +25,16 @@ void TopDown(const SceneInstance& s, const std::string& path) {
   const int ny = static_cast<int>(std::ceil(r.sizes().y() / cell));
   const int nz = static_cast<int>(std::ceil(r.sizes().z() / cell));
   auto idx = [&](int i, int j, int k) { return i + nx * (j + ny * static_cast<std::int64_t>(k)); };
-  auto centre = [&](int i, int j, int k) -> Eigen::Vector3d { return r.min() + cell * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5); };
+  auto centre = [&](int i, int j, int k) -> Eigen::Vector3d {
+    return r.min() + cell * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
+  };
   std::vector<std::uint8_t> seen(static_cast<std::size_t>(nx) * ny * nz, 0);
   std::vector<int> top(static_cast<std::size_t>(nx) * ny, -1);
   std::deque<std::array<int, 3>> q;
   for (const StartGoalPair& p : s.pairs) {
     const Eigen::Vector3d c = (p.start_W - r.min()) / cell;
-    const std::array<int, 3> a{static_cast<int>(c.x()), static_cast<int>(c.y()), static_cast<int>(c.z())};
+    const std::array<int, 3> a{static_cast<int>(c.x()), static_cast<int>(c.y()),
+                               static_cast<int>(c.z())};
     if (!seen[idx(a[0], a[1], a[2])]) {
       seen[idx(a[0], a[1], a[2])] = 1;
       q.push_back(a);
@@ -42,7 +45,8 @@ void TopDown(const SceneInstance& s, const std::string& path) {
     q.pop_front();
     top[i + nx * j] = std::max(top[i + nx * j], k);
     for (int d = 0; d < 6; ++d) {
-      const int a = i + (d == 0) - (d == 1), b = j + (d == 2) - (d == 3), e = k + (d == 4) - (d == 5);
+      const int a = i + (d == 0) - (d == 1), b = j + (d == 2) - (d == 3),
+                e = k + (d == 4) - (d == 5);
       if (a < 0 || b < 0 || e < 0 || a >= nx || b >= ny || e >= nz || seen[idx(a, b, e)]) continue;
       seen[idx(a, b, e)] = 1;
       if (s.scene.DistanceToSurface(centre(a, b, e)) >= 0.3) q.push_back({a, b, e});
@@ -75,8 +79,9 @@ void TopDown(const SceneInstance& s, const std::string& path) {
     }
   }
   for (const StartGoalPair& p : s.pairs) {
-    for (const auto& [pt, c] : {std::pair{to_px(p.start_W), std::array<std::uint8_t, 3>{0, 200, 0}},
-                                std::pair{to_px(p.goal_W), std::array<std::uint8_t, 3>{230, 0, 0}}}) {
+    for (const auto& [pt, c] :
+         {std::pair{to_px(p.start_W), std::array<std::uint8_t, 3>{0, 200, 0}},
+          std::pair{to_px(p.goal_W), std::array<std::uint8_t, 3>{230, 0, 0}}}) {
       for (int a = -3; a <= 3; ++a)
         for (int b = -3; b <= 3; ++b) put(pt[0] + a, pt[1] + b, c);
     }
@@ -99,7 +104,8 @@ int main(int argc, char** argv) {
   for (const DisasterSceneInfo& info : DisasterScenes()) {
     const auto t0 = std::chrono::steady_clock::now();
     const SceneInstance s = MakeDisasterScene(info.name, 1);
-    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double build_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     TopDown(s, out + "/" + info.name + "_top.png");
     const StartGoalPair& p = s.pairs.front();
     Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();

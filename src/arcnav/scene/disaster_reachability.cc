@@ -38,11 +38,13 @@ std::int64_t ClearanceGrid::CellOf(const Eigen::Vector3d& p_W) const {
   if (i < 0 || j < 0 || k < 0 || i >= nx_ || j >= ny_ || k >= nz_) return -1;
   return static_cast<std::int64_t>(i) +
          static_cast<std::int64_t>(nx_) *
-             (static_cast<std::int64_t>(j) + static_cast<std::int64_t>(ny_) * static_cast<std::int64_t>(k));
+             (static_cast<std::int64_t>(j) +
+              static_cast<std::int64_t>(ny_) * static_cast<std::int64_t>(k));
 }
 
 Eigen::Vector3d ClearanceGrid::Centre(std::int64_t cell) const {
-  const std::int64_t i = cell % nx_, j = (cell / nx_) % ny_, k = cell / (static_cast<std::int64_t>(nx_) * ny_);
+  const std::int64_t i = cell % nx_, j = (cell / nx_) % ny_,
+                     k = cell / (static_cast<std::int64_t>(nx_) * ny_);
   return region_.min() + options_.cell_m * Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5);
 }
 
@@ -100,14 +102,16 @@ std::optional<std::vector<Eigen::Vector3d>> ClearanceGrid::FindPath(
       return path;
     }
     const double gc = nc.g;
-    const std::int64_t i = c % nx_, j = (c / nx_) % ny_, k = c / (static_cast<std::int64_t>(nx_) * ny_);
+    const std::int64_t i = c % nx_, j = (c / nx_) % ny_,
+                       k = c / (static_cast<std::int64_t>(nx_) * ny_);
     for (int dk = -1; dk <= 1; ++dk) {
       for (int dj = -1; dj <= 1; ++dj) {
         for (int di = -1; di <= 1; ++di) {
           if (di == 0 && dj == 0 && dk == 0) continue;
           const std::int64_t a = i + di, b = j + dj, e = k + dk;
           if (a < 0 || b < 0 || e < 0 || a >= nx_ || b >= ny_ || e >= nz_) continue;
-          const std::int64_t q = a + static_cast<std::int64_t>(nx_) * (b + static_cast<std::int64_t>(ny_) * e);
+          const std::int64_t q =
+              a + static_cast<std::int64_t>(nx_) * (b + static_cast<std::int64_t>(ny_) * e);
           if (!Free(q)) continue;
           const double step = cell * std::sqrt(static_cast<double>(di * di + dj * dj + dk * dk));
           auto [it, inserted] = nodes.try_emplace(q, Node{gc + step, c, false});

@@ -28,8 +28,8 @@ namespace arcnav {
 
 /// Parameters of the reachability search.
 struct ReachabilityOptions {
-  double cell_m = 0.25;        ///< grid spacing
-  double clearance_m = 0.55;   ///< required distance to geometry at cell centres
+  double cell_m = 0.25;            ///< grid spacing
+  double clearance_m = 0.55;       ///< required distance to geometry at cell centres
   int max_expansions = 3'000'000;  ///< A* gives up (no path) after this many expansions
 
   template <typename Archive>

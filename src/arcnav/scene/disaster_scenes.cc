@@ -118,7 +118,8 @@ TriangleMesh BuildShell(const Layout& L, std::uint64_t noise_seed, SdfGrid* grid
   for (const auto& t : L.tubes) {
     Eigen::AlignedBox3d b;
     b.extend(t.a).extend(t.b);
-    b = Eigen::AlignedBox3d(b.min() - Vector3d(t.rh, t.rh, t.rv), b.max() + Vector3d(t.rh, t.rh, t.rv));
+    b = Eigen::AlignedBox3d(b.min() - Vector3d(t.rh, t.rh, t.rv),
+                            b.max() + Vector3d(t.rh, t.rh, t.rv));
     g.ForEachIn(Inflate(b, pad), [&](int i, int j, int k, const Vector3d& p) {
       put(i, j, k, TubeField(t, p), t.rough);
     });
@@ -141,7 +142,8 @@ TriangleMesh BuildShell(const Layout& L, std::uint64_t noise_seed, SdfGrid* grid
       for (int i = 0; i < g.nx; ++i) {
         const std::int64_t n = g.Index(i, j, k);
         if (amp[n] > 0.0f && std::abs(g.value[n]) < 2.0f * amp[n] + 0.5f) {
-          g.value[n] += amp[n] * static_cast<float>(ValueNoise3(g.Point(i, j, k) * inv_wl, noise_seed, 3));
+          g.value[n] +=
+              amp[n] * static_cast<float>(ValueNoise3(g.Point(i, j, k) * inv_wl, noise_seed, 3));
         }
       }
     }
@@ -263,7 +265,8 @@ Layout MakeCave2(Rng* rng) {
     }
   }
   for (const Vector3d& c : centres) {
-    AirEllipsoid e{c, Vector3d(rng->Uniform(6.5, 9.0), rng->Uniform(6.0, 8.0), rng->Uniform(3.5, 4.5)),
+    AirEllipsoid e{c,
+                   Vector3d(rng->Uniform(6.5, 9.0), rng->Uniform(6.0, 8.0), rng->Uniform(3.5, 4.5)),
                    kZf - 1.2, 0.35};
     L.caverns.push_back(e);
     const double fl = e.floor_z;
@@ -278,12 +281,13 @@ Layout MakeCave2(Rng* rng) {
     for (int b = 0; b < boulders; ++b) {
       const double a = rng->Uniform(0, 2 * kPi), rr = rng->Uniform(0.3, 0.8);
       const double size = rng->Uniform(0.6, 1.5);
-      L.blobs.push_back({Vector3d(c.x() + rr * e.r.x() * std::cos(a), c.y() + rr * e.r.y() * std::sin(a),
-                                  fl + 0.3 * size),
+      L.blobs.push_back({Vector3d(c.x() + rr * e.r.x() * std::cos(a),
+                                  c.y() + rr * e.r.y() * std::sin(a), fl + 0.3 * size),
                          Vector3d(size * rng->Uniform(1.0, 1.6), size, size * 0.8), 0.15});
     }
     const double a = rng->Uniform(0, 2 * kPi);
-    L.blobs.push_back({Vector3d(c.x() + 0.35 * e.r.x() * std::cos(a), c.y() + 0.35 * e.r.y() * std::sin(a), c.z()),
+    L.blobs.push_back({Vector3d(c.x() + 0.35 * e.r.x() * std::cos(a),
+                                c.y() + 0.35 * e.r.y() * std::sin(a), c.z()),
                        Vector3d(0.8, 0.8, 6.0), 0.2});
   }
   // Corridors: a chain through the caverns and one loop, each bent at a jittered midpoint.
@@ -297,8 +301,12 @@ Layout MakeCave2(Rng* rng) {
     for (const auto& [p, q] : {std::pair{a, m}, std::pair{m, b}}) {
       Vector3d pp = p, qq = q;
       pp.z() = qq.z() = m.z();
-      AirTube t{pp, qq, narrow ? 2.0 : rng->Uniform(2.0, 2.5), narrow ? 0.85 : rng->Uniform(1.6, 1.9),
-                narrow ? -kInf : kZf - 1.2, narrow ? 0.05 : 0.3};
+      AirTube t{pp,
+                qq,
+                narrow ? 2.0 : rng->Uniform(2.0, 2.5),
+                narrow ? 0.85 : rng->Uniform(1.6, 1.9),
+                narrow ? -kInf : kZf - 1.2,
+                narrow ? 0.05 : 0.3};
       L.tubes.push_back(t);
     }
     L.waypoints.emplace_back(m.x(), m.y(), kZf);
@@ -328,7 +336,8 @@ Layout MakeMine(Rng* rng) {
           L.boxes.push_back(YawBox(c + sgn * 1.35 * side + Vector3d(0, 0, 0.5 * (zc + 0.8) - zc),
                                    heading, Vector3d(0.1, 0.1, 0.5 * (zc + 0.8))));
         }
-        L.boxes.push_back(YawBox(c + Vector3d(0, 0, zc + 0.925), heading, Vector3d(0.125, 1.95, 0.125)));
+        L.boxes.push_back(
+            YawBox(c + Vector3d(0, 0, zc + 0.925), heading, Vector3d(0.125, 1.95, 0.125)));
       }
       p = q;
       nodes.push_back(q);
@@ -358,10 +367,12 @@ Layout MakeSewer(Rng* rng, const SewerParams& P) {
   std::vector<Vector3d> centre(n);
   for (int r = 0; r < P.rows; ++r) {
     for (int c = 0; c < P.cols; ++c) {
-      const Vector3d x(P.spacing_m * c + rng->Uniform(-1.5, 1.5), P.spacing_m * r + rng->Uniform(-1.5, 1.5), zt);
+      const Vector3d x(P.spacing_m * c + rng->Uniform(-1.5, 1.5),
+                       P.spacing_m * r + rng->Uniform(-1.5, 1.5), zt);
       centre[r * P.cols + c] = x;
       if (rng->Chance(P.room_probability)) {
-        const Vector3d half(rng->Uniform(3.5, 0.35 * P.spacing_m), rng->Uniform(3.5, 0.35 * P.spacing_m), 2.0);
+        const Vector3d half(rng->Uniform(3.5, 0.35 * P.spacing_m),
+                            rng->Uniform(3.5, 0.35 * P.spacing_m), 2.0);
         L.rooms.push_back({Vector3d(x.x(), x.y(), 2.0), half, 0.03});
         // Pillars on a 3.5 m lattice, clear of the room centre and the walls; debris on the
         // floor.
@@ -399,7 +410,8 @@ Layout MakeSewer(Rng* rng, const SewerParams& P) {
   for (int added = 1; added < n;) {
     std::vector<int> frontier;
     for (std::size_t e = 0; e < all.size(); ++e) {
-      if (!used[e] && in[all[e].first] != in[all[e].second]) frontier.push_back(static_cast<int>(e));
+      if (!used[e] && in[all[e].first] != in[all[e].second])
+        frontier.push_back(static_cast<int>(e));
     }
     const int e = frontier[rng->Int(static_cast<int>(frontier.size()))];
     used[e] = true;
@@ -409,7 +421,8 @@ Layout MakeSewer(Rng* rng, const SewerParams& P) {
   }
   for (int x = 0; x < P.extra_links; ++x) {
     std::vector<int> rest;
-    for (std::size_t e = 0; e < all.size(); ++e) if (!used[e]) rest.push_back(static_cast<int>(e));
+    for (std::size_t e = 0; e < all.size(); ++e)
+      if (!used[e]) rest.push_back(static_cast<int>(e));
     if (rest.empty()) break;
     const int e = rest[rng->Int(static_cast<int>(rest.size()))];
     used[e] = true;
@@ -451,11 +464,13 @@ void AddBuildingYard(Rng* rng, Layout* L) {
         L->cylinders.push_back({x0 + 0.75 * bx, y0 + 0.5 * by, 2.2, 0.0, rng->Uniform(6, 9)});
       } else {
         const double sx = rng->Uniform(0.7, 1.0) * bx, sy = rng->Uniform(0.7, 1.0) * by;
-        L->boxes.push_back(AxisBox(Vector3d(x0, y0, 0), Vector3d(x0 + sx, y0 + sy, rng->Uniform(7, 14))));
+        L->boxes.push_back(
+            AxisBox(Vector3d(x0, y0, 0), Vector3d(x0 + sx, y0 + sy, rng->Uniform(7, 14))));
       }
       // Machinery at the block's street corner, kept 3 m off the street centre line.
       const Vector3d h(rng->Uniform(0.5, 1.2), rng->Uniform(0.5, 1.2), rng->Uniform(0.6, 1.4));
-      L->boxes.push_back(AxisBox(Vector3d(x0 - 2.6 - 2 * h.x(), y0 + 2.0, 0), Vector3d(x0 - 2.6, y0 + 2.0 + 2 * h.y(), 2 * h.z())));
+      L->boxes.push_back(AxisBox(Vector3d(x0 - 2.6 - 2 * h.x(), y0 + 2.0, 0),
+                                 Vector3d(x0 - 2.6, y0 + 2.0 + 2 * h.y(), 2 * h.z())));
     }
   }
   const double X = street + 4 * (bx + street), Y = street + 3 * (by + street);
@@ -463,8 +478,10 @@ void AddBuildingYard(Rng* rng, Layout* L) {
   for (int j = 0; j < 2; ++j) {
     const double y = street + by + street * 0.5 + j * (by + street) + 2.5;
     for (double x = 3.0; x <= X - 3.0; x += 6.0) {
-      L->boxes.push_back(AxisBox(Vector3d(x - 0.15, y - 0.15, 0), Vector3d(x + 0.15, y + 0.15, 4.1)));
-      L->boxes.push_back(AxisBox(Vector3d(x - 0.15, y - 1.0, 4.1), Vector3d(x + 0.15, y + 0.2, 4.3)));
+      L->boxes.push_back(
+          AxisBox(Vector3d(x - 0.15, y - 0.15, 0), Vector3d(x + 0.15, y + 0.15, 4.1)));
+      L->boxes.push_back(
+          AxisBox(Vector3d(x - 0.15, y - 1.0, 4.1), Vector3d(x + 0.15, y + 0.2, 4.3)));
     }
     AddPipe(Vector3d(3.0, y - 0.3, 4.6), Vector3d(X - 3.0, y - 0.3, 4.6), 0.3, &L->pipes);
     AddPipe(Vector3d(3.0, y - 0.8, 4.5), Vector3d(X - 3.0, y - 0.8, 4.5), 0.2, &L->pipes);
@@ -498,7 +515,8 @@ void AddFactory(Rng* rng, Layout* L) {
     double y0 = 0;
     for (double yd : doors) {
       L->boxes.push_back(AxisBox(Vector3d(xw - 0.15, y0, 0), Vector3d(xw + 0.15, yd - 1.6, H)));
-      L->boxes.push_back(AxisBox(Vector3d(xw - 0.15, yd - 1.6, 3.6), Vector3d(xw + 0.15, yd + 1.6, H)));
+      L->boxes.push_back(
+          AxisBox(Vector3d(xw - 0.15, yd - 1.6, 3.6), Vector3d(xw + 0.15, yd + 1.6, H)));
       y0 = yd + 1.6;
     }
     L->boxes.push_back(AxisBox(Vector3d(xw - 0.15, y0, 0), Vector3d(xw + 0.15, Y, H)));
@@ -516,7 +534,8 @@ void AddFactory(Rng* rng, Layout* L) {
       if (std::abs(x - X / 3.0) < 3.0 || std::abs(x - 2.0 * X / 3.0) < 3.0) continue;
       if (rng->Chance(0.7)) {
         const Vector3d h(rng->Uniform(0.8, 2.0), rng->Uniform(0.6, 1.5), rng->Uniform(0.5, 1.4));
-        L->boxes.push_back(AxisBox(Vector3d(x - h.x(), y - h.y(), 0), Vector3d(x + h.x(), y + h.y(), 2 * h.z())));
+        L->boxes.push_back(
+            AxisBox(Vector3d(x - h.x(), y - h.y(), 0), Vector3d(x + h.x(), y + h.y(), 2 * h.z())));
       } else {
         L->cylinders.push_back({x, y, rng->Uniform(0.6, 1.2), 0.0, rng->Uniform(1.5, 3.0)});
       }
@@ -547,7 +566,9 @@ std::vector<StartGoalPair> PickPairs(const Scene& scene, const Layout& L, const 
     if (!region.contains(p)) continue;
     if (grid != nullptr) {  // mesh distances are unsigned: keep way-points in the air
       const Eigen::Vector3d q = ((p - grid->origin_m) / grid->cell_m).array().round();
-      if (grid->at(static_cast<int>(q.x()), static_cast<int>(q.y()), static_cast<int>(q.z())) >= 0.0f) continue;
+      if (grid->at(static_cast<int>(q.x()), static_cast<int>(q.y()), static_cast<int>(q.z())) >=
+          0.0f)
+        continue;
     }
     bool dup = false;
     for (const Vector3d& o : w) dup = dup || (o - p).norm() < 2.0;
@@ -642,11 +663,16 @@ Layout MakeLayout(const std::string& name, Rng* rng) {
 
 const std::vector<DisasterSceneInfo>& DisasterScenes() {
   static const std::vector<DisasterSceneInfo> scenes{
-      {"cave1", 6, "natural corridors", true},  {"cave2", 8, "natural caverns", true},
-      {"industry1", 6, "buildings", false},     {"industry2", 20, "factory", true},
-      {"mine", 2, "corridor", true},            {"sewer1", 6, "rooms", true},
-      {"sewer2", 8, "rooms", true},             {"sewer3", 6, "rooms", true},
-      {"sewer4", 6, "tunnels", true},           {"sewer5", 12, "rooms", true},
+      {"cave1", 6, "natural corridors", true},
+      {"cave2", 8, "natural caverns", true},
+      {"industry1", 6, "buildings", false},
+      {"industry2", 20, "factory", true},
+      {"mine", 2, "corridor", true},
+      {"sewer1", 6, "rooms", true},
+      {"sewer2", 8, "rooms", true},
+      {"sewer3", 6, "rooms", true},
+      {"sewer4", 6, "tunnels", true},
+      {"sewer5", 12, "rooms", true},
       {"sewer6", 10, "tunnels", true},
   };
   return scenes;
@@ -674,8 +700,9 @@ SceneInstance MakeDisasterScene(const std::string& name, std::uint64_t seed) {
   for (const Box& b : L.boxes) s.scene.AddBox(b);
   s.scene.Commit();
   if (!shell.triangles.empty()) {
-    s.region = Eigen::AlignedBox3d(grid.origin_m,
-                                   grid.origin_m + grid.cell_m * Vector3d(grid.nx - 1, grid.ny - 1, grid.nz - 1));
+    s.region = Eigen::AlignedBox3d(
+        grid.origin_m,
+        grid.origin_m + grid.cell_m * Vector3d(grid.nx - 1, grid.ny - 1, grid.nz - 1));
   } else {
     s.region = L.open_region;
   }
@@ -718,7 +745,8 @@ SceneInstance MakeMeshFileScene(const std::string& spec) {
       ARCNAV_THROW_UNLESS(n && n.IsSequence() && n.size() == 3,
                           pairs_path << ": pairs[" << i << "]." << key << " must be [x, y, z]");
       const Vector3d v(n[0].as<double>(), n[1].as<double>(), n[2].as<double>());
-      ARCNAV_THROW_UNLESS(v.allFinite(), pairs_path << ": pairs[" << i << "]." << key << " is not finite");
+      ARCNAV_THROW_UNLESS(v.allFinite(),
+                          pairs_path << ": pairs[" << i << "]." << key << " is not finite");
       return v;
     };
     for (std::size_t i = 0; i < list.size(); ++i) {
@@ -726,8 +754,10 @@ SceneInstance MakeMeshFileScene(const std::string& spec) {
       p.start_W = vec(list[i]["start"], "start", i);
       p.goal_W = vec(list[i]["goal"], "goal", i);
       const Vector3d d = p.goal_W - p.start_W;
-      p.start_yaw_rad = list[i]["yaw_rad"] ? list[i]["yaw_rad"].as<double>() : std::atan2(d.y(), d.x());
-      ARCNAV_THROW_UNLESS(std::isfinite(p.start_yaw_rad), pairs_path << ": pairs[" << i << "].yaw_rad is not finite");
+      p.start_yaw_rad =
+          list[i]["yaw_rad"] ? list[i]["yaw_rad"].as<double>() : std::atan2(d.y(), d.x());
+      ARCNAV_THROW_UNLESS(std::isfinite(p.start_yaw_rad),
+                          pairs_path << ": pairs[" << i << "].yaw_rad is not finite");
       s.pairs.push_back(p);
     }
   } catch (const YAML::Exception& e) {

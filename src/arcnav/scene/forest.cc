@@ -17,9 +17,7 @@ constexpr double kMaxPackingFraction = 0.45;
 
 }  // namespace
 
-double UniformFromBits(std::uint64_t bits) {
-  return static_cast<double>(bits >> 11) * 0x1.0p-53;
-}
+double UniformFromBits(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
 
 double ForestOptions::EffectiveMinSpacing() const {
   if (min_spacing_m > 0.0) return min_spacing_m;
@@ -39,27 +37,25 @@ void ForestOptions::Validate(const std::string& path) const {
   CheckNonNegative(path + ".clear_radius_m", clear_radius_m);
   CheckPositive(path + ".altitude_m", altitude_m);
   CheckAtLeast(path + ".pair_count", pair_count, 1);
-  ARCNAV_THROW_UNLESS(length_m >= goal_distance_m,
-                      path << ".length_m (" << length_m << ") must be at least goal_distance_m ("
-                           << goal_distance_m << ")");
-  ARCNAV_THROW_UNLESS(pair_spread_m <= width_m,
-                      path << ".pair_spread_m (" << pair_spread_m
-                           << ") must not exceed width_m (" << width_m << ")");
+  ARCNAV_THROW_UNLESS(length_m >= goal_distance_m, path << ".length_m (" << length_m
+                                                        << ") must be at least goal_distance_m ("
+                                                        << goal_distance_m << ")");
+  ARCNAV_THROW_UNLESS(pair_spread_m <= width_m, path << ".pair_spread_m (" << pair_spread_m
+                                                     << ") must not exceed width_m (" << width_m
+                                                     << ")");
   ARCNAV_THROW_UNLESS(altitude_m < trunk_height_m || density_per_m2 == 0.0,
-                      path << ".altitude_m (" << altitude_m
-                           << ") must be below trunk_height_m (" << trunk_height_m << ")");
+                      path << ".altitude_m (" << altitude_m << ") must be below trunk_height_m ("
+                           << trunk_height_m << ")");
   if (density_per_m2 > 0.0) {
     const double d = EffectiveMinSpacing();
-    ARCNAV_THROW_UNLESS(d >= trunk_diameter_m,
-                        path << ".min_spacing_m (" << d
-                             << ") must be at least trunk_diameter_m (" << trunk_diameter_m
-                             << ")");
+    ARCNAV_THROW_UNLESS(d >= trunk_diameter_m, path << ".min_spacing_m (" << d
+                                                    << ") must be at least trunk_diameter_m ("
+                                                    << trunk_diameter_m << ")");
     const double fraction = std::numbers::pi * d * d / 4.0 * density_per_m2;
     ARCNAV_THROW_UNLESS(fraction <= kMaxPackingFraction,
                         path << ".density_per_m2 (" << density_per_m2
-                             << ") is too dense for a spacing of " << d
-                             << " m (packing fraction " << fraction << " > "
-                             << kMaxPackingFraction << ")");
+                             << ") is too dense for a spacing of " << d << " m (packing fraction "
+                             << fraction << " > " << kMaxPackingFraction << ")");
   }
 }
 
@@ -67,8 +63,9 @@ std::vector<StartGoalPair> MakeStartGoalPairs(const ForestOptions& o) {
   std::vector<StartGoalPair> pairs;
   const double x0 = 0.5 * (o.length_m - o.goal_distance_m);
   for (int i = 0; i < o.pair_count; ++i) {
-    const double y =
-        o.pair_count == 1 ? 0.0 : o.pair_spread_m * (static_cast<double>(i) / (o.pair_count - 1) - 0.5);
+    const double y = o.pair_count == 1
+                         ? 0.0
+                         : o.pair_spread_m * (static_cast<double>(i) / (o.pair_count - 1) - 0.5);
     StartGoalPair p;
     p.start_W = Eigen::Vector3d(x0, y, o.altitude_m);
     p.goal_W = Eigen::Vector3d(x0 + o.goal_distance_m, y, o.altitude_m);
@@ -105,9 +102,12 @@ Forest GenerateForest(const ForestOptions& o, std::uint64_t seed) {
     long cleared = 0;
     for (std::size_t z = 0; z < zones.size(); ++z) {
       const long i0 = std::max(0L, static_cast<long>(std::floor((zones[z].x() - r_clear) / cell)));
-      const long i1 = static_cast<long>(std::ceil((std::min(zones[z].x() + r_clear, o.length_m)) / cell));
-      const long j0 = std::max(0L, static_cast<long>(std::floor((zones[z].y() - r_clear - y_lo) / cell)));
-      const long j1 = static_cast<long>(std::ceil((std::min(zones[z].y() + r_clear, -y_lo) - y_lo) / cell));
+      const long i1 =
+          static_cast<long>(std::ceil((std::min(zones[z].x() + r_clear, o.length_m)) / cell));
+      const long j0 =
+          std::max(0L, static_cast<long>(std::floor((zones[z].y() - r_clear - y_lo) / cell)));
+      const long j1 =
+          static_cast<long>(std::ceil((std::min(zones[z].y() + r_clear, -y_lo) - y_lo) / cell));
       for (long j = j0; j < j1; ++j) {
         const double y = y_lo + (j + 0.5) * cell;
         for (long i = i0; i < i1; ++i) {
@@ -138,10 +138,10 @@ Forest GenerateForest(const ForestOptions& o, std::uint64_t seed) {
   const long max_darts = 1000 * target + 100000;
   forest.trunks.reserve(static_cast<std::size_t>(target));
   for (long dart = 0; static_cast<long>(forest.trunks.size()) < target; ++dart) {
-    ARCNAV_THROW_UNLESS(dart < max_darts,
-                        "forest.density_per_m2 (" << o.density_per_m2 << "): could place only "
-                                                  << forest.trunks.size() << " of " << target
-                                                  << " trunks at spacing " << d << " m");
+    ARCNAV_THROW_UNLESS(dart < max_darts, "forest.density_per_m2 ("
+                                              << o.density_per_m2 << "): could place only "
+                                              << forest.trunks.size() << " of " << target
+                                              << " trunks at spacing " << d << " m");
     const double x = UniformFromBits(rng()) * o.length_m;
     const double y = y_lo + UniformFromBits(rng()) * o.width_m;
     if (in_zone(x, y)) continue;

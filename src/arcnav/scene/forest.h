@@ -45,7 +45,7 @@ struct StartGoalPair {
 
 /// Parameters of the forest and of the start–goal layout (also used by the `empty` scene).
 struct ForestOptions {
-  double density_per_m2 = 0.1;   ///< ρ, trunks per m² of free area; the paper: 0.05–0.10
+  double density_per_m2 = 0.1;     ///< ρ, trunks per m² of free area; the paper: 0.05–0.10
   double trunk_diameter_m = 0.75;  ///< the paper's trunks
   double trunk_height_m = 10.0;    ///< tall enough that no top is seen within 10 m range
   /// Minimum centre-to-centre spacing d; 0 = auto (π d²/4 · ρ = 0.27, at least diameter +

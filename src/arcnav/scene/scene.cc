@@ -9,8 +9,8 @@
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
-#include <assimp/Importer.hpp>
 #include <embree3/rtcore.h>
+#include <assimp/Importer.hpp>
 
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
@@ -68,8 +68,8 @@ void CylinderBounds(const RTCBoundsFunctionArguments* args) {
 
 // Exact ray / closed vertical cylinder: the nearest of the side (both roots, so a ray from
 // inside sees the wall) and the two caps within [tnear, tfar). Returns +inf on a miss.
-double CylinderRayHit(const CylinderPrim& c, double ox, double oy, double oz, double dx,
-                      double dy, double dz, double tnear, double tfar, float* ng) {
+double CylinderRayHit(const CylinderPrim& c, double ox, double oy, double oz, double dx, double dy,
+                      double dz, double tnear, double tfar, float* ng) {
   ox -= c.cx;
   oy -= c.cy;
   double best = tfar;
@@ -238,9 +238,7 @@ CulledView::~CulledView() = default;
 CulledView::CulledView(CulledView&&) noexcept = default;
 CulledView& CulledView::operator=(CulledView&&) noexcept = default;
 void* CulledView::embree_scene() const { return impl_ ? impl_->scene : nullptr; }
-int CulledView::cylinder_count() const {
-  return impl_ ? static_cast<int>(impl_->prims.size()) : 0;
-}
+int CulledView::cylinder_count() const { return impl_ ? static_cast<int>(impl_->prims.size()) : 0; }
 
 namespace {
 
@@ -263,8 +261,7 @@ bool PointQueryCallback(RTCPointQueryFunctionArguments* args) {
   if (d < s->best) {
     s->best = d;
     // The BVH culls in float; pad the radius so rounding never drops the true nearest.
-    args->query->radius =
-        static_cast<float>(d + 1e-4 + 1e-6 * s->p_W.cwiseAbs().maxCoeff());
+    args->query->radius = static_cast<float>(d + 1e-4 + 1e-6 * s->p_W.cwiseAbs().maxCoeff());
     return true;
   }
   return false;
@@ -346,8 +343,7 @@ TriangleMesh LoadMesh(const std::string& path) {
   const aiScene* ai = importer.ReadFile(
       path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType);
   ARCNAV_THROW_UNLESS(ai != nullptr && ai->mRootNode != nullptr,
-                      "mesh '" << path << "': cannot read (" << importer.GetErrorString()
-                               << ")");
+                      "mesh '" << path << "': cannot read (" << importer.GetErrorString() << ")");
   TriangleMesh mesh;
   // Walk the node tree so that meshes placed by node transforms land where the file says.
   std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack{{ai->mRootNode, aiMatrix4x4()}};
@@ -413,9 +409,9 @@ void Scene::AddBox(const Box& box) {
   CheckNotCommitted("AddBox");
   ARCNAV_THROW_UNLESS(box.X_WO.matrix().allFinite(), "box.X_WO: must be finite");
   const Eigen::Matrix3d R = box.X_WO.linear();
-  ARCNAV_THROW_UNLESS((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-6 &&
-                          R.determinant() > 0.0,
-                      "box.X_WO: rotation is not orthonormal");
+  ARCNAV_THROW_UNLESS(
+      (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-6 && R.determinant() > 0.0,
+      "box.X_WO: rotation is not orthonormal");
   for (int i = 0; i < 3; ++i) CheckPositive("box.half_extents_m", box.half_extents_m[i]);
   auto geom = std::make_unique<MeshGeom>();
   const Eigen::Vector3d& h = box.half_extents_m;

@@ -150,7 +150,7 @@ class Scene {
   std::vector<Cylinder> cylinders_;
   std::vector<Box> boxes_;
   std::vector<std::unique_ptr<MeshGeom>> mesh_geoms_;  // boxes' triangles and meshes
-  std::vector<int> box_of_mesh_geom_;                   // box index, or -1 for a mesh
+  std::vector<int> box_of_mesh_geom_;                  // box index, or -1 for a mesh
   Eigen::AlignedBox3d bounds_;
   std::shared_ptr<void> device_;  // RTCDevice, shared
   struct EmbreeScene;

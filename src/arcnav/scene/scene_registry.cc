@@ -26,9 +26,8 @@ SceneInstance MakeEmptyScene(const SceneOptions& options, std::uint64_t seed) {
 struct Registry {
   std::mutex mutex;
   std::map<std::string, SceneFactory> factories{
-      {"forest", [](const SceneOptions& o, std::uint64_t seed) {
-         return MakeForestScene(o.forest, seed);
-       }},
+      {"forest",
+       [](const SceneOptions& o, std::uint64_t seed) { return MakeForestScene(o.forest, seed); }},
       {"empty", MakeEmptyScene},
   };
 };

@@ -31,10 +31,10 @@ struct SceneOptions {
 struct SceneInstance {
   std::string name;
   std::uint64_t seed = 0;
-  Scene scene;                           ///< committed
-  std::vector<StartGoalPair> pairs;      ///< start–goal pairs, in W
-  std::vector<Obstacle2d> obstacles;     ///< vertical obstacles (forest trunks); may be empty
-  Eigen::AlignedBox3d region;            ///< the area the scene is laid out in (for plots)
+  Scene scene;                        ///< committed
+  std::vector<StartGoalPair> pairs;   ///< start–goal pairs, in W
+  std::vector<Obstacle2d> obstacles;  ///< vertical obstacles (forest trunks); may be empty
+  Eigen::AlignedBox3d region;         ///< the area the scene is laid out in (for plots)
 };
 
 using SceneFactory = std::function<SceneInstance(const SceneOptions&, std::uint64_t seed)>;

@@ -54,8 +54,8 @@ ResolvedFlight ResolveFlight(const FlightRequest& request) {
   r.vehicle = LoadOptions<VehicleParams>(Section(request.config, "vehicle"), "vehicle");
   r.camera = LoadOptions<DepthCameraOptions>(Section(request.config, "camera"), "camera");
   const YAML::Node scene_section = Section(request.config, "scene");
-  YAML::Node scene_node = scene_section.IsNull() ? YAML::Node(YAML::NodeType::Map)
-                                                 : YAML::Clone(scene_section);
+  YAML::Node scene_node =
+      scene_section.IsNull() ? YAML::Node(YAML::NodeType::Map) : YAML::Clone(scene_section);
   if (request.scene == "forest") {
     ApplyOverride(&scene_node, "forest.density_per_m2=" + ExactNumber(request.density_per_m2));
   }
@@ -80,23 +80,21 @@ FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers) 
   out.scene = MakeScene(request.scene, out.resolved.scene, request.seed);
   ARCNAV_THROW_UNLESS(request.pair < static_cast<int>(out.scene.pairs.size()),
                       "pair: scene '" << request.scene << "' has " << out.scene.pairs.size()
-                                      << " pairs (0.." << out.scene.pairs.size() - 1
-                                      << "), got " << request.pair);
+                                      << " pairs (0.." << out.scene.pairs.size() - 1 << "), got "
+                                      << request.pair);
   out.pair = out.scene.pairs[request.pair];
   if (request.run > 0) {
-    std::seed_seq seq{static_cast<std::uint32_t>(request.seed),
-                      static_cast<std::uint32_t>(request.seed >> 32),
-                      static_cast<std::uint32_t>(request.pair),
-                      static_cast<std::uint32_t>(request.run)};
+    std::seed_seq seq{
+        static_cast<std::uint32_t>(request.seed), static_cast<std::uint32_t>(request.seed >> 32),
+        static_cast<std::uint32_t>(request.pair), static_cast<std::uint32_t>(request.run)};
     std::mt19937_64 rng(seq);
     const double r = kStartPerturbationRadiusM * std::sqrt(UniformFromBits(rng()));
     const double a = 2.0 * M_PI * UniformFromBits(rng());
     out.pair.start_W += Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
     out.pair.start_yaw_rad += kStartPerturbationYawRad * (2.0 * UniformFromBits(rng()) - 1.0);
   }
-  std::unique_ptr<Planner> planner =
-      MakePlanner(request.planner, Section(request.config, request.planner), request.speed_mps,
-                  request.seed);
+  std::unique_ptr<Planner> planner = MakePlanner(
+      request.planner, Section(request.config, request.planner), request.speed_mps, request.seed);
   TrialSetup setup;
   setup.scene = &out.scene.scene;
   setup.camera = out.resolved.camera;
@@ -111,7 +109,7 @@ FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers) 
 
 const std::vector<std::string>& WallClockKeys() {
   static const std::vector<std::string> keys{"planner_ms_p50", "planner_ms_p99", "planner_ms_max",
-                                             "wall_time_s", "render_ms_mean", "realtime_factor"};
+                                             "wall_time_s",    "render_ms_mean", "realtime_factor"};
   return keys;
 }
 

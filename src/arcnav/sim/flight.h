@@ -13,8 +13,8 @@
 #include <cstdint>
 #include <string>
 
-#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 
 #include "arcnav/scene/scene_registry.h"
 #include "arcnav/sim/trial.h"
@@ -25,11 +25,11 @@ struct FlightRequest {
   std::string scene = "forest";
   double density_per_m2 = 0.075;  ///< forests only; overrides scene.forest.density_per_m2
   int pair = 0;
-  int run = 0;                    ///< repetition; run > 0 perturbs the start by the seed
+  int run = 0;  ///< repetition; run > 0 perturbs the start by the seed
   double speed_mps = 3.0;
   std::string planner = "forward_arc";
-  std::uint64_t seed = 1;         ///< scene layout and planner random streams
-  YAML::Node config;              ///< the configuration document (may be null)
+  std::uint64_t seed = 1;  ///< scene layout and planner random streams
+  YAML::Node config;       ///< the configuration document (may be null)
 };
 
 /// The resolved configuration of a request, validated.

@@ -50,7 +50,8 @@ void MetricsRecorder::AddVehicleSample(double t_s, const Eigen::Vector3d& p_WB,
 void MetricsRecorder::AddReferenceSample(double t_s, const FlatState& reference) {
   const double jerk_sq = reference.j_W.squaredNorm();
   // Trapezoidal rule on the control-rate samples.
-  if (has_reference_sample_) control_effort_ += 0.5 * (jerk_sq + last_jerk_sq_) * (t_s - last_ref_t_s_);
+  if (has_reference_sample_)
+    control_effort_ += 0.5 * (jerk_sq + last_jerk_sq_) * (t_s - last_ref_t_s_);
   has_reference_sample_ = true;
   last_ref_t_s_ = t_s;
   last_jerk_sq_ = jerk_sq;

@@ -18,18 +18,19 @@ const char* ToString(TrialOutcome outcome);
 /// function of the configuration and seed; those are wall-clock.
 struct TrialMetrics {
   TrialOutcome outcome = TrialOutcome::kTimeout;
-  double flight_time_s = 0.0;      ///< start to success, collision or timeout
-  double path_length_m = 0.0;      ///< ∫ ‖v_WB‖ dt of the vehicle
-  double control_effort = 0.0;     ///< ∫ ‖j_ref‖² dt of the reference [m²/s⁵]
+  double flight_time_s = 0.0;   ///< start to success, collision or timeout
+  double path_length_m = 0.0;   ///< ∫ ‖v_WB‖ dt of the vehicle
+  double control_effort = 0.0;  ///< ∫ ‖j_ref‖² dt of the reference [m²/s⁵]
   double max_speed_mps = 0.0;
-  double mean_speed_mps = 0.0;     ///< path_length_m / flight_time_s
-  double min_clearance_m = 0.0;    ///< min over the flight of (distance to nearest surface − vehicle radius)
+  double mean_speed_mps = 0.0;  ///< path_length_m / flight_time_s
+  double min_clearance_m =
+      0.0;  ///< min over the flight of (distance to nearest surface − vehicle radius)
   double final_goal_distance_m = 0.0;
   double max_tracking_error_m = 0.0;  ///< max ‖p_WB − p_ref‖
-  int rounds = 0;                  ///< planning rounds
-  int rounds_no_feasible = 0;      ///< rounds whose status was kNoFeasiblePlan
-  int emergency_stops = 0;         ///< rounds whose status was kEmergencyStop
-  int stops = 0;                   ///< times the vehicle came to rest (< 0.1 m/s) away from the goal
+  int rounds = 0;                     ///< planning rounds
+  int rounds_no_feasible = 0;         ///< rounds whose status was kNoFeasiblePlan
+  int emergency_stops = 0;            ///< rounds whose status was kEmergencyStop
+  int stops = 0;  ///< times the vehicle came to rest (< 0.1 m/s) away from the goal
   double mean_feasible_fraction = 0.0;  ///< mean over rounds of feasible / evaluated
   double planner_ms_p50 = 0.0;
   double planner_ms_p99 = 0.0;

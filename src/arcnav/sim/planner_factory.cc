@@ -2,10 +2,10 @@
 
 #include <sstream>
 
-#include "arcnav/common/check.h"
-#include "arcnav/common/yaml_archive.h"
 #include "arcnav/baselines/florence_planner.h"
 #include "arcnav/baselines/rappids_planner.h"
+#include "arcnav/common/check.h"
+#include "arcnav/common/yaml_archive.h"
 #include "arcnav/planning/forward_arc_planner.h"
 
 namespace arcnav {
@@ -14,7 +14,7 @@ namespace {
 // Sets a.b = value in a copy of `section`, creating maps as needed.
 YAML::Node WithValue(const YAML::Node& section, const std::string& assignment) {
   YAML::Node copy = section.IsDefined() && !section.IsNull() ? YAML::Clone(section)
-                                                              : YAML::Node(YAML::NodeType::Map);
+                                                             : YAML::Node(YAML::NodeType::Map);
   ApplyOverride(&copy, assignment);
   return copy;
 }
@@ -24,8 +24,7 @@ YAML::Node WithValue(const YAML::Node& section, const std::string& assignment) {
 std::vector<std::string> PlannerNames() { return {"forward_arc", "rappids", "florence"}; }
 
 std::unique_ptr<Planner> MakePlanner(const std::string& name, const YAML::Node& section,
-                                     double speed_mps, std::uint64_t seed,
-                                     YAML::Node* resolved) {
+                                     double speed_mps, std::uint64_t seed, YAML::Node* resolved) {
   CheckInRange("speed_mps", speed_mps, 0.1, 20.0);
   if (name == "forward_arc") {
     const auto options = LoadOptions<ForwardArcOptions>(
@@ -42,8 +41,8 @@ std::unique_ptr<Planner> MakePlanner(const std::string& name, const YAML::Node& 
   }
   if (name == "florence") {
     // Florence is deterministic (no random stream): only the speed comes from the arguments.
-    const auto options =
-        LoadOptions<FlorenceOptions>(WithValue(section, "speed_mps=" + ExactNumber(speed_mps)), "florence");
+    const auto options = LoadOptions<FlorenceOptions>(
+        WithValue(section, "speed_mps=" + ExactNumber(speed_mps)), "florence");
     if (resolved != nullptr) resolved->reset(SaveOptions(options));
     return std::make_unique<FlorencePlanner>(options);
   }

@@ -47,9 +47,9 @@ TrialResult RunTrial(const TrialSetup& setup, Planner* planner, const TrialOptio
   ARCNAV_THROW_UNLESS(setup.scene != nullptr && setup.scene->committed(),
                       "trial: the scene must be committed");
   ARCNAV_THROW_UNLESS(planner != nullptr, "trial: no planner");
-  ARCNAV_THROW_UNLESS(setup.start_W.allFinite() && setup.goal_W.allFinite() &&
-                          std::isfinite(setup.start_yaw_rad),
-                      "trial: start and goal must be finite");
+  ARCNAV_THROW_UNLESS(
+      setup.start_W.allFinite() && setup.goal_W.allFinite() && std::isfinite(setup.start_yaw_rad),
+      "trial: start and goal must be finite");
   CheckPositive("trial.speed_mps", setup.speed_mps);
   options.Validate();
   setup.vehicle.Validate();
@@ -58,9 +58,9 @@ TrialResult RunTrial(const TrialSetup& setup, Planner* planner, const TrialOptio
   const TimeNs tick_ns = qp.physics_period_ns();
   const TimeNs control_ns = setup.vehicle.outer_period_ns();
   ARCNAV_THROW_UNLESS(control_ns % tick_ns == 0,
-                      "trial: controller period " << control_ns
-                                                  << " ns is not a multiple of the physics period "
-                                                  << tick_ns << " ns");
+                      "trial: controller period "
+                          << control_ns << " ns is not a multiple of the physics period " << tick_ns
+                          << " ns");
   const double dt_s = ToSeconds(tick_ns);
   const TimeNs plan_ns = planner->period_ns();
   ARCNAV_THROW_UNLESS(plan_ns > 0, "trial: planner period must be positive");
@@ -136,8 +136,8 @@ TrialResult RunTrial(const TrialSetup& setup, Planner* planner, const TrialOptio
     t += tick_ns;
 
     const QuadrotorState& after = quad.state();
-    ARCNAV_THROW_UNLESS(after.AllFinite(), "trial: vehicle state became non-finite at t="
-                                               << ToSeconds(t));
+    ARCNAV_THROW_UNLESS(after.AllFinite(),
+                        "trial: vehicle state became non-finite at t=" << ToSeconds(t));
     const double distance = setup.scene->DistanceToSurface(after.p_WB);
     metrics.AddVehicleSample(ToSeconds(t), after.p_WB, after.v_WB, distance, reference.p_W);
     if (distance < options.vehicle_radius_m) {

@@ -23,13 +23,13 @@ namespace arcnav {
 
 /// Parameters of a trial: outcome rules and recording.
 struct TrialOptions {
-  double vehicle_radius_m = 0.3;   ///< collision sphere about the body origin (DESIGN §7)
-  double goal_tolerance_m = 1.0;   ///< success: within this of the goal
+  double vehicle_radius_m = 0.3;  ///< collision sphere about the body origin (DESIGN §7)
+  double goal_tolerance_m = 1.0;  ///< success: within this of the goal
   /// Timeout: time_limit = timeout_base_s + timeout_factor · ‖goal − start‖ / speed.
   /// With the defaults a 70 m flight at 3 m/s may take 90 s, three times its straight time.
   double timeout_base_s = 20.0;
   double timeout_factor = 3.0;
-  double record_rate_hz = 100.0;   ///< trajectory samples per second (<= physics rate)
+  double record_rate_hz = 100.0;  ///< trajectory samples per second (<= physics rate)
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -59,9 +59,9 @@ struct TrialResult {
   std::vector<TrialSample> trajectory;
   double time_limit_s = 0.0;
   double sim_time_s = 0.0;
-  double wall_time_s = 0.0;       ///< whole trial, wall clock
-  double render_wall_s = 0.0;     ///< of which rendering
-  double planner_wall_s = 0.0;    ///< of which planner (frames + rounds)
+  double wall_time_s = 0.0;     ///< whole trial, wall clock
+  double render_wall_s = 0.0;   ///< of which rendering
+  double planner_wall_s = 0.0;  ///< of which planner (frames + rounds)
   int frames = 0;
 };
 

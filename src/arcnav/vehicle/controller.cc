@@ -57,12 +57,12 @@ void VehicleParams::Validate() const {
                       "controller.outer_rate_hz: " << controller.outer_rate_hz
                                                    << " Hz must divide quadrotor.physics_rate_hz ("
                                                    << quadrotor.physics_rate_hz << " Hz)");
-  const double max_collective_accel = controller.max_collective_fraction * 4.0 *
-                                      quadrotor.rotor_thrust_max_N / quadrotor.mass_kg;
-  ARCNAV_THROW_UNLESS(max_collective_accel > 1.05 * quadrotor.gravity_mps2,
-                      "controller.max_collective_fraction: "
-                          << controller.max_collective_fraction
-                          << " leaves less than 1.05 g of collective thrust");
+  const double max_collective_accel =
+      controller.max_collective_fraction * 4.0 * quadrotor.rotor_thrust_max_N / quadrotor.mass_kg;
+  ARCNAV_THROW_UNLESS(
+      max_collective_accel > 1.05 * quadrotor.gravity_mps2,
+      "controller.max_collective_fraction: " << controller.max_collective_fraction
+                                             << " leaves less than 1.05 g of collective thrust");
   ARCNAV_THROW_UNLESS(controller.min_collective_accel_mps2 < quadrotor.gravity_mps2,
                       "controller.min_collective_accel_mps2: must be below gravity");
 }
@@ -81,8 +81,7 @@ Se3Controller::Se3Controller(const QuadrotorParams& quadrotor, const ControllerP
   VehicleParams{quadrotor_, params_}.Validate();
 }
 
-OuterCommand Se3Controller::Compute(const QuadrotorState& state,
-                                    const FlatState& reference) const {
+OuterCommand Se3Controller::Compute(const QuadrotorState& state, const FlatState& reference) const {
   CheckReferenceFinite(reference);
   ARCNAV_THROW_UNLESS(state.AllFinite(), "controller state: every field must be finite");
   const ControllerParams& k = params_;
@@ -98,8 +97,8 @@ OuterCommand Se3Controller::Compute(const QuadrotorState& state,
 
   // Saturation, altitude first: clamp the vertical part, then cut horizontal acceleration to
   // the tilt cone and the collective limit.
-  const double a_max = k.max_collective_fraction * 4.0 * quadrotor_.rotor_thrust_max_N /
-                       quadrotor_.mass_kg;
+  const double a_max =
+      k.max_collective_fraction * 4.0 * quadrotor_.rotor_thrust_max_N / quadrotor_.mass_kg;
   const double a_z = std::clamp(a_cmd.z(), k.min_collective_accel_mps2, a_max);
   if (a_z != a_cmd.z()) out.collective_saturated = true;
   const double a_xy_tilt = a_z * std::tan(k.max_tilt_rad);
@@ -143,8 +142,8 @@ OuterCommand Se3Controller::Compute(const QuadrotorState& state,
   // a = c z_D:  ȧ = ċ z_D + c (q x_D − p y_D);  y_D ⊥ x_C gives the yaw rate r.
   Eigen::Vector3d w_ff_D = Eigen::Vector3d::Zero();
   const bool saturated = out.tilt_saturated || out.collective_saturated;
-  const Eigen::Vector3d a_dot = (k.jerk_feedforward && !saturated) ? reference.j_W
-                                                                   : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d a_dot =
+      (k.jerk_feedforward && !saturated) ? reference.j_W : Eigen::Vector3d::Zero();
   w_ff_D.x() = -a_dot.dot(y_D) / c;
   w_ff_D.y() = a_dot.dot(x_D) / c;
   w_ff_D.z() = (w_ff_D.x() * z_D.dot(x_C) + reference.yaw_rate * y_D.dot(y_C)) / x_D.dot(x_C);
@@ -158,7 +157,8 @@ OuterCommand Se3Controller::Compute(const QuadrotorState& state,
 
   // Rate limits: roll and pitch scaled together (keep the tilt axis), yaw clamped alone.
   const Eigen::Vector3d& w_max = quadrotor_.max_body_rate_radps;
-  const double xy_ratio = std::max(std::abs(w_cmd.x()) / w_max.x(), std::abs(w_cmd.y()) / w_max.y());
+  const double xy_ratio =
+      std::max(std::abs(w_cmd.x()) / w_max.x(), std::abs(w_cmd.y()) / w_max.y());
   if (xy_ratio > 1.0) {
     w_cmd.x() /= xy_ratio;
     w_cmd.y() /= xy_ratio;
@@ -197,9 +197,8 @@ Eigen::Vector4d CascadedController::RotorCommands(const QuadrotorState& state) {
   ARCNAV_THROW_UNLESS(state.w_B.allFinite(), "controller state: w_B is not finite");
   const Eigen::Vector3d& J = quadrotor_.inertia_kgm2;
   const Eigen::Vector3d w_error = diagnostics_.outer.w_cmd_B - state.w_B;
-  const Eigen::Vector3d torque_B =
-      J.cwiseProduct(params_.k_rate_per_s.cwiseProduct(w_error)) +
-      state.w_B.cross(J.cwiseProduct(state.w_B));
+  const Eigen::Vector3d torque_B = J.cwiseProduct(params_.k_rate_per_s.cwiseProduct(w_error)) +
+                                   state.w_B.cross(J.cwiseProduct(state.w_B));
   diagnostics_.torque_cmd_B_Nm = torque_B;
   diagnostics_.rotor_thrust_cmd_N =
       mixer_.Mix(diagnostics_.outer.collective_thrust_N, torque_B, &diagnostics_.mixer);

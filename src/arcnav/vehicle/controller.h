@@ -92,14 +92,14 @@ VehicleParams LoadVehicleParamsFile(const std::string& filename);
 
 /// Output of the SE(3) loop, held by the rate loop until the next outer update.
 struct OuterCommand {
-  double collective_thrust_N = 0.0;  ///< along +z_B
-  Eigen::Vector3d w_cmd_B = Eigen::Vector3d::Zero();  ///< body-rate command [rad/s], limited
-  Eigen::Vector3d w_ff_B = Eigen::Vector3d::Zero();   ///< its feed-forward part [rad/s]
+  double collective_thrust_N = 0.0;                          ///< along +z_B
+  Eigen::Vector3d w_cmd_B = Eigen::Vector3d::Zero();         ///< body-rate command [rad/s], limited
+  Eigen::Vector3d w_ff_B = Eigen::Vector3d::Zero();          ///< its feed-forward part [rad/s]
   Eigen::Quaterniond q_WD = Eigen::Quaterniond::Identity();  ///< desired attitude D in W
-  Eigen::Vector3d a_cmd_W = Eigen::Vector3d::Zero();  ///< commanded specific thrust [m/s²]
-  Eigen::Vector3d p_error_W = Eigen::Vector3d::Zero();  ///< p − p_ref [m]
-  Eigen::Vector3d v_error_W = Eigen::Vector3d::Zero();  ///< v − v_ref [m/s]
-  double attitude_error_rad = 0.0;  ///< angle between B and D
+  Eigen::Vector3d a_cmd_W = Eigen::Vector3d::Zero();         ///< commanded specific thrust [m/s²]
+  Eigen::Vector3d p_error_W = Eigen::Vector3d::Zero();       ///< p − p_ref [m]
+  Eigen::Vector3d v_error_W = Eigen::Vector3d::Zero();       ///< v − v_ref [m/s]
+  double attitude_error_rad = 0.0;                           ///< angle between B and D
   bool tilt_saturated = false;        ///< horizontal acceleration cut by the tilt limit
   bool collective_saturated = false;  ///< vertical or total acceleration limit active
   bool rate_saturated = false;        ///< body-rate command limited
@@ -121,11 +121,11 @@ class Se3Controller {
 
 /// Everything the cascade did at its latest updates, for logs and tests.
 struct ControllerDiagnostics {
-  OuterCommand outer;                    ///< latest outer-loop output
-  Eigen::Vector3d torque_cmd_B_Nm = Eigen::Vector3d::Zero();  ///< latest rate-loop torque
+  OuterCommand outer;                                            ///< latest outer-loop output
+  Eigen::Vector3d torque_cmd_B_Nm = Eigen::Vector3d::Zero();     ///< latest rate-loop torque
   Eigen::Vector4d rotor_thrust_cmd_N = Eigen::Vector4d::Zero();  ///< latest mixer output
-  MixerSaturation mixer;                 ///< latest mixer saturation
-  long long outer_updates = 0;           ///< UpdateOuter calls since construction / Reset
+  MixerSaturation mixer;                                         ///< latest mixer saturation
+  long long outer_updates = 0;            ///< UpdateOuter calls since construction / Reset
   long long saturated_outer_updates = 0;  ///< of those, with any outer saturation flag
   long long saturated_mixer_calls = 0;    ///< RotorCommands calls with any mixer flag
 };

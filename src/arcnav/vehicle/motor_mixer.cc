@@ -22,9 +22,8 @@ Eigen::Vector4d MotorMixer::Mix(double collective_N, const Eigen::Vector3d& torq
   if (saturation != nullptr) *saturation = sat;
   // A feasible request is met exactly (the priorities below would otherwise give up
   // collective in corners where the yaw pattern is what makes roll/pitch fit).
-  const Eigen::Vector4d exact =
-      allocation_inv_ * Eigen::Vector4d(collective_N, torque_B_Nm.x(), torque_B_Nm.y(),
-                                        torque_B_Nm.z());
+  const Eigen::Vector4d exact = allocation_inv_ * Eigen::Vector4d(collective_N, torque_B_Nm.x(),
+                                                                  torque_B_Nm.y(), torque_B_Nm.z());
   if (exact.minCoeff() >= f_min_N_ && exact.maxCoeff() <= f_max_N_) return exact;
 
   const double range = f_max_N_ - f_min_N_;

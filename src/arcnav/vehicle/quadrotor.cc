@@ -19,14 +19,12 @@ void CheckVectorNonNegative(const std::string& name, const Eigen::Vector3d& v) {
   for (int i = 0; i < 3; ++i) CheckNonNegative(name + "[" + std::to_string(i) + "]", v[i]);
 }
 
-Eigen::Quaterniond AddScaled(const Eigen::Quaterniond& q, const Eigen::Vector4d& q_dot,
-                             double h) {
+Eigen::Quaterniond AddScaled(const Eigen::Quaterniond& q, const Eigen::Vector4d& q_dot, double h) {
   return Eigen::Quaterniond(q.w() + h * q_dot[0], q.x() + h * q_dot[1], q.y() + h * q_dot[2],
                             q.z() + h * q_dot[3]);
 }
 
-QuadrotorState AddScaled(const QuadrotorState& s, const QuadrotorStateDerivative& d,
-                         double h) {
+QuadrotorState AddScaled(const QuadrotorState& s, const QuadrotorStateDerivative& d, double h) {
   QuadrotorState out;
   out.p_WB = s.p_WB + h * d.p_dot;
   out.v_WB = s.v_WB + h * d.v_dot;
@@ -63,16 +61,16 @@ void QuadrotorParams::Validate() const {
   CheckPositive("gravity_mps2", gravity_mps2);
   CheckInRange("physics_rate_hz", physics_rate_hz, 500.0, 100000.0);
   const double period_ns = 1e9 / physics_rate_hz;
-  ARCNAV_THROW_UNLESS(std::abs(period_ns - std::round(period_ns)) < 1e-6,
-                      "physics_rate_hz: " << physics_rate_hz
-                                          << " Hz does not give an integer period in ns");
+  ARCNAV_THROW_UNLESS(
+      std::abs(period_ns - std::round(period_ns)) < 1e-6,
+      "physics_rate_hz: " << physics_rate_hz << " Hz does not give an integer period in ns");
   ARCNAV_THROW_UNLESS(4.0 * rotor_thrust_max_N > mass_kg * gravity_mps2,
                       "rotor_thrust_max_N: " << rotor_thrust_max_N
                                              << " N per rotor cannot lift the vehicle's weight "
                                              << mass_kg * gravity_mps2 << " N");
-  ARCNAV_THROW_UNLESS(4.0 * rotor_thrust_min_N < mass_kg * gravity_mps2,
-                      "rotor_thrust_min_N: " << rotor_thrust_min_N
-                                             << " N per rotor exceeds the hover thrust");
+  ARCNAV_THROW_UNLESS(
+      4.0 * rotor_thrust_min_N < mass_kg * gravity_mps2,
+      "rotor_thrust_min_N: " << rotor_thrust_min_N << " N per rotor exceeds the hover thrust");
 }
 
 TimeNs QuadrotorParams::physics_period_ns() const {
@@ -81,8 +79,7 @@ TimeNs QuadrotorParams::physics_period_ns() const {
 
 Eigen::Vector3d QuadrotorParams::RotorPosition_B(int i) const {
   const double azimuth = std::numbers::pi / 4.0 + std::numbers::pi / 2.0 * i;
-  return Eigen::Vector3d(arm_length_m * std::cos(azimuth), arm_length_m * std::sin(azimuth),
-                         0.0);
+  return Eigen::Vector3d(arm_length_m * std::cos(azimuth), arm_length_m * std::sin(azimuth), 0.0);
 }
 
 Eigen::Matrix4d QuadrotorParams::AllocationMatrix() const {
@@ -135,8 +132,8 @@ QuadrotorStateDerivative Quadrotor::Derivative(const QuadrotorState& s,
   const Eigen::Matrix3d R_WB = s.q_WB.normalized().toRotationMatrix();
 
   const Eigen::Vector3d v_B = R_WB.transpose() * s.v_WB;
-  const Eigen::Vector3d drag_B = -p.drag_coefficient_Ns2pm2.cwiseProduct(
-      v_B.cwiseAbs().cwiseProduct(v_B));
+  const Eigen::Vector3d drag_B =
+      -p.drag_coefficient_Ns2pm2.cwiseProduct(v_B.cwiseAbs().cwiseProduct(v_B));
   const Eigen::Vector3d force_B = Eigen::Vector3d(0.0, 0.0, wrench[0]) + drag_B;
 
   QuadrotorStateDerivative d;
@@ -176,12 +173,11 @@ void Quadrotor::Step(double dt_s, const Eigen::Vector4d& rotor_thrust_cmd_N) {
   next.q_WB = AddScaled(s0.q_WB, k1.q_dot + 2.0 * k2.q_dot + 2.0 * k3.q_dot + k4.q_dot, w);
   next.q_WB.normalize();
   next.w_B = s0.w_B + w * (k1.w_dot + 2.0 * k2.w_dot + 2.0 * k3.w_dot + k4.w_dot);
-  next.rotor_thrust_N =
-      s0.rotor_thrust_N + w * (k1.rotor_thrust_dot + 2.0 * k2.rotor_thrust_dot +
-                               2.0 * k3.rotor_thrust_dot + k4.rotor_thrust_dot);
+  next.rotor_thrust_N = s0.rotor_thrust_N + w * (k1.rotor_thrust_dot + 2.0 * k2.rotor_thrust_dot +
+                                                 2.0 * k3.rotor_thrust_dot + k4.rotor_thrust_dot);
   // The lag cannot overshoot its command for dt < τ, but round-off must not leave the limits.
-  next.rotor_thrust_N = next.rotor_thrust_N.cwiseMax(params_.rotor_thrust_min_N)
-                            .cwiseMin(params_.rotor_thrust_max_N);
+  next.rotor_thrust_N =
+      next.rotor_thrust_N.cwiseMax(params_.rotor_thrust_min_N).cwiseMin(params_.rotor_thrust_max_N);
   state_ = next;
 }
 

@@ -88,7 +88,7 @@ struct QuadrotorState {
   Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();  ///< position of B in W [m]
   Eigen::Vector3d v_WB = Eigen::Vector3d::Zero();  ///< velocity of B in W, expressed in W [m/s]
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();  ///< attitude of B in W (unit)
-  Eigen::Vector3d w_B = Eigen::Vector3d::Zero();   ///< angular velocity of B in W, in B [rad/s]
+  Eigen::Vector3d w_B = Eigen::Vector3d::Zero();  ///< angular velocity of B in W, in B [rad/s]
   Eigen::Vector4d rotor_thrust_N = Eigen::Vector4d::Zero();  ///< actual rotor thrusts [N]
 
   /// At rest at p_WB with the given yaw, rotors at hover thrust.

@@ -90,7 +90,8 @@ TEST(FlorenceMotion, SaturatesAtTheSpeedLimit) {
       const Eigen::Vector3d a_cmd = RandomCommand(rng, 8.0);
       const FlorenceMotion m = FlorenceMotion::Acceleration(s, a_cmd, params);
       double max_speed = 0.0;
-      for (double t = 0.0; t < 6.0; t += 0.01) max_speed = std::max(max_speed, m.Evaluate(t).v_W.head<2>().norm());
+      for (double t = 0.0; t < 6.0; t += 0.01)
+        max_speed = std::max(max_speed, m.Evaluate(t).v_W.head<2>().norm());
       EXPECT_LE(max_speed, v_lim + 1e-6);
       if (std::isfinite(m.saturation_time_s())) {
         ++saturated;
@@ -131,7 +132,8 @@ TEST(FlorenceMotion, StopEndsAtRestWithinTheDeceleration) {
       EXPECT_LT(e.a_W.norm(), 1e-9);
     }
     double peak = 0.0;
-    for (double t = 0.0; t <= m.duration_s(); t += 0.005) peak = std::max(peak, m.Evaluate(t).a_W.norm());
+    for (double t = 0.0; t <= m.duration_s(); t += 0.005)
+      peak = std::max(peak, m.Evaluate(t).a_W.norm());
     EXPECT_LE(peak, std::max(decel, s.a_W.norm()) + 1e-9);
     // Braking time from speed v at deceleration d is about v/d plus the two ramps.
     const double w = (s.v_W + 0.1 * s.a_W).norm();
@@ -151,8 +153,8 @@ TEST(FlorenceMotion, YawTracksTheHeading) {
     EXPECT_NEAR(e.yaw_rate, (m.Evaluate(t + h).yaw - m.Evaluate(t - h).yaw) / (2 * h), 1e-5);
   }
   // Below yaw_min_speed_mps the start yaw holds.
-  const FlorenceMotion hover = FlorenceMotion::Acceleration(FlatState::Hover({0, 0, 1}, 0.7),
-                                                            Eigen::Vector3d::Zero(), {});
+  const FlorenceMotion hover =
+      FlorenceMotion::Acceleration(FlatState::Hover({0, 0, 1}, 0.7), Eigen::Vector3d::Zero(), {});
   EXPECT_DOUBLE_EQ(hover.Evaluate(1.0).yaw, 0.7);
 }
 

@@ -75,7 +75,13 @@ TEST(FlorenceProbability, CombinationRuleAgainstBruteForce) {
     const double P = CombineProbabilities(p);
     EXPECT_NEAR(P, 1.0 - none, 1e-12);
     EXPECT_GE(P, *std::max_element(p.begin(), p.end()) - 1e-12);
-    EXPECT_LE(P, std::min(1.0, [&] { double s = 0; for (double x : p) s += x; return s; }()) + 1e-12);
+    EXPECT_LE(P, std::min(1.0,
+                          [&] {
+                            double s = 0;
+                            for (double x : p) s += x;
+                            return s;
+                          }()) +
+                     1e-12);
     p.push_back(1.0);
     EXPECT_DOUBLE_EQ(CombineProbabilities(p), 1.0);
   }

@@ -38,7 +38,7 @@ Sampled DenseSample(const MuellerTrajectory& tr, int n = 4000) {
 TEST(MuellerFeasibility, NeverAcceptsAViolation) {
   std::mt19937_64 rng(21);
   MuellerInputLimits limits;
-  limits.thrust_min_mps2 = 5.0;   // a non-zero floor exercises both thrust bounds
+  limits.thrust_min_mps2 = 5.0;  // a non-zero floor exercises both thrust bounds
   limits.thrust_max_mps2 = 30.0;
   limits.body_rate_max_radps = 6.0;
   int counts[4] = {0, 0, 0, 0};
@@ -46,8 +46,8 @@ TEST(MuellerFeasibility, NeverAcceptsAViolation) {
     FlatState start;
     start.v_W = RandomVec(rng, 4.0);
     start.a_W = RandomVec(rng, 3.0);
-    const MuellerTrajectory tr = MuellerTrajectory::ToRest(start, RandomVec(rng, 6.0),
-                                                           U(rng, 0.5, 3.0), {});
+    const MuellerTrajectory tr =
+        MuellerTrajectory::ToRest(start, RandomVec(rng, 6.0), U(rng, 0.5, 3.0), {});
     const InputFeasibility f = CheckInputFeasibility(tr, limits);
     ++counts[static_cast<int>(f)];
     const Sampled s = DenseSample(tr);
@@ -57,7 +57,8 @@ TEST(MuellerFeasibility, NeverAcceptsAViolation) {
       EXPECT_LE(s.rate_max, limits.body_rate_max_radps) << trial;
     } else if (f == InputFeasibility::kInfeasibleThrust) {
       EXPECT_TRUE(s.thrust_min < limits.thrust_min_mps2 + 1e-6 ||
-                  s.thrust_max > limits.thrust_max_mps2 - 1e-6) << trial;
+                  s.thrust_max > limits.thrust_max_mps2 - 1e-6)
+          << trial;
     } else if (f == InputFeasibility::kInfeasibleRates) {
       EXPECT_GT(s.rate_max, limits.body_rate_max_radps - 1e-6) << trial;
     }
@@ -77,7 +78,8 @@ TEST(MuellerFeasibility, DefaultLimitsAcceptGentleMotion) {
   const MuellerTrajectory hover = MuellerTrajectory::Hold(Eigen::Vector3d::Zero(), 0.0);
   EXPECT_EQ(CheckInputFeasibility(hover, MuellerInputLimits{}), InputFeasibility::kFeasible);
   // Ten metres in 0.5 s needs far more than 30 m/s^2.
-  const MuellerTrajectory harsh = MuellerTrajectory::ToRest(start, Eigen::Vector3d(10, 0, 0), 0.5, {});
+  const MuellerTrajectory harsh =
+      MuellerTrajectory::ToRest(start, Eigen::Vector3d(10, 0, 0), 0.5, {});
   EXPECT_NE(CheckInputFeasibility(harsh, MuellerInputLimits{}), InputFeasibility::kFeasible);
 }
 
@@ -87,8 +89,8 @@ TEST(MuellerFeasibility, PlaneDistanceMatchesSampling) {
     FlatState start;
     start.p_W = RandomVec(rng, 2.0);
     start.v_W = RandomVec(rng, 3.0);
-    const MuellerTrajectory tr = MuellerTrajectory::ToRest(start, RandomVec(rng, 5.0),
-                                                           U(rng, 0.5, 3.0), {});
+    const MuellerTrajectory tr =
+        MuellerTrajectory::ToRest(start, RandomVec(rng, 5.0), U(rng, 0.5, 3.0), {});
     const Eigen::Vector3d n = RandomVec(rng, 1.0).normalized();
     const double offset = U(rng, -2.0, 2.0);
     double sampled = 1e300;

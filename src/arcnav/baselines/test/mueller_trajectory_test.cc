@@ -93,7 +93,8 @@ TEST(MuellerTrajectory, FreeEndStatesAreOptimal) {
     for (int trial = 0; trial < 100; ++trial) {
       const FlatState start = RandomStart(rng);
       const double T = U(rng, 0.5, 3.0);
-      const Eigen::Vector3d pf = RandomVec(rng, 5.0), vf = RandomVec(rng, 2.0), af = RandomVec(rng, 2.0);
+      const Eigen::Vector3d pf = RandomVec(rng, 5.0), vf = RandomVec(rng, 2.0),
+                            af = RandomVec(rng, 2.0);
       MuellerEndState end;
       if (mask & 1) end.p_W = pf;
       if (mask & 2) end.v_W = vf;
@@ -111,20 +112,21 @@ TEST(MuellerTrajectory, FreeEndStatesAreOptimal) {
       const Eigen::Matrix3d abg = tr.alpha_beta_gamma();
       if (!end.p_W) {
         EXPECT_LT(abg.col(0).norm(), 1e-9);
-      }                         // α = 0
+      }  // α = 0
       if (!end.v_W) {
         EXPECT_LT((abg.col(0) * T + abg.col(1)).norm(), 1e-6);
-      }     // αT + β = 0
+      }  // αT + β = 0
       if (!end.a_W) {
         EXPECT_LT(tr.Derivative(3, T).norm(), 1e-6);
-      }                // jerk(T) = 0
+      }  // jerk(T) = 0
       // Fix the free components at random values: the cost can only rise.
       MuellerEndState fixed = end;
       if (!fixed.p_W) fixed.p_W = tr.Derivative(0, T) + RandomVec(rng, 1.0);
       if (!fixed.v_W) fixed.v_W = tr.Derivative(1, T) + RandomVec(rng, 1.0);
       if (!fixed.a_W) fixed.a_W = tr.Derivative(2, T) + RandomVec(rng, 1.0);
       const MuellerTrajectory other(start, fixed, T, {});
-      EXPECT_LE(tr.JerkCostIntegral(), other.JerkCostIntegral() * (1 + 1e-9) + 1e-9) << "mask " << mask;
+      EXPECT_LE(tr.JerkCostIntegral(), other.JerkCostIntegral() * (1 + 1e-9) + 1e-9)
+          << "mask " << mask;
     }
   }
 }
@@ -132,14 +134,15 @@ TEST(MuellerTrajectory, FreeEndStatesAreOptimal) {
 TEST(MuellerTrajectory, VelocityTrackingYaw) {
   FlatState start;
   start.yaw = 0.3;
-  const MuellerTrajectory tr = MuellerTrajectory::ToRest(start, Eigen::Vector3d(0, 4, 0), 2.0,
-                                                         {0.3, 0.3});
+  const MuellerTrajectory tr =
+      MuellerTrajectory::ToRest(start, Eigen::Vector3d(0, 4, 0), 2.0, {0.3, 0.3});
   EXPECT_DOUBLE_EQ(tr.Evaluate(0.0).yaw, 0.3);  // at rest: start yaw held
   EXPECT_NEAR(tr.Evaluate(1.0).yaw, M_PI / 2, 1e-9);
   EXPECT_NEAR(tr.Evaluate(2.0).yaw, M_PI / 2, 1e-9);  // decelerated: last heading held
   // Yaw rate and acceleration against finite differences on a curved path.
   start.v_W = Eigen::Vector3d(2, 0, 0);
-  const MuellerTrajectory curve = MuellerTrajectory::ToRest(start, Eigen::Vector3d(3, 3, 0), 3.0, {});
+  const MuellerTrajectory curve =
+      MuellerTrajectory::ToRest(start, Eigen::Vector3d(3, 3, 0), 3.0, {});
   const double t = 1.0, h = 1e-5;
   const FlatState s = curve.Evaluate(t);
   EXPECT_NEAR(s.yaw_rate, (curve.Evaluate(t + h).yaw - curve.Evaluate(t - h).yaw) / (2 * h), 1e-5);
@@ -148,7 +151,8 @@ TEST(MuellerTrajectory, VelocityTrackingYaw) {
 }
 
 TEST(MuellerTrajectory, RejectsBadInput) {
-  EXPECT_THROW(MuellerTrajectory::ToRest(FlatState{}, Eigen::Vector3d::Zero(), 0.0, {}), InputError);
+  EXPECT_THROW(MuellerTrajectory::ToRest(FlatState{}, Eigen::Vector3d::Zero(), 0.0, {}),
+               InputError);
   EXPECT_THROW(MuellerTrajectory::ToRest(FlatState{}, Eigen::Vector3d(NAN, 0, 0), 1.0, {}),
                InputError);
   const MuellerTrajectory hold = MuellerTrajectory::Hold(Eigen::Vector3d(1, 2, 3), 0.5);

@@ -24,7 +24,7 @@ DepthFrame EmptyFrame(const FlatState& ref, TimeNs t_ns) {
 }
 
 struct Flight {
-  double mean_speed = 0.0;   // over the cruise window
+  double mean_speed = 0.0;  // over the cruise window
   double max_speed = 0.0;
   double final_distance = 0.0;
   int committed = 0, rounds = 0;
@@ -82,7 +82,8 @@ TEST(RappidsPlanner, ArrivesAtTheGoalAndStops) {
   o.speed_mps = 3.0;
   o.budget_candidates = 300;
   const Flight fl = FlyOpenField(o, Eigen::Vector3d(15, 4, 2.0), 20.0, 0.0, 20.0);
-  std::printf("final distance to goal %.3f m, goal reached %d\n", fl.final_distance, fl.goal_reached);
+  std::printf("final distance to goal %.3f m, goal reached %d\n", fl.final_distance,
+              fl.goal_reached);
   EXPECT_TRUE(fl.goal_reached);
   EXPECT_LT(fl.final_distance, o.goal_tolerance_m);
 }

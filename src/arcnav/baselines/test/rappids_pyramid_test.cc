@@ -57,7 +57,8 @@ class CloudIndex {
     return (p / r_).array().floor().cast<int>();
   }
   static long long Hash(const Eigen::Vector3i& c) {
-    return (static_cast<long long>(c.x()) * 73856093LL) ^ (static_cast<long long>(c.y()) * 19349663LL) ^
+    return (static_cast<long long>(c.x()) * 73856093LL) ^
+           (static_cast<long long>(c.y()) * 19349663LL) ^
            (static_cast<long long>(c.z()) * 83492791LL);
   }
   long long Key(const Eigen::Vector3d& p) const { return Hash(Cell(p)); }
@@ -178,7 +179,8 @@ TEST(RappidsPyramid, FreeTrajectoriesKeepThePlanningRadius) {
       "truly free and in view %d, falsely blocked %d (%.1f%%)\n",
       st.trajectories, st.called_free, st.truly_free, st.falsely_blocked,
       100.0 * st.falsely_blocked / std::max(1, st.truly_free), st.truly_free_in_view,
-      st.falsely_blocked_in_view, 100.0 * st.falsely_blocked_in_view / std::max(1, st.truly_free_in_view));
+      st.falsely_blocked_in_view,
+      100.0 * st.falsely_blocked_in_view / std::max(1, st.truly_free_in_view));
   EXPECT_GT(st.called_free, 50);  // not vacuous
   EXPECT_GT(st.trajectories - st.truly_free, 100);
 }

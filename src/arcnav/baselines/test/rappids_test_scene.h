@@ -43,7 +43,8 @@ inline double CastRay(const SyntheticScene& s, const Eigen::Vector3d& o, const E
   for (const Cylinder& c : s.cylinders) {
     const Eigen::Vector2d q = o.head<2>() - c.c_W;
     const Eigen::Vector2d dd = d.head<2>();
-    const double A = dd.squaredNorm(), B = 2.0 * q.dot(dd), C = q.squaredNorm() - c.radius_m * c.radius_m;
+    const double A = dd.squaredNorm(), B = 2.0 * q.dot(dd),
+                 C = q.squaredNorm() - c.radius_m * c.radius_m;
     if (A <= 0.0) continue;
     const double disc = B * B - 4 * A * C;
     if (disc < 0.0) continue;

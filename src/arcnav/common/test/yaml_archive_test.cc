@@ -29,8 +29,8 @@ struct Outer {
     a->Visit("speed_mps", &speed_mps);
     a->Visit("offset_m", &offset_m);
     a->Visit("vz_mps", &vz_mps);
-    a->VisitEnum("policy", &policy, EnumNames<Policy>{{Policy::kFree, "free"},
-                                                      {Policy::kUnknown, "unknown"}});
+    a->VisitEnum("policy", &policy,
+                 EnumNames<Policy>{{Policy::kFree, "free"}, {Policy::kUnknown, "unknown"}});
     a->Visit("inner", &inner);
   }
   void Validate() const {

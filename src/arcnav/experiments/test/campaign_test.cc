@@ -67,10 +67,18 @@ TEST(Campaign, ExpansionIsDeterministicWithStableIds) {
 }
 
 TEST(Campaign, SpecErrorsNameTheKey) {
-  EXPECT_THAT([] { LoadCampaignSpec(ParseYaml("planners: [a]\nscenes: [{name: x}]\nspeeds_mps: [1]\nspeed: 1", "s"), "s"); },
-              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("s.speed: unknown key")));
-  EXPECT_THAT([] { LoadCampaignSpec(ParseYaml("planners: [a]\nscenes: [{name: x, pair: 1}]\nspeeds_mps: [1]", "s"), "s"); },
-              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("s.scenes[0].pair: unknown key")));
+  EXPECT_THAT(
+      [] {
+        LoadCampaignSpec(
+            ParseYaml("planners: [a]\nscenes: [{name: x}]\nspeeds_mps: [1]\nspeed: 1", "s"), "s");
+      },
+      ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("s.speed: unknown key")));
+  EXPECT_THAT(
+      [] {
+        LoadCampaignSpec(
+            ParseYaml("planners: [a]\nscenes: [{name: x, pair: 1}]\nspeeds_mps: [1]", "s"), "s");
+      },
+      ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("s.scenes[0].pair: unknown key")));
   EXPECT_THROW(ParseShard("3/3"), InputError);
   EXPECT_THROW(ParseShard("1-3"), InputError);
   EXPECT_EQ(ParseShard("2/5").index, 2);
@@ -133,10 +141,13 @@ TEST(Campaign, ResumeAfterKillLosesAndDuplicatesNothing) {
   if (child == 0) {
     CampaignRunOptions options;
     options.jobs = 2;
-    RunCampaign(spec, dir, [](const TrialSpec& t) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      return FakeTrial(t);
-    }, options);
+    RunCampaign(
+        spec, dir,
+        [](const TrialSpec& t) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+          return FakeTrial(t);
+        },
+        options);
     _exit(0);
   }
   // Wait until some, but not all, trials are done, then kill -9.

@@ -38,7 +38,8 @@ struct AnalyticScene {
     double best = std::numeric_limits<double>::infinity();
     for (const Sphere& s : spheres) {
       const Eigen::Vector3d oc = o - s.c_W;
-      const double a = d.squaredNorm(), b = oc.dot(d), c = oc.squaredNorm() - s.radius_m * s.radius_m;
+      const double a = d.squaredNorm(), b = oc.dot(d),
+                   c = oc.squaredNorm() - s.radius_m * s.radius_m;
       const double disc = b * b - a * c;
       if (disc < 0.0) continue;
       const double sq = std::sqrt(disc);
@@ -83,7 +84,8 @@ struct AnalyticScene {
 
   /// A depth frame seen from X_WC (optical frame): depth = z_C of the first hit, 0 beyond
   /// range or below min range.
-  DepthFrame Render(const CameraIntrinsics& K, const Eigen::Isometry3d& X_WC, TimeNs stamp_ns) const {
+  DepthFrame Render(const CameraIntrinsics& K, const Eigen::Isometry3d& X_WC,
+                    TimeNs stamp_ns) const {
     std::vector<const VerticalCylinder*> cyls;
     const Eigen::Vector3d o = X_WC.translation();
     for (const VerticalCylinder& c : cylinders) {

@@ -15,9 +15,9 @@
 namespace arcnav {
 namespace {
 
-using ::testing::HasSubstr;
 using test::AnalyticScene;
 using test::CameraPose;
+using ::testing::HasSubstr;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Rounding tolerance of the pyramid against brute force (DepthHistory header: < 1e-9 m).
@@ -124,8 +124,8 @@ std::vector<DepthFrame> RandomFrames(const AnalyticScene& scene, const CameraInt
 // Query points: uniform in the scene box, near obstacle points of a frame, and near cameras.
 std::vector<Eigen::Vector3d> QueryPoints(const std::vector<DepthFrame>& frames, int n,
                                          std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> x(-2.0, 11.0), y(-5.0, 5.0), z(-3.0, 3.0),
-      off(-0.8, 0.8), unit(0.0, 1.0);
+  std::uniform_real_distribution<double> x(-2.0, 11.0), y(-5.0, 5.0), z(-3.0, 3.0), off(-0.8, 0.8),
+      unit(0.0, 1.0);
   std::vector<Eigen::Vector3d> pts;
   for (int i = 0; i < n; ++i) {
     const int kind = i % 3;
@@ -212,9 +212,9 @@ TEST(DepthHistory, MatchesBruteForceOnSmallRandomScenes) {
     CompareOnRandomScene(seed, SmallCamera(wh[0], wh[1]), 10, 300, &histogram, &answering);
   }
   // The scenes must exercise every status and older answering frames, or the test is weak.
-  for (QueryStatus s : {QueryStatus::kFree, QueryStatus::kNearObstacle, QueryStatus::kOccluded,
-                        QueryStatus::kOutsideView, QueryStatus::kBeyondRange,
-                        QueryStatus::kBehind}) {
+  for (QueryStatus s :
+       {QueryStatus::kFree, QueryStatus::kNearObstacle, QueryStatus::kOccluded,
+        QueryStatus::kOutsideView, QueryStatus::kBeyondRange, QueryStatus::kBehind}) {
     EXPECT_GE(histogram[s], 50) << ToString(s);
   }
   int older = 0;
@@ -418,7 +418,8 @@ TEST(DepthHistory, BatchStopsAtFirstFailureAndCounts) {
     // A straight segment from near the camera forward.
     const Eigen::Vector3d a = h.X_WC(0) * Eigen::Vector3d(0, 0, 0.1);
     std::uniform_real_distribution<double> unit(-1.0, 1.0);
-    const Eigen::Vector3d b = h.X_WC(0) * Eigen::Vector3d(4 * unit(rng), 2 * unit(rng), 6 + 3 * unit(rng));
+    const Eigen::Vector3d b =
+        h.X_WC(0) * Eigen::Vector3d(4 * unit(rng), 2 * unit(rng), 6 + 3 * unit(rng));
     std::vector<Eigen::Vector3d> samples;
     for (int k = 0; k < 30; ++k) samples.push_back(a + (b - a) * (k / 29.0));
     const double r = 0.3;
@@ -484,9 +485,8 @@ TEST(DepthHistory, ViewMarginCatchesAnObstacleBesideTheNewestView) {
 TEST(DepthHistoryOptions, DefaultsYamlAndValidation) {
   DepthHistoryOptions d;
   d.Validate();
-  const DepthHistoryOptions f =
-      LoadOptions<DepthHistoryOptions>(LoadYamlFile(ARCNAV_SOURCE_DIR "/config/depth_history.yaml"),
-                                       "depth_history");
+  const DepthHistoryOptions f = LoadOptions<DepthHistoryOptions>(
+      LoadYamlFile(ARCNAV_SOURCE_DIR "/config/depth_history.yaml"), "depth_history");
   EXPECT_EQ(f.history_s, d.history_s);
   EXPECT_EQ(f.max_frames, d.max_frames);
   EXPECT_EQ(f.no_return_policy, d.no_return_policy);
@@ -498,9 +498,9 @@ TEST(DepthHistoryOptions, DefaultsYamlAndValidation) {
   EXPECT_EQ(load("no_return_policy: unknown").no_return_policy, NoReturnPolicy::kUnknown);
   const DepthHistoryOptions round = load(CanonicalYaml(SaveOptions(load("history_s: 0.5"))));
   EXPECT_EQ(round.history_s, 0.5);
-  for (const char* bad : {"history_s: 0", "history_s: -1", "max_frames: 0",
-                          "occlusion_margin_m: -0.1", "self_radius_m: .nan",
-                          "no_return_policy: maybe", "colour: red"}) {
+  for (const char* bad :
+       {"history_s: 0", "history_s: -1", "max_frames: 0", "occlusion_margin_m: -0.1",
+        "self_radius_m: .nan", "no_return_policy: maybe", "colour: red"}) {
     try {
       load(bad);
       ADD_FAILURE() << bad;

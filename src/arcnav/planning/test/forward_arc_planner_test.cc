@@ -186,7 +186,8 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
 
 TEST(ForwardArcOptions, ShippedConfigIsTheDefaults) {
   const YAML::Node file = LoadYamlFile(std::string(ARCNAV_SOURCE_DIR) + "/config/forward_arc.yaml");
-  const ForwardArcOptions loaded = LoadOptions<ForwardArcOptions>(file["forward_arc"], "forward_arc");
+  const ForwardArcOptions loaded =
+      LoadOptions<ForwardArcOptions>(file["forward_arc"], "forward_arc");
   EXPECT_EQ(CanonicalYaml(SaveOptions(loaded)), CanonicalYaml(SaveOptions(ForwardArcOptions())));
 }
 

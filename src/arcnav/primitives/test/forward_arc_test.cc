@@ -166,8 +166,8 @@ TEST(ForwardArc, ClosedFormArcTurnsLeftForPositiveOmega) {
   EXPECT_NEAR(end.p_W.z(), 0.25 * std::numbers::pi, 1e-12);
   EXPECT_NEAR(end.yaw, std::numbers::pi / 2, 1e-15);
   // Heading +y, turning right a half circle of radius 1: ends at (2, 0).
-  const ArcEnd right = UnicycleArcEnd({0, 0, 0}, std::numbers::pi / 2, {1.0, 0, -1.0},
-                                      std::numbers::pi);
+  const ArcEnd right =
+      UnicycleArcEnd({0, 0, 0}, std::numbers::pi / 2, {1.0, 0, -1.0}, std::numbers::pi);
   EXPECT_NEAR(right.p_W.x(), 2.0, 1e-12);
   EXPECT_NEAR(right.p_W.y(), 0.0, 1e-12);
 }

@@ -13,8 +13,8 @@
 namespace arcnav {
 namespace {
 
-using ::testing::HasSubstr;
 using test::Uniform;
+using ::testing::HasSubstr;
 
 TEST(Library, CommandsFormTheGrid) {
   std::mt19937_64 rng(31);
@@ -33,7 +33,8 @@ TEST(Library, CommandsFormTheGrid) {
       EXPECT_EQ(cmds[i].v_x_mps, o.speed_mps);
       EXPECT_EQ(cmds[i].v_z_mps, o.vz_values_mps[i / o.omega_count]);
       EXPECT_LE(std::abs(cmds[i].omega_radps), omega_max * (1 + 1e-15));
-      EXPECT_LE(o.speed_mps * std::abs(cmds[i].omega_radps), o.max_lateral_accel_mps2 * (1 + 1e-12));
+      EXPECT_LE(o.speed_mps * std::abs(cmds[i].omega_radps),
+                o.max_lateral_accel_mps2 * (1 + 1e-12));
       // Symmetric about an exact zero.
       EXPECT_EQ(cmds[i].omega_radps, -cmds[i - k + (o.omega_count - 1 - k)].omega_radps);
       if (k == half) {

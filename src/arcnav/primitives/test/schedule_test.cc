@@ -16,9 +16,9 @@
 namespace arcnav {
 namespace {
 
-using ::testing::HasSubstr;
 using test::RelErr;
 using test::Uniform;
+using ::testing::HasSubstr;
 
 constexpr double kPeriodS = 1.0 / 12.0;
 

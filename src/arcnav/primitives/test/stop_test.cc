@@ -99,7 +99,11 @@ TEST(Stop, EndsAtRestWithinLimitsFromRandomStates) {
     }
     StopReport report;
     const ForwardArcPrimitive stop = MakeStopPrimitive(branch, limits, &report);
-    EXPECT_TRUE(report.within_limits) << trial << " T=" << report.duration_s << " closed=" << report.closed_form_duration_s << " a=" << report.peak_decel_mps2 << " j=" << report.peak_jerk_mps3 << " a0=" << branch.a_W.norm() << " j0=" << branch.j_W.norm() << " s0=" << branch.s_W.norm() << " v0=" << branch.v_W.transpose();
+    EXPECT_TRUE(report.within_limits)
+        << trial << " T=" << report.duration_s << " closed=" << report.closed_form_duration_s
+        << " a=" << report.peak_decel_mps2 << " j=" << report.peak_jerk_mps3
+        << " a0=" << branch.a_W.norm() << " j0=" << branch.j_W.norm() << " s0=" << branch.s_W.norm()
+        << " v0=" << branch.v_W.transpose();
     lengthened += report.lengthenings > 0;
     EXPECT_GE(report.duration_s, report.closed_form_duration_s);
     EXPECT_DOUBLE_EQ(report.duration_s, stop.duration_s());

@@ -34,7 +34,8 @@ double RayCylinder(const Cylinder& c, const Eigen::Vector3d& o, const Eigen::Vec
   double best = kInf;
   const Eigen::Vector2d oc(o.x() - c.x_m, o.y() - c.y_m);
   const Eigen::Vector2d dxy = d.head<2>();
-  const double a = dxy.squaredNorm(), b = 2 * oc.dot(dxy), cc = oc.squaredNorm() - c.radius_m * c.radius_m;
+  const double a = dxy.squaredNorm(), b = 2 * oc.dot(dxy),
+               cc = oc.squaredNorm() - c.radius_m * c.radius_m;
   const double disc = b * b - 4 * a * cc;
   if (a > 0 && disc >= 0) {
     for (double t : {(-b - std::sqrt(disc)) / (2 * a), (-b + std::sqrt(disc)) / (2 * a)}) {
@@ -142,7 +143,8 @@ TEST(DepthCamera, EveryPixelMatchesAnalyticIntersections) {
   for (int i = 0; i < 4; ++i) {
     Box b;
     b.X_WO.linear() =
-        Eigen::AngleAxisd(U(rng, -3, 3), Eigen::Vector3d(U(rng, -1, 1), U(rng, -1, 1), 1).normalized())
+        Eigen::AngleAxisd(U(rng, -3, 3),
+                          Eigen::Vector3d(U(rng, -1, 1), U(rng, -1, 1), 1).normalized())
             .toRotationMatrix();
     b.X_WO.translation() = Eigen::Vector3d(U(rng, -6, 6), U(rng, -6, 6), U(rng, 0.5, 2.0));
     b.half_extents_m = Eigen::Vector3d(U(rng, 0.2, 1.0), U(rng, 0.2, 1.0), U(rng, 0.2, 1.0));

@@ -52,7 +52,8 @@ TEST(MarchingTetrahedra, SphereIsClosedManifoldWithExactRadius) {
     for (const Vector3d& v : m.vertices) EXPECT_NEAR((v - c).norm(), r, 0.05 * g.cell_m + 0.02);
     // Normals point into the air (toward the centre).
     for (const auto& t : m.triangles) {
-      const Vector3d n = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+      const Vector3d n =
+          (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
       ASSERT_LT(n.dot(m.vertices[t[0]] - c), 0.0);
     }
   }
@@ -96,15 +97,16 @@ TEST(ClearanceGrid, FindsPathThroughGapOnlyWhenWideEnough) {
         }
       }
     }
-    EXPECT_FALSE(g.FindPath(Vector3d(2, 3, 0.1), Vector3d(8, -3, 1.5)).has_value());  // start too low
+    EXPECT_FALSE(
+        g.FindPath(Vector3d(2, 3, 0.1), Vector3d(8, -3, 1.5)).has_value());  // start too low
   }
 }
 
 TEST(DisasterSuite, NamesAndPairCountsMatchThePaper) {
-  const std::map<std::string, int> expected{{"cave1", 6},   {"cave2", 8},  {"industry1", 6},
-                                            {"industry2", 20}, {"mine", 2}, {"sewer1", 6},
-                                            {"sewer2", 8},  {"sewer3", 6}, {"sewer4", 6},
-                                            {"sewer5", 12}, {"sewer6", 10}};
+  const std::map<std::string, int> expected{{"cave1", 6},      {"cave2", 8},  {"industry1", 6},
+                                            {"industry2", 20}, {"mine", 2},   {"sewer1", 6},
+                                            {"sewer2", 8},     {"sewer3", 6}, {"sewer4", 6},
+                                            {"sewer5", 12},    {"sewer6", 10}};
   int total = 0;
   const std::vector<std::string> names = SceneNames();
   ASSERT_EQ(DisasterScenes().size(), expected.size());
@@ -123,8 +125,8 @@ class DisasterScene : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(DisasterScene, PairsReachableAndShellWatertight) {
   const std::string name = GetParam();
-  const DisasterSceneInfo& info = *std::find_if(
-      DisasterScenes().begin(), DisasterScenes().end(), [&](const auto& i) { return i.name == name; });
+  const DisasterSceneInfo& info = *std::find_if(DisasterScenes().begin(), DisasterScenes().end(),
+                                                [&](const auto& i) { return i.name == name; });
   const SceneInstance s = MakeScene(name, SceneOptions{}, 1);
   EXPECT_EQ(s.name, name);
   ASSERT_EQ(static_cast<int>(s.pairs.size()), info.pair_count);
@@ -217,7 +219,8 @@ TEST(DisasterSuite, DeterministicBySeed) {
       EXPECT_EQ(a.pairs[i].start_yaw_rad, b.pairs[i].start_yaw_rad);
     }
     bool differs = a.scene.triangle_count() != c.scene.triangle_count();
-    for (std::size_t i = 0; i < a.pairs.size(); ++i) differs = differs || a.pairs[i].start_W != c.pairs[i].start_W;
+    for (std::size_t i = 0; i < a.pairs.size(); ++i)
+      differs = differs || a.pairs[i].start_W != c.pairs[i].start_W;
     EXPECT_TRUE(differs) << name;
   }
 }
@@ -230,12 +233,14 @@ TEST(MeshFileScene, LoadsMeshAndPairsAndRejectsMalformedFiles) {
   {
     // An 20 x 10 x 4 m closed box.
     std::ofstream f(obj);
-    for (int c = 0; c < 8; ++c) f << "v " << 20 * (c & 1) << " " << 10 * ((c >> 1) & 1) << " " << 4 * ((c >> 2) & 1) << "\n";
+    for (int c = 0; c < 8; ++c)
+      f << "v " << 20 * (c & 1) << " " << 10 * ((c >> 1) & 1) << " " << 4 * ((c >> 2) & 1) << "\n";
     f << "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n";
   }
   {
     std::ofstream f(obj + ".pairs.yaml");
-    f << "pairs:\n  - {start: [2, 5, 2], goal: [18, 5, 2]}\n  - {start: [18, 2, 2], goal: [2, 8, 2], yaw_rad: 3.0}\n";
+    f << "pairs:\n  - {start: [2, 5, 2], goal: [18, 5, 2]}\n  - {start: [18, 2, 2], goal: [2, 8, "
+         "2], yaw_rad: 3.0}\n";
   }
   const SceneInstance s = MakeScene("mesh:" + obj, SceneOptions{}, 1);
   ASSERT_EQ(s.pairs.size(), 2u);

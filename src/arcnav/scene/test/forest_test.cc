@@ -17,7 +17,8 @@ double MinSpacing(const std::vector<Obstacle2d>& trunks) {
   double best = INFINITY;
   for (std::size_t i = 0; i < trunks.size(); ++i) {
     for (std::size_t j = i + 1; j < trunks.size(); ++j) {
-      best = std::min(best, std::hypot(trunks[i].x_m - trunks[j].x_m, trunks[i].y_m - trunks[j].y_m));
+      best =
+          std::min(best, std::hypot(trunks[i].x_m - trunks[j].x_m, trunks[i].y_m - trunks[j].y_m));
     }
   }
   return best;

@@ -24,8 +24,8 @@ Eigen::Isometry3d RandomPose(std::mt19937_64& rng, double extent) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   const Eigen::Quaterniond q(U(rng, -1, 1), U(rng, -1, 1), U(rng, -1, 1), U(rng, -1, 1));
   X.linear() = q.normalized().toRotationMatrix();
-  X.translation() = Eigen::Vector3d(U(rng, -extent, extent), U(rng, -extent, extent),
-                                    U(rng, 0.5, extent));
+  X.translation() =
+      Eigen::Vector3d(U(rng, -extent, extent), U(rng, -extent, extent), U(rng, 0.5, extent));
   return X;
 }
 
@@ -102,9 +102,8 @@ TEST(Scene, DistanceMatchesBruteForce) {
     for (const auto& b : boxes) brute = std::min(brute, DistanceToBox(b, p));
     for (const auto& X : mesh_poses) {
       for (const auto& t : tet.triangles) {
-        const Eigen::Vector3d q = ClosestPointOnTriangle(p, X * tet.vertices[t[0]],
-                                                         X * tet.vertices[t[1]],
-                                                         X * tet.vertices[t[2]]);
+        const Eigen::Vector3d q = ClosestPointOnTriangle(
+            p, X * tet.vertices[t[0]], X * tet.vertices[t[1]], X * tet.vertices[t[2]]);
         brute = std::min(brute, (q - p).norm());
       }
     }
@@ -130,9 +129,9 @@ TEST(Scene, DistanceWithoutGroundIsFarFieldCorrect) {
 
 TEST(Scene, AnalyticShapeDistances) {
   const Cylinder c{1.0, 2.0, 0.5, 0.0, 3.0};
-  EXPECT_NEAR(DistanceToCylinder(c, {3.0, 2.0, 1.0}), 1.5, 1e-12);    // side
-  EXPECT_NEAR(DistanceToCylinder(c, {1.0, 2.0, 5.0}), 2.0, 1e-12);    // top
-  EXPECT_NEAR(DistanceToCylinder(c, {4.5, 2.0, 7.0}), 5.0, 1e-12);    // rim: (3, 4)
+  EXPECT_NEAR(DistanceToCylinder(c, {3.0, 2.0, 1.0}), 1.5, 1e-12);  // side
+  EXPECT_NEAR(DistanceToCylinder(c, {1.0, 2.0, 5.0}), 2.0, 1e-12);  // top
+  EXPECT_NEAR(DistanceToCylinder(c, {4.5, 2.0, 7.0}), 5.0, 1e-12);  // rim: (3, 4)
   Box b;
   b.X_WO.translation() = Eigen::Vector3d(0, 0, 1);
   b.half_extents_m = Eigen::Vector3d(1, 2, 1);

@@ -3,10 +3,10 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <string>
-#include <limits>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -98,7 +98,8 @@ QuadrotorState StateOnReference(const VehicleParams& vp, const FlatState& ref) {
   const OuterCommand cmd = se3.Compute(s, ref);
   s.q_WB = cmd.q_WD;
   s.w_B = se3.Compute(s, ref).w_ff_B;
-  s.rotor_thrust_N.setConstant(vp.quadrotor.mass_kg * (ref.a_W + Eigen::Vector3d(0, 0, 9.81)).norm() / 4.0);
+  s.rotor_thrust_N.setConstant(vp.quadrotor.mass_kg *
+                               (ref.a_W + Eigen::Vector3d(0, 0, 9.81)).norm() / 4.0);
   return s;
 }
 
@@ -133,7 +134,8 @@ TEST(CascadedControllerTest, HoverHoldsPosition) {
   const VehicleParams vp;
   const Eigen::Vector3d p0(1.0, -2.0, 1.5);
   double max_drift = 0.0;
-  Fly(vp, QuadrotorState::Hover(vp.quadrotor, p0, 0.7), 10.0,
+  Fly(
+      vp, QuadrotorState::Hover(vp.quadrotor, p0, 0.7), 10.0,
       [&](double) { return FlatState::Hover(p0, 0.7); },
       [&](TimeNs, const Quadrotor& quad, const CascadedController&, const Eigen::Vector4d&) {
         max_drift = std::max(max_drift, (quad.state().p_WB - p0).norm());
@@ -270,28 +272,28 @@ TEST(CascadedControllerTest, AggressiveManoeuvreRespectsLimits) {
   double max_rate_ratio_actual = 0.0;
   double max_tilt_cmd = 0.0, max_tilt_actual = 0.0;
   bool saw_tilt_limit = false, saw_rate_limit = false, saw_mixer_limit = false;
-  const QuadrotorState end = Fly(
-      vp, StateOnReference(vp, Circle(0.0, 4.0, 9.0, 3.0)), 12.0, ref,
-      [&](TimeNs, const Quadrotor& quad, const CascadedController& ctrl,
-          const Eigen::Vector4d& cmd) {
-        const QuadrotorState& s = quad.state();
-        ASSERT_TRUE(s.AllFinite());
-        ASSERT_LE(cmd.maxCoeff(), q.rotor_thrust_max_N);
-        ASSERT_GE(cmd.minCoeff(), q.rotor_thrust_min_N);
-        ASSERT_LE(s.rotor_thrust_N.maxCoeff(), q.rotor_thrust_max_N);
-        ASSERT_GE(s.rotor_thrust_N.minCoeff(), q.rotor_thrust_min_N);
-        const OuterCommand& o = ctrl.outer_command();
-        for (int i = 0; i < 3; ++i) {
-          ASSERT_LE(std::abs(o.w_cmd_B[i]), q.max_body_rate_radps[i] * (1.0 + 1e-12));
-          max_rate_ratio_actual =
-              std::max(max_rate_ratio_actual, std::abs(s.w_B[i]) / q.max_body_rate_radps[i]);
-        }
-        max_tilt_cmd = std::max(max_tilt_cmd, TiltAngle(o.q_WD));
-        max_tilt_actual = std::max(max_tilt_actual, TiltAngle(s.q_WB));
-        saw_tilt_limit |= o.tilt_saturated;
-        saw_rate_limit |= o.rate_saturated;
-        saw_mixer_limit |= ctrl.diagnostics().mixer.any();
-      });
+  const QuadrotorState end =
+      Fly(vp, StateOnReference(vp, Circle(0.0, 4.0, 9.0, 3.0)), 12.0, ref,
+          [&](TimeNs, const Quadrotor& quad, const CascadedController& ctrl,
+              const Eigen::Vector4d& cmd) {
+            const QuadrotorState& s = quad.state();
+            ASSERT_TRUE(s.AllFinite());
+            ASSERT_LE(cmd.maxCoeff(), q.rotor_thrust_max_N);
+            ASSERT_GE(cmd.minCoeff(), q.rotor_thrust_min_N);
+            ASSERT_LE(s.rotor_thrust_N.maxCoeff(), q.rotor_thrust_max_N);
+            ASSERT_GE(s.rotor_thrust_N.minCoeff(), q.rotor_thrust_min_N);
+            const OuterCommand& o = ctrl.outer_command();
+            for (int i = 0; i < 3; ++i) {
+              ASSERT_LE(std::abs(o.w_cmd_B[i]), q.max_body_rate_radps[i] * (1.0 + 1e-12));
+              max_rate_ratio_actual =
+                  std::max(max_rate_ratio_actual, std::abs(s.w_B[i]) / q.max_body_rate_radps[i]);
+            }
+            max_tilt_cmd = std::max(max_tilt_cmd, TiltAngle(o.q_WD));
+            max_tilt_actual = std::max(max_tilt_actual, TiltAngle(s.q_WB));
+            saw_tilt_limit |= o.tilt_saturated;
+            saw_rate_limit |= o.rate_saturated;
+            saw_mixer_limit |= ctrl.diagnostics().mixer.any();
+          });
   EXPECT_TRUE(saw_tilt_limit);
   EXPECT_TRUE(saw_rate_limit);
   EXPECT_TRUE(saw_mixer_limit);
@@ -302,7 +304,8 @@ TEST(CascadedControllerTest, AggressiveManoeuvreRespectsLimits) {
   EXPECT_LT(max_rate_ratio_actual, 1.15);
   // And it still arrives: hover at the final point after the saturated transient.
   EXPECT_LT((end.p_WB - Eigen::Vector3d(-10.0, 10.0, 8.0)).norm(), 0.05);
-  RecordProperty("aggressive_max_tilt_deg", std::to_string(max_tilt_actual * 180 / std::numbers::pi));
+  RecordProperty("aggressive_max_tilt_deg",
+                 std::to_string(max_tilt_actual * 180 / std::numbers::pi));
   RecordProperty("aggressive_max_rate_ratio", std::to_string(max_rate_ratio_actual));
 }
 
@@ -312,8 +315,7 @@ TEST(CascadedControllerTest, FallingReferenceKeepsThrustPositive) {
   const Se3Controller se3(vp.quadrotor, vp.controller);
   FlatState ref = FlatState::Hover(Eigen::Vector3d(0, 0, 5), 0.0);
   ref.a_W = Eigen::Vector3d(3.0, 0.0, -30.0);
-  const OuterCommand cmd =
-      se3.Compute(QuadrotorState::Hover(vp.quadrotor, ref.p_W, 0.0), ref);
+  const OuterCommand cmd = se3.Compute(QuadrotorState::Hover(vp.quadrotor, ref.p_W, 0.0), ref);
   EXPECT_TRUE(cmd.collective_saturated);
   EXPECT_NEAR(cmd.a_cmd_W.z(), vp.controller.min_collective_accel_mps2, 1e-12);
   EXPECT_LE(TiltAngle(cmd.q_WD), vp.controller.max_tilt_rad + 1e-9);
@@ -357,18 +359,19 @@ TEST(CascadedControllerTest, FlightIsBitDeterministic) {
   const ReferenceFn ref = [](double t) { return Circle(t, 3.0, 5.0, 2.0); };
   std::vector<QuadrotorState> a, b;
   auto record = [](std::vector<QuadrotorState>* out) {
-    return [out](TimeNs, const Quadrotor& quad, const CascadedController&,
-                 const Eigen::Vector4d&) { out->push_back(quad.state()); };
+    return [out](TimeNs, const Quadrotor& quad, const CascadedController&, const Eigen::Vector4d&) {
+      out->push_back(quad.state());
+    };
   };
   Fly(vp, StateOnReference(vp, ref(0.0)), 3.0, ref, record(&a));
   Fly(vp, StateOnReference(vp, ref(0.0)), 3.0, ref, record(&b));
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) {
     ASSERT_EQ(std::memcmp(a[i].p_WB.data(), b[i].p_WB.data(), 3 * sizeof(double)), 0);
-    ASSERT_EQ(std::memcmp(a[i].q_WB.coeffs().data(), b[i].q_WB.coeffs().data(),
-                          4 * sizeof(double)), 0);
-    ASSERT_EQ(std::memcmp(a[i].rotor_thrust_N.data(), b[i].rotor_thrust_N.data(),
-                          4 * sizeof(double)), 0);
+    ASSERT_EQ(std::memcmp(a[i].q_WB.coeffs().data(), b[i].q_WB.coeffs().data(), 4 * sizeof(double)),
+              0);
+    ASSERT_EQ(
+        std::memcmp(a[i].rotor_thrust_N.data(), b[i].rotor_thrust_N.data(), 4 * sizeof(double)), 0);
   }
 }
 

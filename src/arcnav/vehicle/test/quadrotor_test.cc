@@ -285,8 +285,7 @@ TEST(QuadrotorParamsTest, YamlErrorsNameTheKeyPath) {
   EXPECT_THAT(ErrorOf("quadrotor: {mass_kg: -3.0}"), HasSubstr("quadrotor.mass_kg"));
   EXPECT_THAT(ErrorOf("quadrotor: {mass_kg: .nan}"), HasSubstr("vehicle.quadrotor.mass_kg"));
   EXPECT_THAT(ErrorOf("controller: {max_tilt_rad: 2.0}"), HasSubstr("controller.max_tilt_rad"));
-  EXPECT_THAT(ErrorOf("controller: {outer_rate_hz: 300}"),
-              HasSubstr("controller.outer_rate_hz"));
+  EXPECT_THAT(ErrorOf("controller: {outer_rate_hz: 300}"), HasSubstr("controller.outer_rate_hz"));
   EXPECT_THAT(ErrorOf("controller: {kp_position_per_s2: [1, 2]}"),
               HasSubstr("controller.kp_position_per_s2"));
   EXPECT_THAT(ErrorOf("wheels: 4"), HasSubstr("vehicle.wheels"));
