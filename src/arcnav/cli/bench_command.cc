@@ -35,7 +35,12 @@ nlohmann::json Bench(std::uint64_t seed) {
   std::vector<DepthFrame> frames;
   std::vector<double> plan_ms;
   TrialObservers observers;
-  observers.on_frame = [&](const DepthFrame& f) { frames.push_back(f); };
+  double recording_s = 0.0;  // the bench's own frame copies, not part of the simulation
+  observers.on_frame = [&](const DepthFrame& f) {
+    const auto t = Clock::now();
+    frames.push_back(f);
+    recording_s += Since(t);
+  };
   observers.on_round = [&](TimeNs, const PlanDiagnostics& d) {
     if (d.status == PlanStatus::kCommitted || d.status == PlanStatus::kNoFeasiblePlan) {
       plan_ms.push_back(d.compute_ms);
@@ -43,7 +48,7 @@ nlohmann::json Bench(std::uint64_t seed) {
   };
   const auto t0 = Clock::now();
   const FlightOutput out = Fly(request, observers);
-  const double flight_wall_s = Since(t0);
+  const double flight_wall_s = Since(t0) - recording_s;
   ARCNAV_THROW_UNLESS(frames.size() > 40, "bench: the flight produced too few frames");
 
   // Frame insertion into a 1 s history, in flight order; every 15th frame, the collision
