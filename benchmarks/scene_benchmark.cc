@@ -18,12 +18,17 @@ const SceneInstance& Forest(double density) {
     o.forest.density_per_m2 = 0.1;
     return MakeScene("forest", o, 1);
   }();
+  static SceneInstance s0075 = [] {
+    SceneOptions o;
+    o.forest.density_per_m2 = 0.075;
+    return MakeScene("forest", o, 1);
+  }();
   static SceneInstance s005 = [] {
     SceneOptions o;
     o.forest.density_per_m2 = 0.05;
     return MakeScene("forest", o, 1);
   }();
-  return density > 0.075 ? s01 : s005;
+  return density > 0.08 ? s01 : (density > 0.06 ? s0075 : s005);
 }
 
 // Poses along the first pair's line, 1 m apart, looking at the goal: every frame differs.
@@ -41,9 +46,7 @@ std::vector<Eigen::Isometry3d> FlightPoses(const SceneInstance& s) {
 
 void BM_RenderForestFrame(benchmark::State& state) {
   const SceneInstance& s = Forest(state.range(0) / 1000.0);
-  DepthCameraOptions options;
-  options.frustum_culling = state.range(1) != 0;
-  const DepthCamera camera(options);
+  const DepthCamera camera;
   const auto poses = FlightPoses(s);
   DepthFrame frame;
   std::size_t i = 0;
@@ -56,13 +59,8 @@ void BM_RenderForestFrame(benchmark::State& state) {
   state.counters["trunks"] = static_cast<double>(s.obstacles.size());
   state.counters["valid_px"] = static_cast<double>(valid) / state.iterations();
 }
-// Args: density [1/1000 m^2], frustum culling on/off.
-BENCHMARK(BM_RenderForestFrame)
-    ->Args({100, 1})
-    ->Args({100, 0})
-    ->Args({50, 1})
-    ->Args({50, 0})
-    ->Unit(benchmark::kMillisecond);
+// Arg: density [1/1000 m^2].
+BENCHMARK(BM_RenderForestFrame)->Arg(100)->Arg(75)->Arg(50)->Unit(benchmark::kMillisecond);
 
 // The floor: ground plane only (ray set-up, the analytic ground, quantisation).
 void BM_RenderEmptyFrame(benchmark::State& state) {
@@ -77,30 +75,6 @@ void BM_RenderEmptyFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_RenderEmptyFrame)->Unit(benchmark::kMillisecond);
-
-void BM_CullForestView(benchmark::State& state) {
-  const SceneInstance& s = Forest(0.1);
-  const auto poses = FlightPoses(s);
-  const DepthCamera camera;
-  std::vector<Eigen::Vector4d> planes;
-  std::size_t i = 0;
-  long kept = 0;
-  for (auto _ : state) {
-    const Eigen::Isometry3d X_WC = poses[i++ % poses.size()] * camera.X_BC();
-    // A 90 deg x 60 deg frustum to 10 m.
-    planes.clear();
-    for (const Eigen::Vector4d& pl :
-         {Eigen::Vector4d(1, 0, 1, 0), Eigen::Vector4d(-1, 0, 1, 0), Eigen::Vector4d(0, 1, 0.58, 0),
-          Eigen::Vector4d(0, -1, 0.58, 0), Eigen::Vector4d(0, 0, -1, 10)}) {
-      const Eigen::Vector3d n = X_WC.linear() * pl.head<3>();
-      planes.emplace_back(n.x(), n.y(), n.z(), pl.w() - n.dot(X_WC.translation()));
-    }
-    const CulledView view = s.scene.Cull(planes);
-    kept += view.cylinder_count();
-  }
-  state.counters["kept"] = static_cast<double>(kept) / state.iterations();
-}
-BENCHMARK(BM_CullForestView)->Unit(benchmark::kMicrosecond);
 
 void BM_DistanceToSurface(benchmark::State& state) {
   const SceneInstance& s = Forest(0.1);

@@ -4,6 +4,11 @@ arcnav_add_library(scene
   SOURCES scene.cc forest.cc scene_registry.cc depth_camera.cc depth_png.cc
   DEPS arcnav::common arcnav::perception embree assimp::assimp)
 target_sources(arcnav_scene PRIVATE disaster_mesh.cc disaster_reachability.cc disaster_scenes.cc)
+# The camera's per-pixel loops vectorise only when sqrt need not set errno (its arguments are
+# never negative) and the selects may evaluate both sides (nothing reads FP exception flags).
+# Neither flag changes a computed value.
+set_source_files_properties(depth_camera.cc PROPERTIES COMPILE_OPTIONS
+                            "-fno-math-errno;-fno-trapping-math")
 
 arcnav_add_test(scene_test
   SOURCES test/scene_test.cc test/forest_test.cc test/depth_camera_test.cc

@@ -1,20 +1,25 @@
 #pragma once
-// A simulated D455-like depth camera (DESIGN §7): renders a Scene by Embree ray casting into a
-// DepthFrame the perception code takes as is.
+// A simulated D455-like depth camera (DESIGN §7): renders a Scene into a DepthFrame the
+// perception code takes as is.
 //
 // Model: a pinhole in the optical frame C (x right, y down, z forward). Pixel (u, v) looks
-// along the unit direction of ((u - cx)/fx, (v - cy)/fy, 1) — pixel centres at integer
-// coordinates, matching the back-projection p_C = depth · ((u - cx)/fx, (v - cy)/fy, 1) used
-// by perception. Depth is z_C of the first surface hit (not the range along the ray),
-// quantised to `quantization_m`; a pixel whose first surface is nearer than min_range_m or
-// farther than max_range_m (or that sees nothing) is 0 = no return. Rendering is exact for the
-// scene's analytic shapes (user-geometry cylinders, planar box faces, the analytic ground
-// plane) up to float ray arithmetic (~1e-5 m).
+// along ((u - cx)/fx, (v - cy)/fy, 1) — pixel centres at integer coordinates, matching the
+// back-projection p_C = depth · ((u - cx)/fx, (v - cy)/fy, 1) used by perception. Depth is z_C
+// of the first surface hit (not the range along the ray), quantised to `quantization_m`; a
+// pixel whose first surface is nearer than min_range_m or farther than max_range_m (or that
+// sees nothing) is 0 = no return. Rendering is exact for the scene's analytic shapes (ground
+// plane, cylinders, planar box faces) up to float ray arithmetic (~1e-5 m).
 //
-// Performance: 4x4 pixel tiles traced as 16-ray packets (rtcIntersect16, coherent context);
-// every ray's far limit is the lesser of the max-range depth and its ground-plane hit, so
-// the BVH culls everything beyond the sensing range or under the ground. See docs/scene.md
-// for the measured cost.
+// How (a ray's parameter is its depth, since its direction has z_C = 1):
+//  - the ground plane analytically, at every pixel;
+//  - each vertical cylinder exactly, over the pixels inside the projection of its bounding
+//    box: a cylinder whose box lies behind the camera or beyond max range costs nothing, one
+//    whose box straddles the camera plane is tested over the whole image. A forest needs no
+//    BVH, and the per-pixel test is a branch-free loop the compiler vectorises;
+//  - boxes and meshes with Embree 3: 4x4 pixel tiles traced as 16-ray packets (coherent
+//    context), each ray's far limit the nearest depth found so far, so the BVH culls whatever
+//    lies behind a trunk, under the ground or beyond the sensing range.
+// docs/scene.md has the measured cost.
 //
 // Thread-safety: Render is const and keeps its state on the stack; one DepthCamera may render
 // from several threads at once, also into the same Scene.
@@ -44,9 +49,6 @@ struct DepthCameraOptions {
   double quantization_m = 0.001;  ///< depth step; 0 = no quantisation
   Eigen::Vector3d p_BC_m = Eigen::Vector3d::Zero();      ///< camera origin in B
   Eigen::Vector3d rpy_BM_rad = Eigen::Vector3d::Zero();  ///< mount rotation, see above
-  /// Trace only the cylinders whose boxes meet the view frustum (depth <= max_range_m): a
-  /// per-frame sub-scene. The image is identical either way; culling is ~2x faster in a forest.
-  bool frustum_culling = true;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -55,7 +57,6 @@ struct DepthCameraOptions {
     a->Visit("quantization_m", &quantization_m);
     a->Visit("p_BC_m", &p_BC_m);
     a->Visit("rpy_BM_rad", &rpy_BM_rad);
-    a->Visit("frustum_culling", &frustum_culling);
   }
   /// Throws InputError naming the key.
   void Validate(const std::string& path = "depth_camera") const;
@@ -86,11 +87,12 @@ class DepthCamera {
  private:
   DepthCameraOptions options_;
   Eigen::Isometry3d X_BC_;
-  // Per 4x4 tile lane (tile-major): unit ray direction in C, ray length at max range, and
-  // the pixel index (-1 for lanes past the image edge).
-  std::vector<float> dir_x_C_, dir_y_C_, dir_z_C_, t_max_;
-  std::vector<int> pixel_;
-  std::vector<Eigen::Vector4d> frustum_C_;  // inward planes (n, w): n·p_C + w >= 0
+  // Per column u and row v: the ray direction's x_C and y_C (its z_C is 1).
+  std::vector<float> x_C_of_u_, y_C_of_v_;
+  // Per 4x4 tile lane (tile-major) for the Embree packets: the same, and the pixel index
+  // (-1 for lanes past the image edge).
+  std::vector<float> tile_x_C_, tile_y_C_;
+  std::vector<int> tile_pixel_;
 };
 
 }  // namespace arcnav

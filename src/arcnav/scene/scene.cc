@@ -112,58 +112,9 @@ double CylinderRayHit(const CylinderPrim& c, double ox, double oy, double oz, do
   return found ? best : kInf;
 }
 
-// The 16-ray packet path of the renderer: the same intersection, branch-free over the lanes
-// so the compiler vectorises it. The side uses the closest-approach form
-// t = t_c ∓ sqrt(h²/a), which keeps precision for rays far from the axis.
-void CylinderIntersect16(const RTCIntersectFunctionNArguments* args, const CylinderPrim& c) {
-  auto* r = reinterpret_cast<RTCRayHit16*>(args->rayhit);
-  const unsigned prim = args->primID, geom = args->geomID, inst = args->context->instID[0];
-  constexpr double kInfD = std::numeric_limits<double>::infinity();
-  for (int l = 0; l < 16; ++l) {
-    const double ox = r->ray.org_x[l] - c.cx, oy = r->ray.org_y[l] - c.cy;
-    const double oz = r->ray.org_z[l];
-    const double dx = r->ray.dir_x[l], dy = r->ray.dir_y[l], dz = r->ray.dir_z[l];
-    const double tn = r->ray.tnear[l], tf = r->ray.tfar[l];
-    const double inv_a = 1.0 / std::max(dx * dx + dy * dy, 1e-30);
-    const double tc = -(ox * dx + oy * dy) * inv_a;
-    const double qx = ox + tc * dx, qy = oy + tc * dy;
-    const double h2 = c.r2 - (qx * qx + qy * qy);
-    const double sq = std::sqrt(std::max(h2, 0.0) * inv_a);
-    const double t1 = tc - sq, t2 = tc + sq;
-    const double z1 = oz + t1 * dz, z2 = oz + t2 * dz;
-    const bool ok1 = h2 >= 0.0 && t1 >= tn && t1 < tf && z1 >= c.z0 && z1 <= c.z1;
-    const bool ok2 = h2 >= 0.0 && t2 >= tn && t2 < tf && z2 >= c.z0 && z2 <= c.z1;
-    const double t_side = ok1 ? t1 : (ok2 ? t2 : kInfD);
-    const double inv_dz = 1.0 / dz;
-    const double tb = (c.z0 - oz) * inv_dz, tt = (c.z1 - oz) * inv_dz;
-    const double xb = ox + tb * dx, yb = oy + tb * dy, xt = ox + tt * dx, yt = oy + tt * dy;
-    const bool okb = tb >= tn && tb < tf && xb * xb + yb * yb <= c.r2;
-    const bool okt = tt >= tn && tt < tf && xt * xt + yt * yt <= c.r2;
-    const double t_cap = std::min(okb ? tb : kInfD, okt ? tt : kInfD);
-    const double t = std::min(t_side, t_cap);
-    const bool hit = args->valid[l] == -1 && t < tf;
-    const bool side = t_side <= t_cap;
-    if (hit) {
-      r->ray.tfar[l] = static_cast<float>(t);
-      r->hit.Ng_x[l] = side ? static_cast<float>(ox + t * dx) : 0.0f;
-      r->hit.Ng_y[l] = side ? static_cast<float>(oy + t * dy) : 0.0f;
-      r->hit.Ng_z[l] = side ? 0.0f : (t == tt ? 1.0f : -1.0f);
-      r->hit.u[l] = 0.0f;
-      r->hit.v[l] = 0.0f;
-      r->hit.primID[l] = prim;
-      r->hit.geomID[l] = geom;
-      r->hit.instID[0][l] = inst;
-    }
-  }
-}
-
 void CylinderIntersect(const RTCIntersectFunctionNArguments* args) {
   const auto& c = static_cast<const CylinderPrim*>(args->geometryUserPtr)[args->primID];
   const unsigned n = args->N;
-  if (n == 16) {
-    CylinderIntersect16(args, c);
-    return;
-  }
   RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, n);
   RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, n);
   for (unsigned i = 0; i < n; ++i) {
@@ -186,7 +137,8 @@ void CylinderIntersect(const RTCIntersectFunctionNArguments* args) {
   }
 }
 
-// Occlusion is not used by the renderer; implemented so that rtcOccluded* is still right.
+// Neither is used by the depth camera (it renders cylinders itself); they keep embree_scene()
+// a complete scene for rtcIntersect* / rtcOccluded*.
 void CylinderOccluded(const RTCOccludedFunctionNArguments* args) {
   const auto& c = static_cast<const CylinderPrim*>(args->geometryUserPtr)[args->primID];
   const unsigned n = args->N;
@@ -215,7 +167,7 @@ struct QueryState {
 
 struct Scene::EmbreeScene {
   RTCScene scene = nullptr;      // everything: point queries and whole-scene rendering
-  RTCScene tri_scene = nullptr;  // boxes and meshes only, instanced into culled views
+  RTCScene tri_scene = nullptr;  // boxes and meshes only, for the depth camera
   std::vector<CylinderPrim> cylinder_prims;
   std::vector<int> kind_of_geom;
   std::vector<const MeshGeom*> mesh_ptrs;
@@ -224,21 +176,6 @@ struct Scene::EmbreeScene {
     if (tri_scene != nullptr) rtcReleaseScene(tri_scene);
   }
 };
-
-struct CulledView::Impl {
-  RTCScene scene = nullptr;
-  std::vector<CylinderPrim> prims;
-  ~Impl() {
-    if (scene != nullptr) rtcReleaseScene(scene);
-  }
-};
-
-CulledView::CulledView() = default;
-CulledView::~CulledView() = default;
-CulledView::CulledView(CulledView&&) noexcept = default;
-CulledView& CulledView::operator=(CulledView&&) noexcept = default;
-void* CulledView::embree_scene() const { return impl_ ? impl_->scene : nullptr; }
-int CulledView::cylinder_count() const { return impl_ ? static_cast<int>(impl_->prims.size()) : 0; }
 
 namespace {
 
@@ -527,48 +464,6 @@ void Scene::Commit() {
   committed_ = true;
 }
 
-CulledView Scene::Cull(const std::vector<Eigen::Vector4d>& planes_W) const {
-  CheckCommitted("Cull");
-  auto device = static_cast<RTCDevice>(device_.get());
-  CulledView view;
-  view.impl_ = std::make_unique<CulledView::Impl>();
-  CulledView::Impl& v = *view.impl_;
-  // A cylinder's box is dropped when all of it is outside one plane (its corner farthest
-  // along the plane normal is outside): conservative, never drops a visible cylinder.
-  for (const CylinderPrim& c : embree_->cylinder_prims) {
-    const double r = std::sqrt(c.r2);
-    bool keep = true;
-    for (const Eigen::Vector4d& pl : planes_W) {
-      const double x = pl.x() >= 0 ? c.cx + r : c.cx - r;
-      const double y = pl.y() >= 0 ? c.cy + r : c.cy - r;
-      const double z = pl.z() >= 0 ? c.z1 : c.z0;
-      if (pl.x() * x + pl.y() * y + pl.z() * z + pl.w() < 0.0) {
-        keep = false;
-        break;
-      }
-    }
-    if (keep) v.prims.push_back(c);
-  }
-  v.scene = rtcNewScene(device);
-  if (!v.prims.empty()) {
-    RTCGeometry g = NewCylinderGeometry(device, &v.prims);
-    rtcAttachGeometry(v.scene, g);
-    rtcReleaseGeometry(g);
-  }
-  if (embree_->tri_scene != nullptr) {
-    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
-    rtcSetGeometryInstancedScene(g, embree_->tri_scene);
-    const float identity[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
-    rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, identity);
-    rtcCommitGeometry(g);
-    rtcAttachGeometry(v.scene, g);
-    rtcReleaseGeometry(g);
-  }
-  rtcCommitScene(v.scene);
-  CheckDevice(device, "culled view commit");
-  return view;
-}
-
 std::size_t Scene::triangle_count() const {
   std::size_t n = 0;
   for (const auto& m : mesh_geoms_) n += m->triangles.size();
@@ -578,6 +473,11 @@ std::size_t Scene::triangle_count() const {
 void* Scene::embree_scene() const {
   CheckCommitted("embree_scene");
   return embree_->scene;
+}
+
+void* Scene::embree_triangle_scene() const {
+  CheckCommitted("embree_triangle_scene");
+  return embree_->tri_scene;
 }
 
 double Scene::DistanceToSurface(const Eigen::Vector3d& p_W) const {

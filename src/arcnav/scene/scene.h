@@ -8,7 +8,8 @@
 //  - cylinders: exact Embree user geometry (no tessellation), solid, with flat caps;
 //  - boxes: 12 triangles each for rendering (exact: faces are planar), solid for distance;
 //  - meshes: triangles, treated as surfaces (unsigned distance, no inside).
-// One Embree BVH holds cylinders, boxes and meshes; the ground plane is analytic.
+// One Embree BVH holds cylinders, boxes and meshes (point queries); a second one boxes and
+// meshes alone (the depth camera); the ground plane is analytic.
 //
 // Life cycle: add geometry, then `Commit()`; after that the Scene is immutable and every
 // const method is safe to call from any number of threads at once (Embree's rtcIntersect*
@@ -64,27 +65,6 @@ double DistanceToCylinder(const Cylinder& cyl, const Eigen::Vector3d& p_W);
 /// Distance from p_W to a solid box (0 inside).
 double DistanceToBox(const Box& box, const Eigen::Vector3d& p_W);
 
-/// A render-only subset of a Scene: the cylinders whose bounding boxes meet a convex region
-/// (a camera frustum), plus every box and mesh (instanced, not copied). Built per frame by
-/// Scene::Cull; owns its Embree scene (RAII). Move-only. Must not outlive its Scene.
-class CulledView {
- public:
-  CulledView();
-  ~CulledView();
-  CulledView(CulledView&&) noexcept;
-  CulledView& operator=(CulledView&&) noexcept;
-  CulledView(const CulledView&) = delete;
-  CulledView& operator=(const CulledView&) = delete;
-  /// The committed RTCScene to trace.
-  void* embree_scene() const;
-  int cylinder_count() const;
-
- private:
-  friend class Scene;
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
-
 class Scene {
  public:
   Scene();
@@ -128,14 +108,12 @@ class Scene {
   int mesh_count() const { return static_cast<int>(mesh_geoms_.size()); }
   std::size_t triangle_count() const;
 
-  /// The committed Embree scene (an RTCScene) of all geometry. Throws before Commit().
+  /// The committed Embree scene (an RTCScene) of all geometry: cylinders as exact user
+  /// geometry, boxes and meshes as triangles. Throws before Commit().
   void* embree_scene() const;
-
-  /// A view holding only the cylinders that may meet the convex region
-  /// {p_W : n·p_W + w >= 0 for every plane (n, w)} (e.g. a camera frustum), for rendering.
-  /// Cost: a pass over the cylinders plus a small BVH build (~10–30 µs for a forest frame).
-  /// Thread-safe.
-  CulledView Cull(const std::vector<Eigen::Vector4d>& planes_W) const;
+  /// The committed Embree scene of the boxes and meshes alone, or nullptr when there are
+  /// none; the depth camera traces these and renders cylinders and ground itself.
+  void* embree_triangle_scene() const;
 
   /// Per-geometry data the Embree callbacks read (public for the implementation's callbacks;
   /// not part of the API).

@@ -173,6 +173,47 @@ TEST(DepthCamera, EveryPixelMatchesAnalyticIntersections) {
   EXPECT_LT(ambiguous, checked / 1000);  // the excluded pixels are rare edge cases
 }
 
+// The renderer tests each cylinder over the projection of its bounding box, clipped at the
+// camera plane: cylinders beside, behind and straddling the camera, short ones whose caps are
+// seen from above and steep views must all still match the analytic reference, as must the
+// view from inside a cylinder (its wall, from within).
+TEST(DepthCamera, CylindersAroundTheCameraAndCapsFromAboveMatchAnalytic) {
+  std::mt19937_64 rng(33);
+  TestWorld w;
+  for (int i = 0; i < 40; ++i) {
+    const double bearing = U(rng, -3.2, 3.2), range = U(rng, 0.9, 4.0);
+    const Cylinder c{range * std::cos(bearing), range * std::sin(bearing), U(rng, 0.1, 0.5),
+                     U(rng, 0.0, 0.5), U(rng, 0.6, 3.0)};
+    w.cylinders.push_back(c);
+    w.scene.AddCylinder(c);
+  }
+  const Cylinder hollow{20.0, 0.0, 1.5, 0.0, 6.0};  // the camera will sit inside this one
+  w.cylinders.push_back(hollow);
+  w.scene.AddCylinder(hollow);
+  w.scene.Commit();
+  const DepthCamera camera;
+  int checked = 0, ambiguous = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+    if (trial == 7) {
+      X_WB.translation() = Eigen::Vector3d(20.2, 0.1, 2.0);
+    } else {
+      do {
+        X_WB.translation() =
+            Eigen::Vector3d(U(rng, -0.5, 0.5), U(rng, -0.5, 0.5), U(rng, 1.0, 4.0));
+      } while (w.scene.DistanceToSurface(X_WB.translation()) < 0.2);
+    }
+    X_WB.linear() = (Eigen::AngleAxisd(U(rng, -3.14, 3.14), Eigen::Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(U(rng, -0.9, 0.9), Eigen::Vector3d::UnitY()) *
+                     Eigen::AngleAxisd(U(rng, -0.5, 0.5), Eigen::Vector3d::UnitX()))
+                        .toRotationMatrix();
+    ExpectMatchesReference(w, camera, X_WB, &checked, &ambiguous);
+    if (HasFatalFailure()) return;
+  }
+  EXPECT_GT(checked, 8 * 424 * 240 * 9 / 10);
+  EXPECT_LT(ambiguous, checked / 500);
+}
+
 TEST(DepthCamera, DefaultExtrinsicsLookAlongBodyX) {
   Scene scene;
   scene.SetGroundPlane(false);
