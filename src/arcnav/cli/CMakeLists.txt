@@ -7,7 +7,8 @@ add_executable(arcnav main.cc python_plot.cc version_command.cc
   campaign_command.cc
   scene_files.cc
   scene_command.cc
-  primitives_command.cc)
+  primitives_command.cc
+  report_command.cc)
 target_compile_options(arcnav PRIVATE ${ARCNAV_WARNINGS})
 target_link_libraries(arcnav PRIVATE arcnav::common arcnav::primitives CLI11::CLI11 spdlog::spdlog
   arcnav::scene arcnav::sim arcnav::experiments)
@@ -17,3 +18,12 @@ target_compile_definitions(arcnav PRIVATE
   ARCNAV_SOURCE_PYTHON_DIR="${PROJECT_SOURCE_DIR}/python"
   ARCNAV_INSTALL_PYTHON_DIR="${CMAKE_INSTALL_FULL_DATADIR}/arcnav/python")
 install(TARGETS arcnav RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The report end to end: a tiny campaign, then `arcnav report` on it (needs the arcnav binary).
+arcnav_add_test(report_test
+  SOURCES test/report_test.cc
+  DEPS nlohmann_json::nlohmann_json)
+if(TARGET report_test)
+  add_dependencies(report_test arcnav)
+  target_compile_definitions(report_test PRIVATE ARCNAV_BINARY="$<TARGET_FILE:arcnav>")
+endif()

@@ -14,5 +14,6 @@ void AddConfigCommand(CLI::App* app);
 void AddCampaignCommand(CLI::App* app);
 void AddSceneCommand(CLI::App* app);
 void AddPrimitivesCommand(CLI::App* app);
+void AddReportCommand(CLI::App* app);
 
 }  // namespace arcnav::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   arcnav::cli::AddCampaignCommand(&app);
   arcnav::cli::AddSceneCommand(&app);
   arcnav::cli::AddPrimitivesCommand(&app);
+  arcnav::cli::AddReportCommand(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
