@@ -5,7 +5,7 @@ ASAN_DIR    ?= build-asan
 OUT_DIR     ?= out
 CMAKE_FLAGS ?=
 
-.PHONY: setup build run test test-sanitize bench ci clean
+.PHONY: setup build run test test-sanitize test-ros bench ci clean
 
 setup:
 	bash scripts/setup.sh
@@ -31,6 +31,16 @@ test-sanitize: setup
 	cmake --build $(ASAN_DIR) -j $(JOBS)
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j $(JOBS)
+
+# The ROS 1 node (ros/arcnav_ros): its unit tests and the integration tests with a real
+# roscore (a forest flight to the goal; odometry lost mid-flight -> committed stop).
+ROS_DIR ?= build-ros
+test-ros:
+	ARCNAV_WITH_ROS=1 bash scripts/setup.sh
+	cmake -S . -B $(ROS_DIR) -DCMAKE_BUILD_TYPE=Release -DARCNAV_WITH_ROS=ON \
+	  -DARCNAV_BUILD_BENCHMARKS=OFF -DARCNAV_BUILD_CLI=OFF $(CMAKE_FLAGS)
+	cmake --build $(ROS_DIR) -j $(JOBS) --target arcnav_node arcnav_sim_bridge arcnav_ros_check ros_logic_test
+	cd $(ROS_DIR)/ros/arcnav_ros && ctest --output-on-failure --no-tests=error
 
 bench: build
 	$(BUILD_DIR)/arcnav bench

@@ -12,8 +12,17 @@ packages=(
   python3 python3-matplotlib python3-numpy
 )
 if [[ "${ARCNAV_WITH_ROS:-0}" == "1" ]]; then
-  packages+=(ros-base-dev libroscpp-dev librosbag-dev ros-std-msgs ros-sensor-msgs
-             ros-nav-msgs ros-geometry-msgs ros-visualization-msgs)
+  # Exactly what ros/arcnav_ros needs (docs/ros.md): roscpp + tf2_ros and the message
+  # headers for the node and bridge; catkin (its CMake configs) and genmsg/gencpp with the
+  # .msg definitions to generate arcnav_ros/Reference; roscore/roslaunch (python3-roslaunch)
+  # and rosbag (record/info) for the integration tests.
+  packages+=(catkin python3-catkin-pkg python3-genmsg python3-gencpp
+             ros-message-generation ros-message-runtime
+             libroscpp-dev libtf2-ros-dev libstd-msgs-dev libgeometry-msgs-dev libsensor-msgs-dev
+             libnav-msgs-dev libvisualization-msgs-dev libros-rosgraph-msgs-dev
+             ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-visualization-msgs
+             ros-rosgraph-msgs python3-roslaunch python3-rosmaster python3-rosgraph
+             python3-rosbag)
 fi
 
 missing=()

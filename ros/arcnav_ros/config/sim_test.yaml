@@ -1,0 +1,16 @@
+# The ROS integration tests' flight (test/run_integration.sh): a short forest at 0.05
+# trunks/m^2, 25 m from start to goal, the planner at its defaults (config/forward_arc.yaml).
+# The same document format as `arcnav fly --config`, plus the node's own `ros` section.
+scene:
+  forest:
+    goal_distance_m: 25.0
+    length_m: 35.0
+    width_m: 24.0
+    pair_spread_m: 12.0
+    pair_count: 4
+ros:
+  watchdog:
+    odometry_timeout_s: 0.1
+    depth_timeout_s: 0.5
+    bad_input_hold_s: 0.5
+    time_jump_hold_s: 1.0

@@ -1,0 +1,327 @@
+// The ROS-independent logic of arcnav_node: image conversion with its checks, the watchdog,
+// the monotonic clock, the odometry buffer and the reference guard. No roscore needed.
+
+#include "arcnav_ros/node_logic.h"
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "arcnav/planning/forward_arc_planner.h"
+#include "arcnav_ros/cores.h"
+
+namespace arcnav::ros_logic {
+namespace {
+
+CameraInfoView Info(int w, int h) {
+  CameraInfoView info;
+  info.width = w;
+  info.height = h;
+  const double K[9] = {100.0, 0, (w - 1) / 2.0, 0, 100.0, (h - 1) / 2.0, 0, 0, 1};
+  std::memcpy(info.K, K, sizeof(K));
+  return info;
+}
+
+// A random 16UC1 image (little or big endian, padded rows) and the depths it encodes [m].
+struct Image16 {
+  std::vector<std::uint8_t> bytes;
+  std::vector<std::uint16_t> mm;
+  ImageView view;
+};
+
+Image16 MakeImage16(std::mt19937_64& rng, int w, int h, int pad, bool big_endian) {
+  Image16 im;
+  const std::uint32_t step = 2 * w + pad;
+  im.bytes.assign(static_cast<std::size_t>(step) * h, 0xAB);
+  std::uniform_int_distribution<int> d(0, 12000);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const std::uint16_t x = d(rng) < 1000 ? 0 : static_cast<std::uint16_t>(d(rng));
+      im.mm.push_back(x);
+      std::uint8_t* p = im.bytes.data() + static_cast<std::size_t>(v) * step + 2 * u;
+      p[big_endian ? 1 : 0] = x & 0xff;
+      p[big_endian ? 0 : 1] = x >> 8;
+    }
+  }
+  im.view.encoding = "16UC1";
+  im.view.width = w;
+  im.view.height = h;
+  im.view.step_bytes = step;
+  im.view.is_bigendian = big_endian;
+  im.view.data = im.bytes.data();
+  im.view.data_bytes = im.bytes.size();
+  return im;
+}
+
+TEST(ConvertDepthImage, MillimetresRoundTripOverRandomImages) {
+  std::mt19937_64 rng(11);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int w = 1 + static_cast<int>(rng() % 40), h = 1 + static_cast<int>(rng() % 30);
+    const int pad = static_cast<int>(rng() % 4) * 2;
+    const bool big = (rng() & 1) != 0;
+    Image16 im = MakeImage16(rng, w, h, pad, big);
+    const ConvertedFrame c = ConvertDepthImage(im.view, Info(w, h), 0.4, 10.0,
+                                               Eigen::Isometry3d::Identity(), 123);
+    ASSERT_TRUE(c.frame) << c.error;
+    ASSERT_EQ(c.frame->depth_m.size(), im.mm.size());
+    EXPECT_EQ(c.frame->stamp_ns, 123);
+    for (std::size_t i = 0; i < im.mm.size(); ++i) {
+      const double m = im.mm[i] * 1e-3;
+      const double expect = (m >= 0.4 && m <= 10.0) ? m : 0.0;
+      ASSERT_NEAR(c.frame->depth_m[i], expect, 1e-6) << "pixel " << i;
+    }
+  }
+}
+
+TEST(ConvertDepthImage, MetresAndNonFiniteAreNoReturn) {
+  const int w = 5, h = 3;
+  std::vector<float> m(w * h, 2.5f);
+  m[0] = std::numeric_limits<float>::quiet_NaN();
+  m[1] = std::numeric_limits<float>::infinity();
+  m[2] = -1.0f;
+  m[3] = 50.0f;
+  ImageView view;
+  view.encoding = "32FC1";
+  view.width = w;
+  view.height = h;
+  view.step_bytes = 4 * w;
+  view.data = reinterpret_cast<const std::uint8_t*>(m.data());
+  view.data_bytes = 4 * m.size();
+  const ConvertedFrame c =
+      ConvertDepthImage(view, Info(w, h), 0.4, 10.0, Eigen::Isometry3d::Identity(), 0);
+  ASSERT_TRUE(c.frame) << c.error;
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(c.frame->depth_m[i], 0.0f) << i;
+  for (int i = 4; i < w * h; ++i) EXPECT_FLOAT_EQ(c.frame->depth_m[i], 2.5f);
+  for (float d : c.frame->depth_m) EXPECT_TRUE(std::isfinite(d));
+}
+
+TEST(ConvertDepthImage, RejectsEveryMalformedInputWithAReason) {
+  std::mt19937_64 rng(3);
+  const Image16 good = MakeImage16(rng, 8, 6, 0, false);
+  const auto reject = [&](ImageView view, CameraInfoView info, Eigen::Isometry3d X,
+                          const std::string& needle) {
+    const ConvertedFrame c = ConvertDepthImage(view, info, 0.4, 10.0, X, 0);
+    EXPECT_FALSE(c.frame);
+    EXPECT_NE(c.error.find(needle), std::string::npos) << c.error;
+  };
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  ImageView v = good.view;
+  v.encoding = "rgb8";
+  reject(v, Info(8, 6), I, "encoding");
+  reject(good.view, Info(8, 5), I, "does not match");
+  v = good.view;
+  v.step_bytes = 10;
+  reject(v, Info(8, 6), I, "step");
+  v = good.view;
+  v.data_bytes -= 1;
+  reject(v, Info(8, 6), I, "bytes");
+  v = good.view;
+  v.width = 0;
+  reject(v, Info(0, 6), I, "empty");
+  CameraInfoView bad_k = Info(8, 6);
+  bad_k.K[0] = 0.0;
+  reject(good.view, bad_k, I, "K");
+  bad_k = Info(8, 6);
+  bad_k.K[2] = std::nan("");
+  reject(good.view, bad_k, I, "K");
+  Eigen::Isometry3d X = I;
+  X.translation().x() = std::nan("");
+  reject(good.view, Info(8, 6), X, "X_WC");
+  X = I;
+  X.linear() *= 2.0;
+  reject(good.view, Info(8, 6), X, "X_WC");
+}
+
+TEST(Watchdog, PriorityAndTimeouts) {
+  WatchdogOptions o;
+  Watchdog w(o);
+  const TimeNs s = kNsPerSecond;
+  EXPECT_EQ(w.Check(0), NodeStatus::kWaitingOdometry);
+  w.OdometryReceived(0);
+  EXPECT_EQ(w.Check(0), NodeStatus::kWaitingGoal);
+  w.GoalReceived();
+  EXPECT_EQ(w.Check(0), NodeStatus::kWaitingDepth);
+  w.DepthReceived(0);
+  EXPECT_EQ(w.Check(0), NodeStatus::kOk);
+  // Odometry goes stale just past its limit; depth later.
+  EXPECT_EQ(w.Check(FromSeconds(o.odometry_timeout_s)), NodeStatus::kOk);
+  EXPECT_EQ(w.Check(FromSeconds(o.odometry_timeout_s) + 1), NodeStatus::kStaleOdometry);
+  w.OdometryReceived(s);
+  EXPECT_EQ(w.Check(s), NodeStatus::kStaleDepth);
+  w.DepthReceived(s);
+  EXPECT_EQ(w.Check(s), NodeStatus::kOk);
+  w.BadInput(s);
+  EXPECT_EQ(w.Check(s + 1), NodeStatus::kBadInput);
+  w.OdometryReceived(s + FromSeconds(o.bad_input_hold_s));
+  w.DepthReceived(s + FromSeconds(o.bad_input_hold_s));
+  EXPECT_EQ(w.Check(s + FromSeconds(o.bad_input_hold_s)), NodeStatus::kOk);
+  w.TimeJump(2 * s);
+  EXPECT_EQ(w.Check(2 * s), NodeStatus::kTimeJump);
+  EXPECT_THROW(Watchdog(WatchdogOptions{.odometry_timeout_s = 0.0}), InputError);
+}
+
+TEST(MonotonicClock, NeverGoesBackwardsAndAbsorbsJumps) {
+  std::mt19937_64 rng(5);
+  MonotonicClock clock(0.01, 1.0);
+  TimeNs ros = 5 * kNsPerSecond;
+  TimeNs last = clock.Advance(ros).planner_ns;
+  int jumps = 0;
+  for (int k = 0; k < 5000; ++k) {
+    const int r = static_cast<int>(rng() % 100);
+    TimeNs step = FromSeconds(0.01);
+    if (r == 0) step = -FromSeconds(3.0);   // bag loop / sim restart
+    if (r == 1) step = FromSeconds(30.0);   // NTP step forward
+    ros += step;
+    const MonotonicClock::Tick t = clock.Advance(ros);
+    ASSERT_GT(t.planner_ns, last);
+    if (t.jumped) {
+      ++jumps;
+      EXPECT_EQ(t.planner_ns - last, FromSeconds(0.01));
+    } else {
+      EXPECT_EQ(t.planner_ns - last, step);
+    }
+    EXPECT_EQ(clock.ToPlanner(ros), t.planner_ns);
+    EXPECT_EQ(clock.ToRos(t.planner_ns), ros);
+    last = t.planner_ns;
+  }
+  EXPECT_GT(jumps, 50);
+}
+
+TEST(OdometryBuffer, InterpolatesAgainstTheTruePath) {
+  OdometryBuffer buf(1.0, 0.05);
+  EXPECT_FALSE(buf.PoseAt(0));
+  // A body moving on a line at 2 m/s while yawing at 0.5 rad/s, sampled every 10 ms.
+  const auto truth = [](double t) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = Eigen::AngleAxisd(0.5 * t, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    X.translation() = Eigen::Vector3d(2.0 * t, 1.0, 1.5);
+    return X;
+  };
+  for (int k = 0; k <= 200; ++k) {
+    Odometry o;
+    o.stamp_ns = FromSeconds(0.01 * k);
+    const Eigen::Isometry3d X = truth(0.01 * k);
+    o.p_WB = X.translation();
+    o.q_WB = Eigen::Quaterniond(X.linear());
+    ASSERT_TRUE(buf.Add(o));
+  }
+  Odometry old;
+  old.stamp_ns = 0;
+  EXPECT_FALSE(buf.Add(old));
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> d(1.0, 2.0);
+  for (int i = 0; i < 200; ++i) {
+    const double t = d(rng);
+    const auto X = buf.PoseAt(FromSeconds(t));
+    ASSERT_TRUE(X);
+    EXPECT_LT((X->translation() - truth(t).translation()).norm(), 1e-9);
+    EXPECT_LT((X->linear() - truth(t).linear()).norm(), 1e-9);
+  }
+  EXPECT_TRUE(buf.PoseAt(FromSeconds(2.04)));
+  EXPECT_FALSE(buf.PoseAt(FromSeconds(2.06)));
+  EXPECT_FALSE(buf.PoseAt(FromSeconds(0.5)));  // older than the 1 s span
+}
+
+TEST(ReferenceGuard, NeverPassesNonFinite) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> d(-10, 10);
+  ReferenceGuard guard;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  FlatState first;
+  first.p_W.x() = nan;
+  EXPECT_TRUE(guard.Filter(first).AllFinite());
+  for (int i = 0; i < 1000; ++i) {
+    FlatState s;
+    s.p_W = {d(rng), d(rng), d(rng)};
+    s.v_W = {d(rng), d(rng), d(rng)};
+    s.yaw = d(rng);
+    const bool poison = rng() % 3 == 0;
+    if (poison) (rng() & 1 ? s.v_W.y() : s.yaw_rate) = nan;
+    const FlatState out = guard.Filter(s);
+    ASSERT_TRUE(out.AllFinite());
+    if (!poison) {
+      EXPECT_EQ(out.p_W, s.p_W);
+    } else {
+      EXPECT_EQ(out.v_W, Eigen::Vector3d::Zero());  // a hover at the last finite reference
+    }
+  }
+  EXPECT_GT(guard.rejected(), 200);
+}
+
+// Without new rounds the committed schedule comes to rest: the "committed stop" the node
+// relies on, for a planner that has been flying straight.
+TEST(SampleSchedule, CommittedScheduleEndsAtRestWhenPlanningStops) {
+  ForwardArcPlanner planner;
+  const FlatState start = FlatState::Hover({0, 0, 1.5}, 0.0);
+  planner.Reset(start, 0);
+  planner.SetGoal({40, 0, 1.5});
+  CameraIntrinsics k;
+  DepthFrame frame;
+  frame.intrinsics = k;
+  frame.depth_m.assign(static_cast<std::size_t>(k.width_px) * k.height_px, 0.0f);  // all free
+  TimeNs t = 0;
+  for (int round = 0; round < 24; ++round) {
+    const FlatState ref = planner.Reference(t);
+    Odometry o;
+    o.stamp_ns = t;
+    o.p_WB = ref.p_W;
+    o.v_WB = ref.v_W;
+    frame.stamp_ns = t;
+    frame.X_WC = Eigen::Translation3d(ref.p_W) * Eigen::Quaterniond(
+        Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitZ()) *
+        Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()));
+    planner.AddOdometry(o);
+    planner.AddDepthFrame(frame);
+    planner.Plan(t);
+    t += planner.period_ns();
+  }
+  ASSERT_GT(planner.Reference(t).v_W.norm(), 0.5) << "the planner should be flying";
+  const std::vector<FlatState> path = SampleSchedule(planner, t, 20.0, 0.05);
+  ASSERT_GE(path.size(), 2u);
+  EXPECT_LT(path.back().v_W.norm(), 1e-3);
+  EXPECT_LT(path.size(), 20.0 / 0.05) << "stops before the horizon";
+  for (const FlatState& s : path) EXPECT_TRUE(s.AllFinite());
+}
+
+// The package's configuration files load, and build every planner the node can run.
+TEST(NodeConfig, PackageConfigsLoadAndBuildPlanners) {
+  for (const char* file : {"sim_test.yaml", "vehicle.yaml"}) {
+    const std::string path = std::string(ARCNAV_SOURCE_DIR) + "/ros/arcnav_ros/config/" + file;
+    for (const char* planner : {"forward_arc", "rappids", "florence"}) {
+      const NodeConfig c = LoadNodeConfig(path, planner);
+      EXPECT_GT(c.controller_rate_hz, 0.0);
+      EXPECT_GT(c.max_range_m, c.min_range_m);
+      EXPECT_NO_THROW(c.watchdog.Validate());
+      const auto p = BuildPlanner(planner, c.planner_section, 2.0, 1, true);
+      ASSERT_TRUE(p) << file << " " << planner;
+      EXPECT_EQ(p->name(), planner);
+      EXPECT_GT(p->period_ns(), 0);
+    }
+  }
+  const NodeConfig v = LoadNodeConfig(
+      std::string(ARCNAV_SOURCE_DIR) + "/ros/arcnav_ros/config/vehicle.yaml", "forward_arc");
+  EXPECT_NEAR(v.p_BC_m.x(), 0.10, 1e-12);
+  EXPECT_NEAR(v.max_range_m, 8.0, 1e-12);
+  EXPECT_NEAR(v.watchdog.depth_timeout_s, 0.3, 1e-12);
+  // Unknown keys are errors naming the key, as everywhere in arcnav.
+  const std::string bad = std::string(ARCNAV_TEST_TMPDIR) + "/bad.yaml";
+  std::filesystem::create_directories(ARCNAV_TEST_TMPDIR);
+  std::ofstream(bad) << "ros:\n  watchdog:\n    odometry_timeout: 0.1\n";
+  try {
+    LoadNodeConfig(bad, "forward_arc");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("odometry_timeout"), std::string::npos) << e.what();
+  }
+  // Extrinsics: the default mount looks along body x with the optical z axis.
+  const Eigen::Isometry3d X_BC = CameraExtrinsics(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  EXPECT_LT((X_BC.linear() * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitX()).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace arcnav::ros_logic
