@@ -54,8 +54,9 @@ void BM_RappidsPlanRound(benchmark::State& state) {
   state.counters["pyramids_per_round"] = pyramids / rounds;
   state.counters["committed_fraction"] = committed / rounds;
 }
-// (budget, density·1000): default budget 1000 on the paper's 0.075 forest, and neighbours.
+// (budget, density·1000): default budget 500 on the paper's 0.075 forest, and neighbours.
 BENCHMARK(BM_RappidsPlanRound)
+    ->Args({500, 75})
     ->Args({1000, 75})
     ->Args({300, 75})
     ->Args({2000, 75})
@@ -63,7 +64,7 @@ BENCHMARK(BM_RappidsPlanRound)
     ->Args({1000, 100})
     ->Unit(benchmark::kMillisecond);
 
-// The collision check alone for one trajectory straight ahead (pyramids not reused).
+// The collision check alone for one trajectory straight ahead, on a fresh frame (tables built).
 void BM_RappidsCollisionCheck(benchmark::State& state) {
   const test::SyntheticScene forest = test::Forest(3, 0.075, 0.5, 30.0, -15.0, 15.0, 1.5);
   const Eigen::Vector3d p(0, 0, 1.5);
@@ -72,11 +73,33 @@ void BM_RappidsCollisionCheck(benchmark::State& state) {
   start.v_W = Eigen::Vector3d(3, 0, 0);
   const MuellerTrajectory tr =
       MuellerTrajectory::ToRest(start, p + Eigen::Vector3d(2.5, 0.2, 0.3), 1.0, {});
+  // Reset per iteration as the planner does per frame: no pyramid reused, tables rebuilt in
+  // the kept storage (a fresh partitioner would also pay ≈ 7 MB of page faults).
+  PyramidPartitioner partitioner(frame, RappidsCollisionOptions{});
   for (auto _ : state) {
-    PyramidPartitioner partitioner(frame, RappidsCollisionOptions{});
+    partitioner.Reset(frame);
     benchmark::DoNotOptimize(partitioner.IsCollisionFree(tr));
   }
 }
+// Worst case: a wall 1.2 m ahead blocks every candidate, so the whole budget is examined.
+void BM_RappidsBlockedRound(benchmark::State& state) {
+  RappidsOptions o;
+  o.budget_candidates = static_cast<int>(state.range(0));
+  RappidsPlanner planner(o);
+  test::SyntheticScene wall;
+  wall.ground = true;
+  wall.boxes.push_back({Eigen::Vector3d(1.2, -20, -20), Eigen::Vector3d(1.5, 20, 20)});
+  const Eigen::Vector3d p(0, 0, 1.5);
+  const DepthFrame frame = test::Render(wall, CameraIntrinsics{}, test::CameraPose(p, 0.0), 0);
+  for (auto _ : state) {
+    planner.Reset(FlatState::Hover(p, 0.0), 0);
+    planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
+    planner.AddDepthFrame(frame);
+    benchmark::DoNotOptimize(planner.Plan(0));
+  }
+}
+BENCHMARK(BM_RappidsBlockedRound)->Arg(500)->Arg(1000)->Arg(300)->Unit(benchmark::kMillisecond);
+
 BENCHMARK(BM_RappidsCollisionCheck)->Unit(benchmark::kMicrosecond);
 
 void BM_MuellerFeasibility(benchmark::State& state) {

@@ -2,13 +2,13 @@
 # docs/rappids.md and src/arcnav/baselines/rappids_planner.h. Defaults: DESIGN §6.
 rappids:
   speed_mps: 3.0                 # desired cruise speed [m/s]
-  reference_speed_mps: 2.0       # open-field cruise speed of the unscaled ranges [m/s]
-  depth_speed_exponent: 0.0      # depth scale k_d = (speed/reference)^exponent; durations scale by k_d*reference/speed
+  reference_speed_mps: 2.1       # open-field cruise speed of the unscaled ranges [m/s]
+  depth_speed_exponent: 0.5      # depth scale k_d = (speed/reference)^exponent; durations scale by k_d*reference/speed
   depth_min_m: 1.5               # candidate depth range along the optical axis, before scaling [m]
   depth_max_m: 3.0
   duration_min_s: 2.0            # candidate duration range, before scaling [s]
   duration_max_s: 3.0
-  budget_candidates: 1000        # candidates per depth frame (deterministic budget)
+  budget_candidates: 500         # candidates per depth frame (deterministic budget)
   seed: 1                        # std::mt19937_64 seed of the candidate stream
   camera_rate_hz: 30.0           # replanning on every depth frame [Hz]
   r_phys_m: 0.26                 # physical vehicle radius [m]
@@ -17,9 +17,10 @@ rappids:
   goal_candidate_fraction: 0.1   # share of candidates ending at the goal when it is within reach
   collision:
     r_plan_m: 0.46               # planning radius: margin to pyramid faces [m]
-    min_collision_distance_m: 1.0  # trajectory parts nearer than this depth are not checked [m]
+    min_collision_distance_m: 1.25 # trajectory parts nearer than this depth are not checked [m]
     buffer_px: 2                 # search buffer [px]
     no_return_is_free: true      # 0 (no return) = free up to the sensing range
+    max_pyramids_per_section: 8  # pyramids one depth-monotonic section may pass through; more = blocked
   limits:
     thrust_min_mps2: 0.0         # mass-normalized thrust range [m/s^2]
     thrust_max_mps2: 30.0

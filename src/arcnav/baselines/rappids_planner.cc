@@ -156,7 +156,12 @@ PlanDiagnostics RappidsPlanner::Plan(TimeNs t_ns) {
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return candidates[a].cost < candidates[b].cost; });
 
-  PyramidPartitioner partitioner(frame, options_.collision);
+  if (!partitioner_) {
+    partitioner_ = std::make_unique<PyramidPartitioner>(frame, options_.collision);
+  } else {
+    partitioner_->Reset(frame);
+  }
+  PyramidPartitioner& partitioner = *partitioner_;
   const MuellerTrajectory::YawRule yaw{start.yaw, options_.yaw_min_speed_mps};
   diag.candidates_evaluated = n;
   for (int idx : order) {

@@ -22,14 +22,18 @@
 //
 // Speed scaling: let ρ = speed_mps / reference_speed_mps. Depths scale by
 // k_d = ρ^depth_speed_exponent and durations by k_T = k_d / ρ, so depth/duration — and the
-// open-field cruise speed, which is proportional to it — scales by ρ. The defaults
-// (exponent 0) scale only the durations, as the paper did.
+// open-field cruise speed, which is proportional to it — scales by ρ. Exponent 0 scales only
+// the durations (the paper's wording); the default 0.5 splits the scaling between depths and
+// durations, so that at 4–5 m/s the rest-ending candidates are not 3 m long and 1 s short
+// (peak accelerations ∝ k_d/k_T², overshoot and the sideways swerves they cause; see
+// docs/rappids.md for the measurements).
 //
 // Odometry is validated and otherwise unused: like the original, RAPPIDS plans from its own
 // reference (the controller tracks it).
 
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <random>
 #include <string>
@@ -45,13 +49,13 @@ namespace arcnav {
 struct RappidsOptions {
   double speed_mps = 3.0;  ///< desired cruise speed [m/s]
   double reference_speed_mps =
-      2.0;  ///< open-field cruise speed of the unscaled ranges [m/s] (measured, docs/rappids.md)
-  double depth_speed_exponent = 0.0;  ///< k_d = ρ^exponent (0: scale durations only)
+      2.1;  ///< open-field cruise speed of the unscaled ranges [m/s] (measured, docs/rappids.md)
+  double depth_speed_exponent = 0.5;  ///< k_d = ρ^exponent (0: scale durations only)
   double depth_min_m = 1.5;           ///< candidate depth range along z_C, before scaling [m]
   double depth_max_m = 3.0;
   double duration_min_s = 2.0;  ///< candidate duration range, before scaling [s]
   double duration_max_s = 3.0;
-  int budget_candidates = 1000;    ///< candidates drawn per frame (deterministic budget)
+  int budget_candidates = 500;     ///< candidates drawn per frame (deterministic budget)
   std::uint64_t seed = 1;          ///< seed of the candidate stream (std::mt19937_64)
   double camera_rate_hz = 30.0;    ///< depth frame rate = planning rate [Hz]
   double r_phys_m = 0.26;          ///< physical vehicle radius [m] (r_plan must be >= it)
@@ -131,6 +135,8 @@ class RappidsPlanner final : public Planner {
   TimeNs committed_start_ns_ = 0;
   OdometryMonitor odometry_;
   RappidsRoundStats stats_;
+  // Reused from round to round for its table storage only (no pyramid survives a round).
+  std::unique_ptr<PyramidPartitioner> partitioner_;
 };
 
 }  // namespace arcnav

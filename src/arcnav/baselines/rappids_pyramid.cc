@@ -36,6 +36,7 @@ void RappidsCollisionOptions::Validate(const std::string& path) const {
     throw InputError(path + ".min_collision_distance_m: must exceed r_plan_m");
   }
   CheckAtLeast(path + ".buffer_px", buffer_px, 0);
+  CheckInRange(path + ".max_pyramids_per_section", max_pyramids_per_section, 1, 1000);
 }
 
 double Pyramid::SignedDistance(const Eigen::Vector3d& p_C) const {
@@ -62,61 +63,84 @@ CameraPolynomial CameraPolynomial::FromWorld(const MuellerTrajectory& trajectory
 
 PyramidPartitioner::PyramidPartitioner(const DepthFrame& frame,
                                        const RappidsCollisionOptions& options)
-    : frame_(frame), options_(options) {
+    : options_(options) {
   options_.Validate();
+  Reset(frame);
+}
+
+void PyramidPartitioner::Reset(const DepthFrame& frame) {
   const CameraIntrinsics& k = frame.intrinsics;
   ARCNAV_THROW_UNLESS(
       k.width_px > 0 && k.height_px > 0 &&
           frame.depth_m.size() == static_cast<std::size_t>(k.width_px) * k.height_px,
       "PyramidPartitioner: depth image size does not match the intrinsics");
+  frame_ = &frame;
+  tables_built_ = false;
+  pyramids_.clear();
+  containment_checks_ = pyramids_grown_ = grow_failures_ = 0;
+}
+
+// Built on the first pyramid growth, not per frame: rounds that grow none (goal reached, or
+// every examined candidate input-infeasible) skip the ≈ 0.5 ms.
+void PyramidPartitioner::BuildTables() const {
+  if (tables_built_) return;
+  tables_built_ = true;
+  // The level buffers are reused from frame to frame (resize keeps their storage): fresh
+  // allocations of these ≈ 7 MB page-fault every frame, which cost ≈ 5 ms here.
+  const CameraIntrinsics& k = frame_->intrinsics;
   const int w = k.width_px, h = k.height_px;
-  std::vector<float> eff(static_cast<std::size_t>(w) * h);
+  const std::size_t size = static_cast<std::size_t>(w) * h;
+  const int row_levels = std::bit_width(static_cast<unsigned>(w));
+  const int col_levels = std::bit_width(static_cast<unsigned>(h));
+  row_min_.resize(row_levels);
+  col_min_.resize(col_levels);
+  for (auto& level : row_min_) level.resize(size);
+  for (auto& level : col_min_) level.resize(size);
   for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) eff[static_cast<std::size_t>(v) * w + u] = EffectiveDepth(u, v);
+    for (int u = 0; u < w; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * w + u;
+      row_min_[0][i] = col_min_[0][i] = EffectiveDepth(u, v);
+    }
   }
-  row_min_.push_back(eff);
-  for (int l = 1; (1 << l) <= w; ++l) {
-    const std::vector<float>& prev = row_min_.back();
-    std::vector<float> next(prev.size(), 0.0f);
+  for (int l = 1; l < row_levels; ++l) {
+    const std::vector<float>& prev = row_min_[l - 1];
+    std::vector<float>& next = row_min_[l];
     const int half = 1 << (l - 1);
     for (int v = 0; v < h; ++v) {
       const std::size_t r = static_cast<std::size_t>(v) * w;
       for (int u = 0; u + (1 << l) <= w; ++u)
         next[r + u] = std::min(prev[r + u], prev[r + u + half]);
     }
-    row_min_.push_back(std::move(next));
   }
-  col_min_.push_back(std::move(eff));
-  for (int l = 1; (1 << l) <= h; ++l) {
-    const std::vector<float>& prev = col_min_.back();
-    std::vector<float> next(prev.size(), 0.0f);
+  for (int l = 1; l < col_levels; ++l) {
+    const std::vector<float>& prev = col_min_[l - 1];
+    std::vector<float>& next = col_min_[l];
     const std::size_t half = static_cast<std::size_t>(1 << (l - 1)) * w;
     for (int v = 0; v + (1 << l) <= h; ++v) {
       const std::size_t r = static_cast<std::size_t>(v) * w;
       for (int u = 0; u < w; ++u) next[r + u] = std::min(prev[r + u], prev[r + u + half]);
     }
-    col_min_.push_back(std::move(next));
   }
 }
 
 float PyramidPartitioner::RowMin(int v, int u0, int u1) const {
   const int l = std::bit_width(static_cast<unsigned>(u1 - u0 + 1)) - 1;
   const std::vector<float>& t = row_min_[l];
-  const std::size_t r = static_cast<std::size_t>(v) * frame_.intrinsics.width_px;
+  const std::size_t r = static_cast<std::size_t>(v) * frame_->intrinsics.width_px;
   return std::min(t[r + u0], t[r + u1 - (1 << l) + 1]);
 }
 
 float PyramidPartitioner::ColMin(int u, int v0, int v1) const {
   const int l = std::bit_width(static_cast<unsigned>(v1 - v0 + 1)) - 1;
   const std::vector<float>& t = col_min_[l];
-  const std::size_t w = frame_.intrinsics.width_px;
+  const std::size_t w = frame_->intrinsics.width_px;
   return std::min(t[v0 * w + u], t[(v1 - (1 << l) + 1) * w + u]);
 }
 
 float PyramidPartitioner::EffectiveDepth(int u, int v) const {
-  const float d = frame_.Depth(u, v);
+  const float d = frame_->Depth(u, v);
   if (d > 0.0f) return d;
-  return options_.no_return_is_free ? static_cast<float>(frame_.intrinsics.max_range_m) : 0.0f;
+  return options_.no_return_is_free ? static_cast<float>(frame_->intrinsics.max_range_m) : 0.0f;
 }
 
 bool PyramidPartitioner::RectFree(int u0, int u1, int v0, int v1, float base) const {
@@ -133,7 +157,7 @@ bool PyramidPartitioner::RectFree(int u0, int u1, int v0, int v1, float base) co
 }
 
 Pyramid PyramidPartitioner::MakePyramid(int u0, int u1, int v0, int v1, double base) const {
-  const CameraIntrinsics& k = frame_.intrinsics;
+  const CameraIntrinsics& k = frame_->intrinsics;
   Pyramid p;
   p.u_min = u0;
   p.u_max = u1;
@@ -153,7 +177,7 @@ Pyramid PyramidPartitioner::MakePyramid(int u0, int u1, int v0, int v1, double b
 }
 
 std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_C) const {
-  const CameraIntrinsics& k = frame_.intrinsics;
+  const CameraIntrinsics& k = frame_->intrinsics;
   const double r = options_.r_plan_m;
   const double z = p_C.z();
   if (!p_C.allFinite() || z - r <= 0.0) return std::nullopt;
@@ -164,11 +188,19 @@ std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_
   if (u_c < -0.5 || u_c >= k.width_px - 0.5 || v_c < -0.5 || v_c >= k.height_px - 0.5) {
     return std::nullopt;
   }
-  // Pixel bounding box of the sphere: its extreme rays over depths [z − r, z + r].
-  const double x_lo = std::min((p_C.x() - r) / (z - r), (p_C.x() - r) / (z + r));
-  const double x_hi = std::max((p_C.x() + r) / (z - r), (p_C.x() + r) / (z + r));
-  const double y_lo = std::min((p_C.y() - r) / (z - r), (p_C.y() - r) / (z + r));
-  const double y_hi = std::max((p_C.y() + r) / (z - r), (p_C.y() + r) / (z + r));
+  // Footprint: the narrowest pixel rectangle whose side planes (through the optical centre)
+  // keep distance r from p_C — the planes tangent to the sphere. For a plane x = s·z the
+  // distance of (x, z) is |x − s z| / √(1 + s²); equal to r at the two roots of
+  // (z² − r²) s² − 2 x z s + x² − r² = 0 (same in y).
+  auto tangents = [&](double x, double* lo, double* hi) {
+    const double a = z * z - r * r;
+    const double q = r * std::sqrt(std::max(x * x + a, 0.0));
+    *lo = (x * z - q) / a;
+    *hi = (x * z + q) / a;
+  };
+  double x_lo, x_hi, y_lo, y_hi;
+  tangents(p_C.x(), &x_lo, &x_hi);
+  tangents(p_C.y(), &y_lo, &y_hi);
   auto to_px = [](double c, double f, double x, int size) {
     return static_cast<int>(std::clamp(std::floor(c + f * x + 0.5), 0.0, size - 1.0));
   };
@@ -176,6 +208,7 @@ std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_
   const int fu1 = to_px(k.cx_px, k.fx_px, x_hi, k.width_px);
   const int fv0 = to_px(k.cy_px, k.fy_px, y_lo, k.height_px);
   const int fv1 = to_px(k.cy_px, k.fy_px, y_hi, k.height_px);
+  BuildTables();
   const int b = options_.buffer_px;
   const float base_f = static_cast<float>(base);
   if (!RectFree(std::max(fu0 - b, 0), std::min(fu1 + b, k.width_px - 1), std::max(fv0 - b, 0),
@@ -245,13 +278,12 @@ bool PyramidPartitioner::SectionInside(const Pyramid& pyramid, const CameraPolyn
 }
 
 bool PyramidPartitioner::IsCollisionFree(const MuellerTrajectory& trajectory_W) {
-  return IsCollisionFree(CameraPolynomial::FromWorld(trajectory_W, frame_.X_WC));
+  return IsCollisionFree(CameraPolynomial::FromWorld(trajectory_W, frame_->X_WC));
 }
 
 bool PyramidPartitioner::IsCollisionFree(const CameraPolynomial& poly) {
   const double T = poly.duration_s;
   const double d_min = options_.min_collision_distance_m;
-  const double r = options_.r_plan_m;
   const std::array<double, 6> z = Row(poly.c_C, 2);
   std::array<double, 5> dz{};
   for (int k = 1; k < 6; ++k) dz[k - 1] = k * z[k];
@@ -275,24 +307,62 @@ bool PyramidPartitioner::IsCollisionFree(const CameraPolynomial& poly) {
       else
         t_b = t_c;
     }
-    bool inside = false;
-    for (auto it = pyramids_.rbegin(); it != pyramids_.rend() && !inside; ++it) {
-      ++containment_checks_;
-      inside = SectionInside(*it, poly, t_a, t_b, r);
-    }
-    if (inside) continue;
-    const Eigen::Vector3d deepest = poly.At(za > zb ? t_a : t_b);
-    std::optional<Pyramid> grown = GrowPyramid(deepest);
-    if (!grown) {
-      ++grow_failures_;
-      return false;
-    }
-    ++pyramids_grown_;
-    pyramids_.push_back(*grown);
-    ++containment_checks_;
-    if (!SectionInside(pyramids_.back(), poly, t_a, t_b, r)) return false;
+    if (!SectionCovered(poly, t_a, t_b, za > zb)) return false;
   }
   return true;
+}
+
+int PyramidPartitioner::PyramidAt(const Eigen::Vector3d& p_C, int exclude) {
+  const double limit = options_.r_plan_m - kMarginSlack;
+  for (int i = static_cast<int>(pyramids_.size()) - 1; i >= 0; --i) {
+    ++containment_checks_;
+    if (i != exclude && pyramids_[i].SignedDistance(p_C) >= limit) return i;
+  }
+  std::optional<Pyramid> grown = GrowPyramid(p_C);
+  if (!grown || grown->SignedDistance(p_C) < limit) {
+    ++grow_failures_;
+    return -1;
+  }
+  ++pyramids_grown_;
+  pyramids_.push_back(*grown);
+  return static_cast<int>(pyramids_.size()) - 1;
+}
+
+bool PyramidPartitioner::SectionCovered(const CameraPolynomial& poly, double t_a, double t_b,
+                                        bool deep_at_a) {
+  const double r = options_.r_plan_m;
+  // Walk from the deepest point toward the shallow end: each pyramid (one holding the current
+  // point with margin r, an existing one or one grown there) covers the section until the
+  // trajectory comes within r of one of its side planes; the base needs no test on the way,
+  // the depth only decreases. The exit point starts the next pyramid.
+  double t = deep_at_a ? t_a : t_b;
+  const double t_end = deep_at_a ? t_b : t_a;
+  int previous = -1;
+  for (int step = 0; step < options_.max_pyramids_per_section; ++step) {
+    const int index = PyramidAt(poly.At(t), previous);
+    if (index < 0) return false;
+    const Pyramid* pyramid = &pyramids_[index];
+    ++containment_checks_;
+    const double lo = std::min(t, t_end), hi = std::max(t, t_end);
+    double exit = t_end;
+    bool exits = false;
+    for (const Eigen::Vector3d& n : pyramid->n_C) {
+      std::array<double, 6> f = Dot(n, poly.c_C);
+      f[0] -= r - kMarginSlack;
+      // Leaving at once (tangent at the start, heading out): no progress with this pyramid.
+      const double probe = deep_at_a ? std::min(t + 1e-7, hi) : std::max(t - 1e-7, lo);
+      if (EvaluatePolynomial(f, probe) < 0.0) return false;
+      for (double root : RealRootsInInterval(f, lo, hi)) {
+        if (std::abs(root - t) <= 1e-9) continue;
+        if (deep_at_a ? root < exit : root > exit) exit = root, exits = true;
+      }
+    }
+    if (!exits) return true;
+    if (std::abs(exit - t) <= 1e-6) return false;  // no progress
+    t = exit;
+    previous = index;
+  }
+  return false;  // more pyramids than allowed: treated as blocked (conservative)
 }
 
 }  // namespace arcnav

@@ -13,26 +13,32 @@
 //
 // Growing a pyramid for a query point p_C (depth z):
 //   1. the base is z + r_plan ("at least r_plan beyond the point's depth");
-//   2. the footprint — the pixel bounding box of the sphere of radius r_plan at p_C — padded
-//      by the search buffer must hold no pixel nearer than the base, else no pyramid;
+//   2. the footprint — the narrowest pixel rectangle whose side planes keep r_plan from p_C
+//      (the planes through the optical centre tangent to the sphere of radius r_plan at p_C)
+//      — padded by the search buffer must hold no pixel nearer than the base, else no pyramid;
 //   3. the four edges grow outward one pixel row/column at a time, round robin, while the new
 //      row/column holds no pixel nearer than the base (and stop at the image border);
 //   4. each edge that stopped on an obstacle is pulled back by the search buffer (2 px), so
 //      side planes keep a margin from sub-pixel parts of the obstacle, but never inside the
 //      footprint (which, with its buffer, was verified free in step 2).
 //
-// Collision check of a trajectory (§IV-B): the trajectory is expressed in C, split at the
-// roots of dz_C/dt into sections monotonic in depth, and each section must lie in one pyramid
-// with margin r_plan: its deeper end at most base − r_plan, and the minimum over the section
-// of each side plane's distance polynomial (a quintic in t; minimum from the roots of its
-// derivative) at least r_plan. Pyramids already built for this frame are tried first (as the
-// paper does); otherwise a pyramid is grown at the section's deepest point. A section that no
-// pyramid contains makes the trajectory "blocked".
+// Collision check of a trajectory (§IV-B): the trajectory is expressed in C and split at the
+// roots of dz_C/dt into sections monotonic in depth. Each section is walked from its deepest
+// point toward its shallow end through a chain of pyramids (the paper's Fig. 4: a trajectory
+// passes through several pyramids): a pyramid holding the current point with margin r_plan (a
+// pyramid already built for this frame, as the paper reuses them, else one grown at that
+// point) covers the section until the trajectory comes within r_plan of one of its side
+// planes (the first root of that plane's distance quintic minus r_plan); the base needs no
+// test on the way, since the depth only decreases. The exit point starts the next pyramid,
+// which — grown at a shallower point — has a shallower base and can reach wider. A section is
+// free when the walk reaches its shallow end; it is blocked when no pyramid holds a point,
+// when a pyramid gives no progress, or after `max_pyramids_per_section` pyramids.
 //
 // Near-field rule: the parts of a trajectory whose depth is below `min_collision_distance_m`
-// (1 m) are not checked: a pyramid is too narrow there to hold the vehicle's sphere, the
-// camera sees nothing nearer than its minimum range, and the vehicle is where it is (RAPPIDS'
-// single-frame assumption; planners must not sample end points nearer than this).
+// (1.25 m; the original's 1 m leaves a ±2.5° vertical window at 1 m in a 59° image, see
+// docs/rappids.md) are not checked: a pyramid is too narrow there to hold the vehicle's
+// sphere, the camera sees nothing nearer than its minimum range, and the vehicle is where it
+// is (RAPPIDS' single-frame assumption; planners must not sample end points nearer than this).
 
 #include <array>
 #include <optional>
@@ -48,11 +54,13 @@ namespace arcnav {
 
 /// Parameters of pyramid generation and the collision check. Defaults: DESIGN §6.
 struct RappidsCollisionOptions {
-  double r_plan_m = 0.46;                 ///< planning radius: margin to side planes and base [m]
-  double min_collision_distance_m = 1.0;  ///< depth below which a trajectory is not checked [m]
+  double r_plan_m = 0.46;                  ///< planning radius: margin to side planes and base [m]
+  double min_collision_distance_m = 1.25;  ///< depth below which a trajectory is not checked [m]
   int buffer_px = 2;  ///< search buffer around the footprint and obstacle edges [px]
   bool no_return_is_free =
       true;  ///< a 0 (no return) pixel is free up to max range (the paper's sim)
+  int max_pyramids_per_section =
+      8;  ///< pyramids one depth-monotonic section may pass through; more = blocked
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -60,6 +68,7 @@ struct RappidsCollisionOptions {
     a->Visit("min_collision_distance_m", &min_collision_distance_m);
     a->Visit("buffer_px", &buffer_px);
     a->Visit("no_return_is_free", &no_return_is_free);
+    a->Visit("max_pyramids_per_section", &max_pyramids_per_section);
   }
   /// Throws InputError naming `path`.field.
   void Validate(const std::string& path = "collision") const;
@@ -93,6 +102,10 @@ class PyramidPartitioner {
   /// Throws InputError on invalid options or a malformed frame.
   PyramidPartitioner(const DepthFrame& frame, const RappidsCollisionOptions& options);
 
+  /// Starts over on another frame (which must outlive this object): drops the pyramids and
+  /// counters, keeps the table storage. Throws InputError on a malformed frame.
+  void Reset(const DepthFrame& frame);
+
   /// Grows a pyramid around p_C (steps 1–4 above), without storing it. nullopt when the point
   /// is behind the camera, projects outside the image, or its footprint holds a pixel nearer
   /// than z + r_plan.
@@ -116,7 +129,7 @@ class PyramidPartitioner {
   long long containment_checks() const { return containment_checks_; }
   long long pyramids_grown() const { return pyramids_grown_; }
   long long grow_failures() const { return grow_failures_; }
-  const DepthFrame& frame() const { return frame_; }
+  const DepthFrame& frame() const { return *frame_; }
   const RappidsCollisionOptions& options() const { return options_; }
 
  private:
@@ -124,14 +137,22 @@ class PyramidPartitioner {
   float RowMin(int v, int u0, int u1) const;
   float ColMin(int u, int v0, int v1) const;
   Pyramid MakePyramid(int u0, int u1, int v0, int v1, double base) const;
+  // A stored pyramid other than `exclude` holding p_C with margin r_plan, else one grown at
+  // p_C (stored); its index, or -1 when none can be grown.
+  int PyramidAt(const Eigen::Vector3d& p_C, int exclude);
+  // The pyramid walk over one depth-monotonic section [t_a, t_b] (see the file comment).
+  bool SectionCovered(const CameraPolynomial& poly, double t_a, double t_b, bool deep_at_a);
+  void BuildTables() const;
 
-  const DepthFrame& frame_;
+  const DepthFrame* frame_ = nullptr;
+  mutable bool tables_built_ = false;
   RappidsCollisionOptions options_;
   // Sparse tables of the effective depth for O(1) minima over row and column segments, so a
   // pyramid grows in O(width + height): row_min_[l][v·W + u] = min over pixels u..u+2^l−1 of
-  // row v; col_min_[l] likewise down a column. Built once per frame (≈ 1–2 ms at 424x240).
-  std::vector<std::vector<float>> row_min_;
-  std::vector<std::vector<float>> col_min_;
+  // row v; col_min_[l] likewise down a column. Built lazily, once per frame, on the first
+  // growth (≈ 0.5 ms at 424x240); the storage is kept across Reset().
+  mutable std::vector<std::vector<float>> row_min_;
+  mutable std::vector<std::vector<float>> col_min_;
   std::vector<Pyramid> pyramids_;
   long long containment_checks_ = 0;
   long long pyramids_grown_ = 0;

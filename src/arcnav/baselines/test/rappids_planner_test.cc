@@ -73,6 +73,7 @@ TEST(RappidsPlanner, OpenFieldReachesTheDesiredSpeed) {
     std::printf("desired %.1f m/s: cruise mean %.3f m/s, max %.3f m/s, committed %d/%d\n", v,
                 fl.mean_speed, fl.max_speed, fl.committed, fl.rounds);
     EXPECT_NEAR(fl.mean_speed, v, 0.1 * v);
+    EXPECT_LT(fl.max_speed, 1.1 * v);
     EXPECT_GT(fl.committed, fl.rounds * 9 / 10);
   }
 }
@@ -138,6 +139,48 @@ TEST(RappidsPlanner, DeterministicForASeed) {
     } else {
       EXPECT_EQ(planner.committed().coefficients(), first);
     }
+  }
+}
+
+// Regression for the forest stall (docs/rappids.md): cruising at 3 m/s, pitched 0.2 rad nose
+// down as when accelerating, over the ground. With the old rules (a whole depth-monotonic
+// section inside one pyramid, 1 m near field) nearly every round found nothing: at 1 m depth
+// a 0.46 m sphere fills ±27° of the 59° image, and a level trajectory seen from a pitched
+// camera leaves that window. The pyramid chain and the 1.25 m near field must commit here.
+TEST(RappidsPlanner, CommitsWhenPitchedAtCruiseOverGround) {
+  test::SyntheticScene ground;
+  ground.ground = true;
+  const Eigen::Vector3d p(0, 0, 1.5);
+  Eigen::Isometry3d X_WC = CameraPose(p, 0.0);
+  X_WC.linear() = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+                  X_WC.linear();  // nose down
+  const DepthFrame frame = test::Render(ground, CameraIntrinsics{}, X_WC, 0);
+  FlatState start = FlatState::Hover(p, 0.0);
+  start.v_W = Eigen::Vector3d(3.0, 0, 0);
+  start.a_W = Eigen::Vector3d(2.0, 0, 0);
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    RappidsOptions o;
+    o.seed = seed;
+    o.budget_candidates = 300;
+    RappidsPlanner planner(o);
+    planner.Reset(start, 0);
+    planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
+    planner.AddDepthFrame(frame);
+    const PlanDiagnostics d = planner.Plan(0);
+    EXPECT_EQ(d.status, PlanStatus::kCommitted) << "seed " << seed;
+    RappidsOptions old = o;
+    old.collision.min_collision_distance_m = 1.0;
+    old.collision.max_pyramids_per_section = 1;
+    RappidsPlanner old_planner(old);
+    old_planner.Reset(start, 0);
+    old_planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
+    old_planner.AddDepthFrame(frame);
+    const PlanDiagnostics od = old_planner.Plan(0);
+    EXPECT_EQ(od.status, PlanStatus::kNoFeasiblePlan) << "seed " << seed;
+    std::printf("seed %d: checked %d (old rules: %s after %d)\n", static_cast<int>(seed),
+                planner.last_stats().candidates_checked,
+                od.status == PlanStatus::kCommitted ? "committed" : "nothing",
+                old_planner.last_stats().candidates_checked);
   }
 }
 
