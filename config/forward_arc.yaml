@@ -26,6 +26,13 @@ forward_arc:
     occlusion_margin_m: 0.1
     self_radius_m: 0.3
     view_margin_m: 0.6           # frames answer only for samples r_coll inside their view (0 = NanoMap)
+    view_margin_fallback: false  # no NanoMap fallback beyond the near field ...
+    fallback_near_field_m: 1.25  # ... r_coll / sin(half vertical FOV) in front of the camera
+    fallback_needs_image: false  # true: points seen only by the self radius need a holding frame (stricter)
+    max_keyframes: 10            # frames kept past the 1 s window when the camera moved/turned
+    keyframe_spacing_m: 0.75
+    keyframe_angle_rad: 0.5
+    keyframe_max_age_s: 10.0
   goal_tolerance_m: 1.0
   check_all_primitives: true
   keep_round_details: false

@@ -170,11 +170,14 @@ QueryStatus DepthHistory::Frame::See(const Eigen::Vector3d& p_C,
 
 bool DepthHistory::Frame::InsideWithMargin(const Eigen::Vector3d& p_C,
                                            const DepthHistoryOptions& o) const {
-  if (p_C.squaredNorm() <= o.self_radius_m * o.self_radius_m) return true;
+  // A point within the self radius is seen free, but the frame does not see the space about
+  // it (beside and behind the camera): it is not held with the margin.
   // Side planes through the optical centre and the outer pixel edges: x = a z, y = b z.
   const double a0 = (-0.5 - K.cx_px) / K.fx_px, a1 = (W - 0.5 - K.cx_px) / K.fx_px;
   const double b0 = (-0.5 - K.cy_px) / K.fy_px, b1 = (H - 0.5 - K.cy_px) / K.fy_px;
   const double x = p_C.x(), y = p_C.y(), z = p_C.z(), m = o.view_margin_m;
+  // The far side of the ball must be within range too: beyond it nothing is measured.
+  if (z + m > K.max_range_m) return false;
   return (x - a0 * z) >= m * std::sqrt(1.0 + a0 * a0) &&
          (a1 * z - x) >= m * std::sqrt(1.0 + a1 * a1) &&
          (y - b0 * z) >= m * std::sqrt(1.0 + b0 * b0) &&
@@ -358,6 +361,12 @@ void DepthHistoryOptions::Validate(const std::string& path) const {
   CheckFinite(path + ".self_radius_m", self_radius_m);
   CheckNonNegative(path + ".self_radius_m", self_radius_m);
   CheckInRange(path + ".view_margin_m", view_margin_m, 0.0, 5.0);
+  CheckInRange(path + ".fallback_near_field_m", fallback_near_field_m, 0.0, 100.0);
+  ARCNAV_THROW_UNLESS(max_keyframes >= 0 && max_keyframes <= 1000,
+                      path << ".max_keyframes (" << max_keyframes << ") must be in [0, 1000]");
+  CheckInRange(path + ".keyframe_spacing_m", keyframe_spacing_m, 0.0, 1000.0);
+  CheckInRange(path + ".keyframe_angle_rad", keyframe_angle_rad, 0.0, 4.0);
+  CheckInRange(path + ".keyframe_max_age_s", keyframe_max_age_s, 0.0, 3600.0);
   ARCNAV_THROW_UNLESS(no_return_policy == NoReturnPolicy::kFreeToRange ||
                           no_return_policy == NoReturnPolicy::kUnknown,
                       path << ".no_return_policy: unknown value");
@@ -411,14 +420,44 @@ void DepthHistory::Insert(const DepthFrame& frame) {
   f->Build(frame);
   frames_.push_front(std::move(f));
   const TimeNs newest = frames_.front()->stamp_ns;
-  while (static_cast<int>(frames_.size()) > options_.max_frames ||
-         newest - frames_.back()->stamp_ns >= window_ns_) {
+  // The window is frames_[0, n_window); keyframes follow it, newest first.
+  for (;;) {
+    const std::size_t n_window = frames_.size() - keyframes_;
+    const Frame& oldest = *frames_[n_window - 1];
+    if (!(static_cast<int>(n_window) > options_.max_frames ||
+          newest - oldest.stamp_ns >= window_ns_)) {
+      break;
+    }
+    bool keep = false;
+    if (options_.max_keyframes > 0) {
+      if (keyframes_ == 0) {
+        keep = true;
+      } else {
+        const Frame& last = *frames_[n_window];
+        const double moved = (oldest.X_WC.translation() - last.X_WC.translation()).norm();
+        const double turned =
+            Eigen::AngleAxisd(oldest.X_WC.linear().transpose() * last.X_WC.linear()).angle();
+        keep = moved >= options_.keyframe_spacing_m || turned >= options_.keyframe_angle_rad;
+      }
+    }
+    if (keep) {
+      ++keyframes_;  // it stays where it is: the newest keyframe
+    } else {
+      pool_.push_back(std::move(frames_[n_window - 1]));
+      frames_.erase(frames_.begin() + static_cast<std::ptrdiff_t>(n_window - 1));
+    }
+  }
+  const TimeNs max_age_ns = FromSeconds(options_.keyframe_max_age_s);
+  while (keyframes_ > 0 &&
+         (keyframes_ > options_.max_keyframes || newest - frames_.back()->stamp_ns >= max_age_ns)) {
     pool_.push_back(std::move(frames_.back()));
     frames_.pop_back();
+    --keyframes_;
   }
 }
 
 void DepthHistory::Clear() {
+  keyframes_ = 0;
   while (!frames_.empty()) {
     pool_.push_back(std::move(frames_.back()));
     frames_.pop_back();
@@ -442,6 +481,20 @@ QueryStatus DepthHistory::Visibility(const Eigen::Vector3d& p_W, int i) const {
   ARCNAV_THROW_UNLESS(p_W.allFinite(), "depth history: query point is not finite");
   const Frame& f = frame(i);
   return f.See(f.R_CW * p_W + f.p_CW, options_);
+}
+
+namespace {
+// True when frame f sees p_C free through its image (in front, inside the image, in range, not
+// occluded), not only through the self-radius rule.
+template <typename F>
+bool SeenInImageImpl(const F& f, const Eigen::Vector3d& p_C, DepthHistoryOptions o) {
+  o.self_radius_m = 0.0;
+  return f.See(p_C, o) == QueryStatus::kFree;
+}
+}  // namespace
+
+bool DepthHistory::SeenInImage(const Frame& f, const Eigen::Vector3d& p_C) const {
+  return SeenInImageImpl(f, p_C, options_);
 }
 
 QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index,
@@ -469,6 +522,11 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index,
       }
     }
     if (i == 0) newest_status = s;
+  }
+  if (fallback >= 0 && !options_.view_margin_fallback &&
+      (fallback_p_C.norm() > options_.fallback_near_field_m ||
+       (options_.fallback_needs_image && !SeenInImage(*frames_[fallback], fallback_p_C)))) {
+    return newest_status == QueryStatus::kFree ? QueryStatus::kOutsideView : newest_status;
   }
   if (fallback >= 0) {
     *index = fallback;

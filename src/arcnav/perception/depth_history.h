@@ -15,6 +15,10 @@
 //      of its pixels with a return (CameraIntrinsics::BackProject). The nearest one (k = 1)
 //      gives nearest_distance_m; p is in collision (kNearObstacle) if that distance < r_coll.
 //   3. If no frame sees p free, the status is the newest frame's reason; kNoData when empty.
+//   Options refine step 1 (defaults off, the Forward-Arc planner turns them on): view_margin_m
+//   prefers a frame that holds the whole ball about p in its view and range, and with
+//   view_margin_fallback = false no other frame may answer beyond fallback_near_field_m;
+//   max_keyframes keeps frames that left the window, queried after it.
 //
 // Structure per frame: a min/max-depth pyramid over 4x4-pixel tiles. Every node bounds the
 // points of its pixels by an axis-aligned box in C; a search descends only into nodes whose box
@@ -76,6 +80,31 @@ struct DepthHistoryOptions {
   /// contains the point with this margin does the query fall back to NanoMap's rule (the newest
   /// frame that sees the point free). Set it to the collision radius; 0 = NanoMap exactly.
   double view_margin_m = 0.0;
+  /// With view_margin_m > 0: whether a query that no frame contains with the margin falls back
+  /// to NanoMap's rule (true, the default). With false the fallback is allowed only for points
+  /// within fallback_near_field_m of the answering frame's camera (the band in front of a
+  /// camera at rest where no frame taken there can hold the ball: r / sin(half vertical FOV));
+  /// elsewhere such a point is not seen free (status kOutsideView). false is the sound choice
+  /// for collision checking away from the vehicle: an obstacle beside the view (a low ceiling
+  /// above a ±29.5° vertical field of view, a wall beside the camera) is never missed there.
+  bool view_margin_fallback = true;
+  double fallback_near_field_m = 0.0;
+  /// With view_margin_fallback = false: whether a point that the fallback frame sees free only
+  /// by the self-radius rule (behind or beside the camera, not in its image) may still use the
+  /// near-field fallback (false, the default) or must be held by some frame (true: stricter;
+  /// closes the near-field creep beside a wall, docs/forward_arc.md; can leave a vehicle that
+  /// stopped where no kept frame holds its position unable to move).
+  bool fallback_needs_image = false;
+  /// Keyframes (arcnav's extension): frames leaving the history_s window are kept, up to
+  /// max_keyframes and for keyframe_max_age_s, when their camera is at least
+  /// keyframe_spacing_m from, or keyframe_angle_rad rotated from, the newest keyframe. A
+  /// vehicle that slows down or stops then still remembers the walls it saw on its way in
+  /// (the scenes are static and the poses exact in simulation). Queried after the window's
+  /// frames, oldest last. Default 0: NanoMap's window only.
+  int max_keyframes = 0;
+  double keyframe_spacing_m = 0.75;
+  double keyframe_angle_rad = 0.5;
+  double keyframe_max_age_s = 10.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -87,6 +116,13 @@ struct DepthHistoryOptions {
     a->Visit("occlusion_margin_m", &occlusion_margin_m);
     a->Visit("self_radius_m", &self_radius_m);
     a->Visit("view_margin_m", &view_margin_m);
+    a->Visit("view_margin_fallback", &view_margin_fallback);
+    a->Visit("fallback_near_field_m", &fallback_near_field_m);
+    a->Visit("fallback_needs_image", &fallback_needs_image);
+    a->Visit("max_keyframes", &max_keyframes);
+    a->Visit("keyframe_spacing_m", &keyframe_spacing_m);
+    a->Visit("keyframe_angle_rad", &keyframe_angle_rad);
+    a->Visit("keyframe_max_age_s", &keyframe_max_age_s);
   }
   /// Throws InputError naming the key: history_s in (0, 60], max_frames in [1, 1000],
   /// occlusion_margin_m and self_radius_m finite and >= 0.
@@ -146,7 +182,9 @@ class DepthHistory {
   /// Drops every frame (queries then return kNoData). Keeps the query count.
   void Clear();
 
+  /// Frames held: the window's and then the keyframes (index 0 = newest).
   int size() const { return static_cast<int>(frames_.size()); }
+  int keyframe_count() const { return keyframes_; }
   bool empty() const { return frames_.empty(); }
   /// Stamp of frame i (0 = newest). Throws InputError if i is out of range.
   TimeNs stamp_ns(int i) const;
@@ -186,10 +224,12 @@ class DepthHistory {
   struct Frame;
   const Frame& frame(int i) const;
   QueryStatus FirstFree(const Eigen::Vector3d& p_W, int* index, Eigen::Vector3d* p_C) const;
+  bool SeenInImage(const Frame& f, const Eigen::Vector3d& p_C) const;
 
   DepthHistoryOptions options_;
   TimeNs window_ns_ = 0;
-  std::deque<std::unique_ptr<Frame>> frames_;  // newest first
+  std::deque<std::unique_ptr<Frame>> frames_;  // newest first: the window, then keyframes
+  int keyframes_ = 0;                          // how many of frames_ (at the back) are keyframes
   std::vector<std::unique_ptr<Frame>> pool_;   // dropped frames, reused to avoid allocation
   mutable std::int64_t query_count_ = 0;
 };

@@ -37,9 +37,16 @@ struct ForwardArcOptions {
   /// The depth history (1 s of frames, policies). The planner's default view margin equals
   /// the collision radius, so a frame answers for a sample only when every surface that could
   /// be within r_coll of it lies in that frame's view (NanoMap's rule is the fallback).
+  /// No fallback to NanoMap's rule beyond the near field (1.25 m ≈ 0.6 m / sin 29.5°, the
+  /// band in front of a camera at rest that no frame taken there can hold), and up to 10
+  /// keyframes (10 s) so that a vehicle that slows down still remembers the walls beside it
+  /// (docs/forward_arc.md, "Safety in enclosed scenes").
   DepthHistoryOptions history = [] {
     DepthHistoryOptions h;
     h.view_margin_m = 0.6;
+    h.view_margin_fallback = false;
+    h.fallback_near_field_m = 1.25;
+    h.max_keyframes = 10;
     return h;
   }();
   /// A stop is committed when the takeover state is this close to the goal [m].

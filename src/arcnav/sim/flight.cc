@@ -131,6 +131,11 @@ nlohmann::json ResultJson(const FlightRequest& request, const FlightOutput& outp
   j["stops"] = m.stops;
   j["mean_feasible_fraction"] = m.mean_feasible_fraction;
   j["time_limit_s"] = output.trial.time_limit_s;
+  j["failure_mode"] = output.trial.failure_mode;
+  if (m.outcome == TrialOutcome::kCollision) {
+    j["collision_reference_clearance_m"] = output.trial.collision_reference_clearance_m;
+    j["collision_tracking_error_m"] = output.trial.collision_tracking_error_m;
+  }
   j["frames"] = output.trial.frames;
   j["planner"] = request.planner;
   j["scene"] = request.scene;

@@ -1,5 +1,6 @@
 #include "arcnav/sim/trial.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -85,6 +86,10 @@ TrialResult RunTrial(const TrialSetup& setup, Planner* planner, const TrialOptio
   FlatState reference = start_ref;
   TrialOutcome outcome = TrialOutcome::kTimeout;
   TimeNs t = 0;
+  // For the failure mode: round times without a feasible plan, goal distance once a second.
+  std::vector<double> no_feasible_t_s, round_t_s;
+  std::vector<std::pair<double, double>> goal_distance_1hz;
+  TimeNs next_progress = 0;
   for (;;) {
     const QuadrotorState& state = quad.state();
     const Eigen::Isometry3d X_WB = Eigen::Translation3d(state.p_WB) * state.q_WB;
@@ -107,6 +112,8 @@ TrialResult RunTrial(const TrialSetup& setup, Planner* planner, const TrialOptio
       d.compute_ms = SecondsSince(t0) * 1e3;
       result.planner_wall_s += d.compute_ms * 1e-3;
       metrics.AddPlanRound(d);
+      round_t_s.push_back(ToSeconds(t));
+      if (d.status == PlanStatus::kNoFeasiblePlan) no_feasible_t_s.push_back(ToSeconds(t));
       if (observers.on_round) observers.on_round(t, d);
       if (observers.on_planner) observers.on_planner(t, *planner);
       next_plan = CeilToTick(++plan_k * plan_ns, tick_ns);
@@ -140,8 +147,24 @@ TrialResult RunTrial(const TrialSetup& setup, Planner* planner, const TrialOptio
                         "trial: vehicle state became non-finite at t=" << ToSeconds(t));
     const double distance = setup.scene->DistanceToSurface(after.p_WB);
     metrics.AddVehicleSample(ToSeconds(t), after.p_WB, after.v_WB, distance, reference.p_W);
+    if (t >= next_progress) {
+      goal_distance_1hz.emplace_back(ToSeconds(t), (after.p_WB - setup.goal_W).norm());
+      next_progress += FromSeconds(1.0);
+    }
     if (distance < options.vehicle_radius_m) {
       outcome = TrialOutcome::kCollision;
+      result.collision_reference_clearance_m =
+          setup.scene->DistanceToSurface(reference.p_W) - options.vehicle_radius_m;
+      result.collision_tracking_error_m = (after.p_WB - reference.p_W).norm();
+      constexpr double kTrackingM = 0.05, kRestMps = 0.05;
+      if (result.collision_reference_clearance_m > 0.0 &&
+          result.collision_tracking_error_m > kTrackingM) {
+        result.failure_mode = "collision_tracking";
+      } else if (reference.v_W.norm() < kRestMps) {
+        result.failure_mode = "collision_at_rest";
+      } else {
+        result.failure_mode = "collision_while_committed";
+      }
       break;
     }
     if ((after.p_WB - setup.goal_W).norm() < options.goal_tolerance_m) {
@@ -150,6 +173,26 @@ TrialResult RunTrial(const TrialSetup& setup, Planner* planner, const TrialOptio
     }
     if (t >= limit_ns) {
       outcome = TrialOutcome::kTimeout;
+      const double t_end = ToSeconds(t);
+      const auto count_since = [](const std::vector<double>& v, double t0) {
+        return static_cast<double>(v.end() - std::lower_bound(v.begin(), v.end(), t0));
+      };
+      const double rounds10 = count_since(round_t_s, t_end - 10.0);
+      const double stuck10 = count_since(no_feasible_t_s, t_end - 10.0);
+      double progress20 = 0.0;
+      for (const auto& [ts, dist] : goal_distance_1hz) {
+        if (ts >= t_end - 20.0) {
+          progress20 = dist - (after.p_WB - setup.goal_W).norm();
+          break;
+        }
+      }
+      if (rounds10 > 0 && stuck10 >= 0.5 * rounds10) {
+        result.failure_mode = "stuck_no_feasible";
+      } else if (progress20 < 2.0) {
+        result.failure_mode = "no_progress";
+      } else {
+        result.failure_mode = "too_slow";
+      }
       break;
     }
   }

@@ -63,6 +63,20 @@ struct TrialResult {
   double render_wall_s = 0.0;   ///< of which rendering
   double planner_wall_s = 0.0;  ///< of which planner (frames + rounds)
   int frames = 0;
+  /// Why the trial failed, derived from the recorded diagnostics ("" on success):
+  ///   collision_while_committed  the reference itself ran into the scene while moving: the
+  ///                              planner committed space that was not free;
+  ///   collision_at_rest          the same with the reference at rest (hover, turn in place);
+  ///   collision_tracking         the reference was clear, the vehicle left it (> 5 cm);
+  ///   stuck_no_feasible          timeout, most rounds of the last 10 s had nothing feasible;
+  ///   no_progress                timeout, the goal came less than 2 m nearer in the last 20 s
+  ///                              (oscillating, orbiting, turning in place with plans);
+  ///   too_slow                   timeout while still making progress.
+  std::string failure_mode;
+  /// On a collision: clearance of the reference position (distance to the surface minus the
+  /// vehicle radius) [m] and ‖p_WB − p_ref‖ [m] at that instant; 0 otherwise.
+  double collision_reference_clearance_m = 0.0;
+  double collision_tracking_error_m = 0.0;
 };
 
 /// What a trial flies: a committed scene, a camera, a vehicle, start and goal.

@@ -480,6 +480,122 @@ TEST(DepthHistory, ViewMarginCatchesAnObstacleBesideTheNewestView) {
   DepthHistory h(o);
   h.Insert(newest);
   EXPECT_EQ(h.Query(p, r_coll).frame_index, 0);
+  // Without the fallback a point whose r_coll-ball no frame holds is not seen free at all.
+  o.view_margin_fallback = false;
+  DepthHistory strict(o);
+  strict.Insert(newest);
+  EXPECT_EQ(strict.Query(p, r_coll).frame_index, -1);
+  EXPECT_EQ(strict.IsFree(p, r_coll), QueryStatus::kOutsideView);
+  strict.Insert(scene.Render(K, test::CameraPose({0, 0, 1.5}, 0.0, 0.0), 200'000'000));
+  EXPECT_EQ(strict.IsFree(p, r_coll), QueryStatus::kNearObstacle);  // the older view holds it
+}
+
+// Without the fallback, the view-margin rule is sound for the ball: whenever a query says
+// kFree, some frame holds the whole r_coll-ball inside its view and range, and no obstacle
+// point of that frame is within r_coll (checked against a brute-force frame-by-frame rule).
+TEST(DepthHistory, StrictViewMarginAnswersOnlyForBallsInsideAView) {
+  test::AnalyticScene scene;
+  std::mt19937_64 rng(20261214);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int k = 0; k < 12; ++k) {
+    scene.spheres.push_back(
+        {Eigen::Vector3d(3.0 + 4.0 * (U(rng) + 1.0), 3.0 * U(rng), 1.5 + 1.0 * U(rng)),
+         0.3 + 0.2 * (U(rng) + 1.0)});
+  }
+  const CameraIntrinsics K;
+  DepthHistoryOptions o;
+  o.view_margin_m = 0.6;
+  o.view_margin_fallback = false;
+  DepthHistory h(o);
+  std::vector<DepthFrame> frames;
+  for (int i = 0; i < 6; ++i) {
+    frames.push_back(scene.Render(
+        K, test::CameraPose({0.5 * i, 0.3 * U(rng), 1.5}, 0.4 * U(rng), 0.0), i * 33'000'000));
+    h.Insert(frames.back());
+  }
+  const double r_coll = 0.6;
+  int free_count = 0;
+  for (int q = 0; q < 2000; ++q) {
+    const Eigen::Vector3d p(1.0 + 5.0 * (U(rng) + 1.0), 3.0 * U(rng), 1.5 + 1.2 * U(rng));
+    const QueryResult r = h.Query(p, r_coll);
+    if (r.status != QueryStatus::kFree) continue;
+    ++free_count;
+    const DepthFrame& f = frames[frames.size() - 1 - r.frame_index];
+    const Eigen::Vector3d p_C = f.X_WC.inverse() * p;
+    ASSERT_GT(p_C.z(), 0.0);
+    // The ball lies inside the view and range: points on its surface all project into the image.
+    for (int k = 0; k < 64; ++k) {
+      const double th = std::acos(1.0 - 2.0 * (k + 0.5) / 64.0), ph = 2.39996323 * k;
+      const Eigen::Vector3d q =
+          p_C + r_coll * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph),
+                                         std::cos(th));
+      ASSERT_GT(q.z(), 0.0);
+      const double u = K.fx_px * q.x() / q.z() + K.cx_px, v = K.fy_px * q.y() / q.z() + K.cy_px;
+      EXPECT_TRUE(u >= -0.5 && u < K.width_px - 0.5 && v >= -0.5 && v < K.height_px - 0.5);
+      EXPECT_LE(q.z(), K.max_range_m + 1e-9);
+    }
+    // And no obstacle point of that frame within r_coll (brute force over its pixels). The
+    // true scene can still be nearer: a surface hidden behind an occluder that covers part of
+    // the ball is not seen (NanoMap's occlusion semantics, docs/forward_arc.md).
+    double nearest = std::numeric_limits<double>::infinity();
+    for (int v = 0; v < K.height_px; ++v) {
+      for (int u = 0; u < K.width_px; ++u) {
+        const float d = f.depth_m[static_cast<std::size_t>(v) * K.width_px + u];
+        if (d <= 0.0f) continue;
+        nearest = std::min(nearest, (K.BackProject(u, v, d) - p_C).norm());
+      }
+    }
+    EXPECT_GE(nearest, r_coll);
+  }
+  EXPECT_GT(free_count, 100);
+}
+
+// Keyframes: frames leaving the window stay when their camera moved or turned enough since the
+// newest keyframe, within max_keyframes and keyframe_max_age_s; the window is unchanged.
+TEST(DepthHistory, KeyframesKeepFramesThatMovedOrTurned) {
+  test::AnalyticScene scene;
+  scene.spheres.push_back({Eigen::Vector3d(20.0, 0.0, 1.5), 1.0});
+  const CameraIntrinsics K;
+  DepthHistoryOptions o;
+  o.max_keyframes = 4;
+  o.keyframe_spacing_m = 1.0;
+  o.keyframe_max_age_s = 5.0;
+  DepthHistory h(o), plain;
+  std::vector<Eigen::Vector3d> kept;
+  for (int i = 0; i < 150; ++i) {  // 5 s at 30 Hz, 0.1 m per frame
+    const TimeNs t = static_cast<TimeNs>(i) * 33'333'333;
+    const DepthFrame f = scene.Render(K, test::CameraPose({0.1 * i, 0, 1.5}, 0.0, 0.0), t);
+    h.Insert(f);
+    plain.Insert(f);
+    ASSERT_EQ(h.size() - h.keyframe_count(), plain.size());
+    ASSERT_LE(h.keyframe_count(), 4);
+    for (int k = 0; k < plain.size(); ++k) ASSERT_EQ(h.stamp_ns(k), plain.stamp_ns(k));
+    for (int k = plain.size() + 1; k < h.size(); ++k) {
+      // Keyframes: newest first, at least the spacing apart, younger than the maximum age.
+      ASSERT_LT(h.stamp_ns(k), h.stamp_ns(k - 1));
+      ASSERT_GE((h.X_WC(k).translation() - h.X_WC(k - 1).translation()).norm(), 1.0 - 1e-9);
+      ASSERT_LT(t - h.stamp_ns(k), FromSeconds(5.0));
+    }
+  }
+  EXPECT_EQ(h.keyframe_count(), 4);
+  // A point seen only by a keyframe (behind the window's cameras) is answered by it.
+  const Eigen::Vector3d p(10.0, 0.0, 1.5);  // the window's cameras are at x >= 11.9
+  const QueryResult q = h.Query(p, 0.6);
+  EXPECT_EQ(q.status, QueryStatus::kFree);
+  EXPECT_GE(q.frame_index, plain.size());
+  EXPECT_EQ(plain.Query(p, 0.6).status, QueryStatus::kBehind);
+  // Turning in place: keyframes by angle.
+  DepthHistoryOptions turn = o;
+  turn.keyframe_angle_rad = 0.5;
+  DepthHistory ht(turn);
+  for (int i = 0; i < 120; ++i) {
+    ht.Insert(scene.Render(K, test::CameraPose({0, 0, 1.5}, 0.05 * i, 0.0),
+                           static_cast<TimeNs>(i) * 33'333'333));
+  }
+  EXPECT_GE(ht.keyframe_count(), 3);
+  h.Clear();
+  EXPECT_EQ(h.size(), 0);
+  EXPECT_EQ(h.keyframe_count(), 0);
 }
 
 TEST(DepthHistoryOptions, DefaultsYamlAndValidation) {

@@ -50,9 +50,10 @@ TEST(ForwardArcPlanner, OpenFieldCommitsTheStraightArcTowardTheGoal) {
   const PlanDiagnostics d = planner.Plan(0);
   ASSERT_EQ(d.status, PlanStatus::kCommitted);
   EXPECT_EQ(d.candidates_evaluated, options.library.omega_count);
-  // From one frame, the sharpest arcs leave the 90° field of view: unknown, not feasible.
+  // From one frame, the sharper arcs leave the 90° field of view (with the r_coll view
+  // margin, and no NanoMap fallback beyond the near field): unknown, not feasible.
   const auto& round = planner.last_round();
-  EXPECT_GE(d.feasible_count, 5);
+  EXPECT_GE(d.feasible_count, 3);
   EXPECT_EQ(round.count_unknown, options.library.omega_count - d.feasible_count);
   ASSERT_EQ(round.chosen, d.chosen_index);
   EXPECT_EQ(round.primitives[round.chosen].command.omega_radps, 0.0);

@@ -10,10 +10,14 @@
 // 10 m / 212.5 px = 4.7 cm at the range limit, ≤ 3.4 cm to the nearest ray on the diagonal).
 // So δ = s/2 + 0.001 + 0.034 m.
 
+#include <cstdlib>
+#include <sstream>
+
 #include <gtest/gtest.h>
 
 #include "arcnav/planning/forward_arc_planner.h"
 #include "arcnav/scene/scene_registry.h"
+#include "arcnav/sim/flight.h"
 #include "arcnav/sim/trial.h"
 
 namespace arcnav {
@@ -77,6 +81,94 @@ TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
   EXPECT_GE(successes, flights - 1);
   std::printf("safety: %d flights, %d successes, %d rounds, %d commits, %zu violations\n", flights,
               successes, rounds_checked, commits, violations.size());
+}
+
+// The same invariant in the enclosed mesh scenes of the disaster suite (low ceilings, walls
+// beside the camera: the ±29.5° vertical field of view leaves the ceiling out of view near the
+// vehicle), on seeded trials that collided before the view margin lost its fallback.
+// ARCNAV_SAFETY_CASES="scene pair run;..." replaces the list (diagnosis).
+TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
+  std::vector<std::tuple<std::string, int, int>> cases{
+      {"cave2", 3, 1}, {"sewer2", 2, 3}, {"sewer6", 0, 2}};
+  double time_cap_s = 14.0;
+  if (const char* env = std::getenv("ARCNAV_SAFETY_CASES")) {
+    cases.clear();
+    std::stringstream all(env);
+    std::string item;
+    while (std::getline(all, item, ';')) {
+      std::stringstream one(item);
+      std::string scene;
+      int pair = 0, run = 0;
+      if (one >> scene >> pair >> run) cases.emplace_back(scene, pair, run);
+    }
+    time_cap_s = 1e9;
+  }
+  const ForwardArcOptions options;
+  const double r_coll = options.collision_radius_m;
+  const double delta = options.library.sample_spacing_m / 2.0 + 0.001 + 0.034;
+  int commits = 0, flights = 0;
+  std::vector<Violation> violations;
+  for (const auto& [name, pair, run] : cases) {
+    const SceneInstance instance = MakeScene(name, SceneOptions(), 1);
+    FlightRequest request;
+    request.scene = name;
+    request.pair = pair;
+    request.run = run;
+    YAML::Node config(YAML::NodeType::Map);
+    // Fly the time cap at most (the planner's invariant is checked at every round anyway).
+    config["trial"]["timeout_base_s"] = time_cap_s;
+    config["trial"]["timeout_factor"] = 0.0;
+    // ARCNAV_SAFETY_SET="section.key=value" overrides one option (diagnosis).
+    if (const char* set = std::getenv("ARCNAV_SAFETY_SET")) ApplyOverride(&config, set);
+    request.config = config;
+    TrialObservers observers;
+    observers.on_planner = [&](TimeNs t, const Planner& p) {
+      const auto& planner = dynamic_cast<const ForwardArcPlanner&>(p);
+      const Schedule& schedule = planner.schedule();
+      ASSERT_TRUE(schedule.EndsAtRest()) << name << " round at " << ToSeconds(t);
+      const ForwardArcRound& round = planner.last_round();
+      if (round.chosen < 0) return;
+      ++commits;
+      const double t_k = ToSeconds(t);
+      for (double ts = t_k; ts <= schedule.end_time_s() + 1e-9; ts += 0.01) {
+        const Eigen::Vector3d p_W = schedule.Evaluate(ts).p_W;
+        const double clearance = instance.scene.DistanceToSurface(p_W);
+        if (clearance < r_coll - delta) {
+          violations.push_back({t_k, ts, clearance});
+          if (std::getenv("ARCNAV_SAFETY_CASES") != nullptr) {
+            const DepthHistory& h = planner.history();
+            const QueryResult q = h.Query(p_W, r_coll);
+            std::printf(
+                "%s %d %d: t_k %.3f ts %.3f clearance %.3f p %.2f %.2f %.2f status %s "
+                "frame %d nearest %.3f\n",
+                name.c_str(), pair, run, t_k, ts, clearance, p_W.x(), p_W.y(), p_W.z(),
+                ToString(q.status), q.frame_index, q.nearest_distance_m);
+            if (q.frame_index >= 0) {
+              const Eigen::Vector3d p_C = h.X_WC(q.frame_index).inverse() * p_W;
+              std::printf(
+                  "   p_C %.2f %.2f %.2f |p_C| %.2f, frames %d, round collisions %d "
+                  "unknown %d recovery %d\n",
+                  p_C.x(), p_C.y(), p_C.z(), p_C.norm(), h.size(), round.count_collision,
+                  round.count_unknown, round.recovery_turn ? 1 : 0);
+            }
+          }
+          break;
+        }
+      }
+    };
+    const FlightOutput out = Fly(request, observers);
+    ++flights;
+    EXPECT_NE(out.trial.metrics.outcome, TrialOutcome::kCollision) << name << " " << pair;
+  }
+  for (std::size_t i = 0; i < std::min<std::size_t>(violations.size(), 10); ++i) {
+    ADD_FAILURE() << "round t_k = " << violations[i].t_k_s << " s: schedule at "
+                  << violations[i].t_s << " s is " << violations[i].clearance_m
+                  << " m from the scene (< r_coll - delta = " << r_coll - delta << ")";
+  }
+  EXPECT_TRUE(violations.empty()) << violations.size() << " violating rounds";
+  EXPECT_GT(commits, 100);
+  std::printf("disaster safety: %d flights, %d commits, %zu violations\n", flights, commits,
+              violations.size());
 }
 
 }  // namespace
