@@ -127,27 +127,36 @@ FlatState FlorencePlanner::Reference(TimeNs t_ns) const {
   return committed_.Evaluate(ToSeconds(t_ns - committed_start_ns_));
 }
 
+double FlorencePlanner::SampleSigma(int frame_index, double z_m) const {
+  const FlorenceOptions& o = options_;
+  const double s_depth = o.depth_sigma_m + o.depth_sigma_per_m2 * z_m * z_m;
+  double var = s_depth * s_depth;
+  if (frame_index > 0) {
+    const Eigen::Isometry3d X_C0Ci = history_.X_CiCj(0, frame_index);
+    const double t = X_C0Ci.translation().norm();
+    const double th = Eigen::AngleAxisd(X_C0Ci.linear()).angle();
+    const FlorenceUncertainty& u = o.uncertainty;
+    var += frame_index * u.sigma_per_frame_m * u.sigma_per_frame_m +
+           std::pow(u.drift_per_m * t, 2) + std::pow(u.drift_per_rad * th * z_m, 2);
+  }
+  return std::sqrt(var);
+}
+
 double FlorencePlanner::SampleProbability(const Eigen::Vector3d& p_W) const {
   const FlorenceOptions& o = options_;
-  const QueryResult q = history_.Query(p_W, 0.0);
+  // The nearest obstacle point matters only within r + 8σ: beyond, p < 7e-16, which does not
+  // change 1 − p in double precision. The search stops there (the ground, or a trunk two metres
+  // away, no longer costs a wide branch-and-bound).
+  double sigma = 0.0;
+  const QueryResult q = history_.Query(p_W, [&](int frame_index, const Eigen::Vector3d& p_C) {
+    sigma = SampleSigma(frame_index, std::max(0.0, p_C.z()));
+    return o.robot_radius_m + kProbabilityCutoffSigmas * sigma;
+  });
   switch (q.status) {
     case QueryStatus::kFree:
-    case QueryStatus::kNearObstacle: {
+    case QueryStatus::kNearObstacle:
       if (!std::isfinite(q.nearest_distance_m)) return 0.0;
-      const Eigen::Isometry3d& X_WCi = history_.X_WC(q.frame_index);
-      const double z = std::max(0.0, (X_WCi.inverse() * p_W).z());
-      const double s_depth = o.depth_sigma_m + o.depth_sigma_per_m2 * z * z;
-      double var = s_depth * s_depth;
-      if (q.frame_index > 0) {
-        const Eigen::Isometry3d X_C0Ci = history_.X_CiCj(0, q.frame_index);
-        const double t = X_C0Ci.translation().norm();
-        const double th = Eigen::AngleAxisd(X_C0Ci.linear()).angle();
-        const FlorenceUncertainty& u = o.uncertainty;
-        var += q.frame_index * u.sigma_per_frame_m * u.sigma_per_frame_m +
-               std::pow(u.drift_per_m * t, 2) + std::pow(u.drift_per_rad * th * z, 2);
-      }
-      return FlorenceCollisionProbability(q.nearest_distance_m, o.robot_radius_m, std::sqrt(var));
-    }
+      return FlorenceCollisionProbability(q.nearest_distance_m, o.robot_radius_m, sigma);
     case QueryStatus::kOccluded:
       return o.p_occluded;
     case QueryStatus::kOutsideView:

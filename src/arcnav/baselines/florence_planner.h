@@ -179,8 +179,12 @@ class FlorencePlanner final : public Planner {
   FlatState Reference(TimeNs t_ns) const override;
 
   /// Collision probability of the point p_W [m, W] against the current history (step 2
-  /// above); one history query.
+  /// above); one history query, its nearest-point search cut off at r + 8σ (beyond which
+  /// p < 7e-16).
   double SampleProbability(const Eigen::Vector3d& p_W) const;
+  /// σ of step 2 for a sample at depth z_m [m] in the answering frame frame_index.
+  double SampleSigma(int frame_index, double z_m) const;
+  static constexpr double kProbabilityCutoffSigmas = 8.0;
 
   const FlorenceOptions& options() const { return options_; }
   const DepthHistory& history() const { return history_; }

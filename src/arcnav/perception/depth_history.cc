@@ -54,7 +54,8 @@ struct DepthHistory::Frame {
   /// within the self radius of the camera).
   bool InsideWithMargin(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
   bool AnyWithin(const Eigen::Vector3d& p_C, double r) const;
-  double NearestDistance(const Eigen::Vector3d& p_C) const;
+  // The exact nearest distance when below max_m, else +inf.
+  double NearestDistance(const Eigen::Vector3d& p_C, double max_m = kInf) const;
   std::size_t Bytes() const;
 
  private:
@@ -299,14 +300,15 @@ bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r) const {
   return false;
 }
 
-double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p) const {
+double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p, double max_m) const {
   struct Item {
     int level, tx, ty;
     double lb2;
   };
   Item stack[4 * 32];
   int top = 0;
-  double best2 = kInf;
+  const double cutoff2 = max_m * max_m;
+  double best2 = cutoff2;  // nodes and points at or beyond the cutoff are never searched
   const int root = static_cast<int>(levels.size()) - 1;
   const Node& rn = levels[root].at(0, 0);
   if (!(rn.lo <= rn.hi)) return kInf;  // no returns at all
@@ -336,7 +338,7 @@ double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p) const {
     }
     for (int k = 0; k < nk; ++k) stack[top++] = kids[k];
   }
-  return std::sqrt(best2);
+  return best2 < cutoff2 ? std::sqrt(best2) : kInf;
 }
 
 std::size_t DepthHistory::Frame::Bytes() const {
@@ -553,6 +555,21 @@ QueryResult DepthHistory::Query(const Eigen::Vector3d& p_W, double r_coll_m) con
   out.frame_stamp_ns = f.stamp_ns;
   out.nearest_distance_m = f.NearestDistance(p_C);
   if (out.nearest_distance_m < r_coll_m) out.status = QueryStatus::kNearObstacle;
+  return out;
+}
+
+QueryResult DepthHistory::Query(
+    const Eigen::Vector3d& p_W,
+    const std::function<double(int, const Eigen::Vector3d&)>& cutoff_m) const {
+  QueryResult out;
+  Eigen::Vector3d p_C;
+  out.status = FirstFree(p_W, &out.frame_index, &p_C);
+  if (out.frame_index < 0) return out;
+  const Frame& f = *frames_[static_cast<std::size_t>(out.frame_index)];
+  out.frame_stamp_ns = f.stamp_ns;
+  const double cutoff = cutoff_m(out.frame_index, p_C);
+  ARCNAV_THROW_UNLESS(!std::isnan(cutoff), "depth history: the query cutoff is NaN");
+  out.nearest_distance_m = f.NearestDistance(p_C, std::max(cutoff, 0.0));
   return out;
 }
 

@@ -32,6 +32,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -201,6 +202,15 @@ class DepthHistory {
   /// kNearObstacle if that distance < r_coll_m (default 0: never). Throws InputError on a
   /// non-finite p_W or a negative / non-finite r_coll_m.
   QueryResult Query(const Eigen::Vector3d& p_W, double r_coll_m = 0.0) const;
+
+  /// Query whose nearest-point search stops at a distance the caller chooses once the
+  /// answering frame is known: `cutoff_m(frame_index, p_C)` (p_C: the point in that frame's
+  /// camera) returns a distance [m]; nearest_distance_m is then exact when it is below that
+  /// distance and +inf otherwise (status as Query with r_coll_m = 0). For callers that need the
+  /// distance only nearby, e.g. a probability that vanishes beyond a few σ: the bound prunes
+  /// the branch and bound from the start. `cutoff_m` is not called when no frame answers.
+  QueryResult Query(const Eigen::Vector3d& p_W,
+                    const std::function<double(int, const Eigen::Vector3d&)>& cutoff_m) const;
 
   /// The collision fast path: the status of Query(p_W, r_coll_m) without computing the
   /// distance (a search that stops at the first obstacle point within r_coll_m). Exact.

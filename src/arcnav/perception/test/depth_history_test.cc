@@ -187,6 +187,22 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
       for (int i = 0; i < want.index; ++i) ASSERT_NE(history.Visibility(p, i), QueryStatus::kFree);
       ASSERT_EQ(history.Visibility(p, want.index), QueryStatus::kFree);
     }
+    // The cut-off search: exact below the cutoff (here r, drawn per point), +inf beyond it;
+    // the callback sees the answering frame and the point in its camera.
+    int cutoff_calls = 0;
+    const QueryResult cut = history.Query(p, [&](int i, const Eigen::Vector3d& p_C) {
+      ++cutoff_calls;
+      EXPECT_EQ(i, want.index);
+      EXPECT_LT((history.X_WC(i) * p_C - p).norm(), 1e-9);
+      return r;
+    });
+    ASSERT_EQ(cut.frame_index, want.index);
+    ASSERT_EQ(cutoff_calls, want.index >= 0 ? 1 : 0);
+    if (want.index >= 0 && want.distance < r - kTolM) {
+      ASSERT_NEAR(cut.nearest_distance_m, want.distance, kTolM);
+    } else if (want.index >= 0 && want.distance > r + kTolM) {
+      ASSERT_TRUE(std::isinf(cut.nearest_distance_m));
+    }
     const QueryStatus fast = history.IsFree(p, r);
     if (std::abs(want.distance - r) > kTolM) {
       ASSERT_EQ(got.status, want.status);
