@@ -37,3 +37,4 @@ forward_arc:
   check_all_primitives: true
   keep_round_details: false
   recovery_yaw_rate_radps: 0.8   # arcnav extension: turn in place when stuck; 0 = paper
+  goal_approach_min_speed_mps: 1.0  # arcnav extension: slow down near the goal so arcs can turn onto it; 0 = paper

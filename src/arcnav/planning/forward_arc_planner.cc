@@ -21,6 +21,7 @@ void ForwardArcOptions::Validate(const std::string& path) const {
   CheckPositive(path + ".goal_tolerance_m", goal_tolerance_m);
   CheckInRange(path + ".recovery_yaw_rate_radps", recovery_yaw_rate_radps, 0.0,
                library.max_yaw_rate_radps);
+  CheckInRange(path + ".goal_approach_min_speed_mps", goal_approach_min_speed_mps, 0.0, 100.0);
 }
 
 const char* ToString(PrimitiveVerdict verdict) {
@@ -131,9 +132,16 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
     return d;
   }
 
-  BuildLibrary(S, options_.library, &library_);
+  const double d_goal = (S.p_W - g).norm();
   const double reach = options_.library.speed_mps * options_.library.duration_s;
-  const bool near_goal = (S.p_W - g).norm() < reach;
+  const bool near_goal = d_goal < reach;
+  LibraryOptions library = options_.library;
+  if (options_.goal_approach_min_speed_mps > 0.0 && near_goal) {
+    library.speed_mps = std::clamp(
+        std::sqrt(library.max_lateral_accel_mps2 * d_goal / 4.0),
+        std::min(options_.goal_approach_min_speed_mps, library.speed_mps), library.speed_mps);
+  }
+  BuildLibrary(S, library, &library_);
   const int n = static_cast<int>(library_.size());
   std::vector<double> cost(n);
   for (int i = 0; i < n; ++i) cost[i] = Cost(library_[i].trajectory, near_goal);

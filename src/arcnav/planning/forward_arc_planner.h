@@ -10,7 +10,8 @@
 // Terminal behaviour: when the goal is within one primitive's reach, the cost of a primitive
 // is its closest approach to the goal (not its end point), so the vehicle flies through the
 // goal instead of orbiting it; once the takeover state is within goal_tolerance_m of the goal,
-// a stop is committed there and the planner reports kGoalReached.
+// a stop is committed there and the planner reports kGoalReached. Near the goal the library's
+// speed comes down so that its arcs can still turn onto the goal (goal_approach_min_speed_mps).
 
 #include <memory>
 #include <optional>
@@ -61,6 +62,13 @@ struct ForwardArcOptions {
   /// first, then on in the same sense) so the camera sees new space; 0 disables. A turn in
   /// place never leaves the point where the verified schedule stopped.
   double recovery_yaw_rate_radps = 0.8;
+  /// Goal approach (arcnav's extension, not in the paper): within reach of the goal the
+  /// library's forward speed is lowered to v = clamp(sqrt(a_lat·d/4), min, v_des) (d: distance
+  /// from the takeover state to the goal, a_lat: library.max_lateral_accel_mps2), so the arcs'
+  /// turning radius v²/a_lat is at most d/4 and the goal stays reachable; at the library speed
+  /// alone a fast vehicle that misses the 1 m goal circle orbits it (5 m/s: radius 8.3 m).
+  /// 0 disables (the fixed-speed library of the paper).
+  double goal_approach_min_speed_mps = 1.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -72,6 +80,7 @@ struct ForwardArcOptions {
     a->Visit("check_all_primitives", &check_all_primitives);
     a->Visit("keep_round_details", &keep_round_details);
     a->Visit("recovery_yaw_rate_radps", &recovery_yaw_rate_radps);
+    a->Visit("goal_approach_min_speed_mps", &goal_approach_min_speed_mps);
   }
   void Validate(const std::string& path = "forward_arc") const;
 };

@@ -1,5 +1,6 @@
 #include "arcnav/planning/forward_arc_planner.h"
 
+#include <limits>
 #include <random>
 
 #include <gmock/gmock.h>
@@ -118,6 +119,44 @@ TEST(ForwardArcPlanner, StopsAtTheGoal) {
   EXPECT_EQ(planner.Plan(0).status, PlanStatus::kGoalReached);
   EXPECT_TRUE(planner.schedule().EndsAtRest());
   EXPECT_EQ(planner.Plan(FromSeconds(0.1)).status, PlanStatus::kGoalReached);
+}
+
+// Closed loop with perfect tracking over open ground: cruise at 5 m/s, then the goal moves to
+// `ahead` m ahead and `side` m to the left — inside the 8.3 m turning radius of a 5 m/s
+// library (a_lat = 3 m/s²). Returns the seconds from the move to kGoalReached (inf: never, 40 s).
+double SecondsToReachAMovedGoal(double approach_min_speed_mps, double ahead, double side) {
+  ForwardArcOptions options;
+  options.library.speed_mps = 5.0;
+  options.goal_approach_min_speed_mps = approach_min_speed_mps;
+  ForwardArcPlanner planner(options);
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal({200, 0, 1.5});
+  const AnalyticScene ground = Ground();
+  double t_goal_moved = -1.0;
+  for (int k = 0; k < 12 * 40; ++k) {
+    const TimeNs t = FromSeconds(k * options.period_s);
+    const FlatState r = planner.Reference(t);
+    if (t_goal_moved < 0.0 && r.p_W.x() > 40.0) {
+      EXPECT_NEAR(r.v_W.norm(), 5.0, 0.3);
+      planner.SetGoal(r.p_W + Eigen::Vector3d(ahead, side, 0.0));
+      t_goal_moved = ToSeconds(t);
+    }
+    planner.AddDepthFrame(Frame(ground, t, r.p_W, r.yaw));
+    if (planner.Plan(t).status == PlanStatus::kGoalReached && t_goal_moved >= 0.0) {
+      return ToSeconds(t) - t_goal_moved;
+    }
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+TEST(ForwardArcPlanner, SlowsDownToReachAGoalInsideItsTurningCircle) {
+  // Goals 1–6 m ahead and 2–6 m to the side of the 5 m/s vehicle: with the approach speed it
+  // arrives within 6 s; at the fixed speed it misses, circles once and arrives after 10 s or more.
+  for (const auto& [ahead, side] : {std::pair{1.0, 2.0}, {2.0, 4.0}, {4.0, 4.0}, {6.0, 6.0}}) {
+    SCOPED_TRACE(::testing::Message() << "goal " << ahead << " m ahead, " << side << " m left");
+    EXPECT_LT(SecondsToReachAMovedGoal(1.0, ahead, side), 6.0);
+    EXPECT_GT(SecondsToReachAMovedGoal(0.0, ahead, side), 10.0);
+  }
 }
 
 TEST(ForwardArcPlanner, RejectsBadInput) {
