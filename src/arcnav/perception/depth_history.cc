@@ -547,14 +547,10 @@ void CheckRadius(double r_coll_m) {
 
 QueryResult DepthHistory::Query(const Eigen::Vector3d& p_W, double r_coll_m) const {
   CheckRadius(r_coll_m);
-  QueryResult out;
-  Eigen::Vector3d p_C;
-  out.status = FirstFree(p_W, &out.frame_index, &p_C);
-  if (out.frame_index < 0) return out;
-  const Frame& f = *frames_[static_cast<std::size_t>(out.frame_index)];
-  out.frame_stamp_ns = f.stamp_ns;
-  out.nearest_distance_m = f.NearestDistance(p_C);
-  if (out.nearest_distance_m < r_coll_m) out.status = QueryStatus::kNearObstacle;
+  QueryResult out = Query(p_W, [](int, const Eigen::Vector3d&) { return kInf; });
+  if (out.frame_index >= 0 && out.nearest_distance_m < r_coll_m) {
+    out.status = QueryStatus::kNearObstacle;
+  }
   return out;
 }
 
