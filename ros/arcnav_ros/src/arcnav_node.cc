@@ -80,7 +80,8 @@ class ArcnavNode {
 
     double rate_hz = config.controller_rate_hz;
     pnh_.param("reference_rate_hz", rate_hz, rate_hz);
-    if (!(rate_hz > 0 && rate_hz <= 1000)) throw InputError("~reference_rate_hz: must be in (0, 1000]");
+    if (!(rate_hz > 0 && rate_hz <= 1000))
+      throw InputError("~reference_rate_hz: must be in (0, 1000]");
     tick_s_ = 1.0 / rate_hz;
     clock_ = std::make_unique<ros_logic::MonotonicClock>(tick_s_, std::max(1.0, 20 * tick_s_));
 
@@ -116,7 +117,8 @@ class ArcnavNode {
     have_info_ = true;
   }
 
-  std::optional<Eigen::Isometry3d> CameraInBody(const std::string& frame_id, const ros::Time& stamp) {
+  std::optional<Eigen::Isometry3d> CameraInBody(const std::string& frame_id,
+                                                const ros::Time& stamp) {
     if (!use_tf_) return X_BC_;
     try {
       const auto T = tf_buffer_->lookupTransform(body_frame_, frame_id, stamp, ros::Duration(0.02));
@@ -127,7 +129,8 @@ class ArcnavNode {
       X.translation() = Eigen::Vector3d(t.x, t.y, t.z);
       return X;
     } catch (const std::exception& e) {
-      ROS_WARN_THROTTLE(1.0, "arcnav_node: no tf %s <- %s: %s", body_frame_.c_str(), frame_id.c_str(), e.what());
+      ROS_WARN_THROTTLE(1.0, "arcnav_node: no tf %s <- %s: %s", body_frame_.c_str(),
+                        frame_id.c_str(), e.what());
       return std::nullopt;
     }
   }
@@ -155,8 +158,8 @@ class ArcnavNode {
     image.is_bigendian = msg.is_bigendian != 0;
     image.data = msg.data.data();
     image.data_bytes = msg.data.size();
-    const ros_logic::ConvertedFrame converted =
-        ros_logic::ConvertDepthImage(image, info_, min_range_m_, max_range_m_, *X_WB * *X_BC, stamp);
+    const ros_logic::ConvertedFrame converted = ros_logic::ConvertDepthImage(
+        image, info_, min_range_m_, max_range_m_, *X_WB * *X_BC, stamp);
     if (!converted.frame) {
       watchdog_.BadInput(now);
       ROS_WARN_THROTTLE(1.0, "arcnav_node: depth image rejected (committed stop): %s",
@@ -168,7 +171,8 @@ class ArcnavNode {
       watchdog_.DepthReceived(stamp);
     } catch (const std::exception& e) {
       watchdog_.PlannerError(now);
-      ROS_WARN_THROTTLE(1.0, "arcnav_node: planner rejected a depth frame (committed stop): %s", e.what());
+      ROS_WARN_THROTTLE(1.0, "arcnav_node: planner rejected a depth frame (committed stop): %s",
+                        e.what());
     }
   }
 
@@ -192,7 +196,8 @@ class ArcnavNode {
     if (!o.p_WB.allFinite() || !std::isfinite(qn) || std::abs(qn - 1.0) > 1e-2 ||
         !std::isfinite(v.x + v.y + v.z + w.x + w.y + w.z)) {
       watchdog_.BadInput(now);
-      ROS_WARN_THROTTLE(1.0, "arcnav_node: non-finite odometry or non-unit quaternion: ignored (committed stop)");
+      ROS_WARN_THROTTLE(
+          1.0, "arcnav_node: non-finite odometry or non-unit quaternion: ignored (committed stop)");
       return;
     }
     o.q_WB.normalize();
@@ -201,7 +206,8 @@ class ArcnavNode {
     o.w_B = {w.x, w.y, w.z};
     if (!odometry_.Add(o)) {
       watchdog_.BadInput(now);
-      ROS_WARN_THROTTLE(1.0, "arcnav_node: odometry stamp went backwards: ignored (committed stop)");
+      ROS_WARN_THROTTLE(1.0,
+                        "arcnav_node: odometry stamp went backwards: ignored (committed stop)");
       return;
     }
     try {
@@ -210,20 +216,22 @@ class ArcnavNode {
         initialized_ = true;
         next_plan_ns_ = now;
         if (goal_) planner_->SetGoal(*goal_);
-        ROS_INFO("arcnav_node: first odometry at (%.2f, %.2f, %.2f): holding there", o.p_WB.x(), o.p_WB.y(), o.p_WB.z());
+        ROS_INFO("arcnav_node: first odometry at (%.2f, %.2f, %.2f): holding there", o.p_WB.x(),
+                 o.p_WB.y(), o.p_WB.z());
       }
       planner_->AddOdometry(o);
       watchdog_.OdometryReceived(o.stamp_ns);
     } catch (const std::exception& e) {
       watchdog_.PlannerError(now);
-      ROS_WARN_THROTTLE(1.0, "arcnav_node: planner rejected odometry (committed stop): %s", e.what());
+      ROS_WARN_THROTTLE(1.0, "arcnav_node: planner rejected odometry (committed stop): %s",
+                        e.what());
     }
   }
 
   void OnGoal(const geometry_msgs::PoseStamped& msg) {
     if (!msg.header.frame_id.empty() && msg.header.frame_id != world_frame_) {
-      ROS_WARN("arcnav_node: goal in frame '%s', expected '%s': ignored", msg.header.frame_id.c_str(),
-               world_frame_.c_str());
+      ROS_WARN("arcnav_node: goal in frame '%s', expected '%s': ignored",
+               msg.header.frame_id.c_str(), world_frame_.c_str());
       return;
     }
     const Eigen::Vector3d g(msg.pose.position.x, msg.pose.position.y, msg.pose.position.z);
@@ -247,12 +255,13 @@ class ArcnavNode {
     const TimeNs t = tick.planner_ns;
     if (tick.jumped) {
       watchdog_.TimeJump(t);
-      ROS_WARN("arcnav_node: clock jumped by %.3f s: committed stop, no planning for %.1f s", tick.jump_s,
-               watchdog_.options().time_jump_hold_s);
+      ROS_WARN("arcnav_node: clock jumped by %.3f s: committed stop, no planning for %.1f s",
+               tick.jump_s, watchdog_.options().time_jump_hold_s);
     }
     const NodeStatus status = watchdog_.Check(t);
     if (!initialized_) {
-      ROS_WARN_THROTTLE(2.0, "arcnav_node: waiting for odometry on %s", odom_sub_.getTopic().c_str());
+      ROS_WARN_THROTTLE(2.0, "arcnav_node: waiting for odometry on %s",
+                        odom_sub_.getTopic().c_str());
       return;
     }
     bool planned = false;

@@ -10,8 +10,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <string>
@@ -89,8 +89,9 @@ class Bridge {
     // Wait (wall clock) for the node's subscriptions so that nothing is lost at the start.
     const auto wall0 = std::chrono::steady_clock::now();
     // The node advertises its reference after subscribing to its inputs.
-    while (ros::ok() && (ref_sub_.getNumPublishers() == 0 || odom_pub_.getNumSubscribers() == 0 ||
-                         depth_pub_.getNumSubscribers() == 0) &&
+    while (ros::ok() &&
+           (ref_sub_.getNumPublishers() == 0 || odom_pub_.getNumSubscribers() == 0 ||
+            depth_pub_.getNumSubscribers() == 0) &&
            std::chrono::steady_clock::now() - wall0 < std::chrono::seconds(30)) {
       PublishClock(0);
       ros::WallDuration(0.05).sleep();
@@ -124,7 +125,8 @@ class Bridge {
       const bool bad_depth = bad_depth_after_s_ >= 0 && first_reference_ns_ &&
                              t >= *first_reference_ns_ + FromSeconds(bad_depth_after_s_);
       if (bad_depth && !bad_depth_started) {
-        ROS_WARN("arcnav_sim_bridge: depth images cropped from t=%.2f s (fault injection)", ToSeconds(t));
+        ROS_WARN("arcnav_sim_bridge: depth images cropped from t=%.2f s (fault injection)",
+                 ToSeconds(t));
         PublishStatus("bad_depth_started");
         bad_depth_started = true;
       }
@@ -135,15 +137,15 @@ class Bridge {
       WaitForReference(t - control_ns);
       outcome = sim_->Step(reference_ ? *reference_ : hover);
       if (real_time_factor_ > 0) {
-        std::this_thread::sleep_until(
-            wall_start + std::chrono::nanoseconds(static_cast<long long>(ToSeconds(t) / real_time_factor_ * 1e9)));
+        std::this_thread::sleep_until(wall_start + std::chrono::nanoseconds(static_cast<long long>(
+                                                       ToSeconds(t) / real_time_factor_ * 1e9)));
       }
     }
     if (outcome.empty()) outcome = "interrupted";
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    ROS_INFO("arcnav_sim_bridge: %s at t=%.2f s sim (%.1f s wall), %d lock-step timeouts", outcome.c_str(),
-             ToSeconds(sim_->t_ns()), wall_s, lockstep_timeouts_);
+    ROS_INFO("arcnav_sim_bridge: %s at t=%.2f s sim (%.1f s wall), %d lock-step timeouts",
+             outcome.c_str(), ToSeconds(sim_->t_ns()), wall_s, lockstep_timeouts_);
     PublishStatus(outcome);
     // Keep the clock ticking for a moment so that subscribers receive the outcome.
     for (int k = 0; k < static_cast<int>(linger_s_ / 0.05) && ros::ok(); ++k) {
@@ -168,7 +170,8 @@ class Bridge {
       return;
     }
     reference_ = r;
-    if (!first_reference_ns_) first_reference_ns_ = static_cast<TimeNs>(m.header.stamp.toNSec()) - kEpochNs;
+    if (!first_reference_ns_)
+      first_reference_ns_ = static_cast<TimeNs>(m.header.stamp.toNSec()) - kEpochNs;
     last_reference_ns_ = static_cast<TimeNs>(m.header.stamp.toNSec()) - kEpochNs;
   }
 
@@ -178,8 +181,9 @@ class Bridge {
       ros::spinOnce();
       return;
     }
-    const auto deadline = std::chrono::steady_clock::now() +
-                          std::chrono::nanoseconds(static_cast<long long>(lockstep_timeout_s_ * 1e9));
+    const auto deadline =
+        std::chrono::steady_clock::now() +
+        std::chrono::nanoseconds(static_cast<long long>(lockstep_timeout_s_ * 1e9));
     ros::spinOnce();
     while (ros::ok() && last_reference_ns_ < t_min) {
       if (std::chrono::steady_clock::now() > deadline) {
@@ -220,12 +224,15 @@ class Bridge {
     o.header.stamp = FromNs(s.stamp_ns + kEpochNs);
     o.header.frame_id = world_frame_;
     o.child_frame_id = body_frame_;
-    o.pose.pose.position.x = s.p_WB.x(), o.pose.pose.position.y = s.p_WB.y(), o.pose.pose.position.z = s.p_WB.z();
+    o.pose.pose.position.x = s.p_WB.x(), o.pose.pose.position.y = s.p_WB.y(),
+    o.pose.pose.position.z = s.p_WB.z();
     o.pose.pose.orientation.w = s.q_WB.w(), o.pose.pose.orientation.x = s.q_WB.x();
     o.pose.pose.orientation.y = s.q_WB.y(), o.pose.pose.orientation.z = s.q_WB.z();
     const Eigen::Vector3d v_B = s.q_WB.conjugate() * s.v_WB;  // REP-105: twist in child frame
-    o.twist.twist.linear.x = v_B.x(), o.twist.twist.linear.y = v_B.y(), o.twist.twist.linear.z = v_B.z();
-    o.twist.twist.angular.x = s.w_B.x(), o.twist.twist.angular.y = s.w_B.y(), o.twist.twist.angular.z = s.w_B.z();
+    o.twist.twist.linear.x = v_B.x(), o.twist.twist.linear.y = v_B.y(),
+    o.twist.twist.linear.z = v_B.z();
+    o.twist.twist.angular.x = s.w_B.x(), o.twist.twist.angular.y = s.w_B.y(),
+    o.twist.twist.angular.z = s.w_B.z();
     truth_pub_.publish(o);
     if (to_node) odom_pub_.publish(o);
   }
@@ -274,7 +281,8 @@ class Bridge {
   ros::NodeHandle nh_;
   std::unique_ptr<ros_logic::SimCore> sim_;
   TimeNs limit_ns_ = 0;
-  double odometry_stop_after_s_ = -1, bad_depth_after_s_ = -1, lockstep_timeout_s_ = 1.0, real_time_factor_ = 0.0, linger_s_ = 1.0;
+  double odometry_stop_after_s_ = -1, bad_depth_after_s_ = -1, lockstep_timeout_s_ = 1.0,
+         real_time_factor_ = 0.0, linger_s_ = 1.0;
   std::string encoding_, world_frame_, body_frame_, camera_frame_;
   std::optional<FlatState> reference_;
   std::optional<TimeNs> first_reference_ns_;

@@ -36,12 +36,14 @@ NodeConfig LoadNodeConfig(const std::string& path, const std::string& planner) {
   c.min_range_m = camera.intrinsics.min_range_m;
   c.max_range_m = camera.intrinsics.max_range_m;
   c.controller_rate_hz = vehicle.controller.outer_rate_hz;
-  c.watchdog = LoadOptions<WatchdogOptions>(Section(Section(doc, "ros"), "watchdog"), "ros.watchdog");
+  c.watchdog =
+      LoadOptions<WatchdogOptions>(Section(Section(doc, "ros"), "watchdog"), "ros.watchdog");
   c.planner_section = Section(doc, planner);
   return c;
 }
 
-Eigen::Isometry3d CameraExtrinsics(const Eigen::Vector3d& p_BC_m, const Eigen::Vector3d& rpy_BM_rad) {
+Eigen::Isometry3d CameraExtrinsics(const Eigen::Vector3d& p_BC_m,
+                                   const Eigen::Vector3d& rpy_BM_rad) {
   DepthCameraOptions o;
   o.p_BC_m = p_BC_m;
   o.rpy_BM_rad = rpy_BM_rad;
@@ -79,7 +81,7 @@ std::vector<LibraryStrip> LibraryStrips(const Planner& planner, int samples) {
       if (rec.stop) strip(*rec.stop, LibraryStrip::kChosenStop);
     } else {
       strip(*rec.primitive, rec.verdict == PrimitiveVerdict::kFeasible ? LibraryStrip::kFeasible
-                                                                      : LibraryStrip::kInfeasible);
+                                                                       : LibraryStrip::kInfeasible);
     }
   }
   return out;
@@ -123,7 +125,8 @@ SimCore::SimCore(const SimRequest& request) : impl_(std::make_unique<Impl>()) {
   ARCNAV_THROW_UNLESS(m.control_ns % m.tick_ns == 0,
                       "vehicle: controller period is not a multiple of the physics period");
   m.camera = std::make_unique<DepthCamera>(m.resolved.camera);
-  m.quad = std::make_unique<Quadrotor>(qp, QuadrotorState::Hover(qp, m.pair.start_W, m.pair.start_yaw_rad));
+  m.quad = std::make_unique<Quadrotor>(
+      qp, QuadrotorState::Hover(qp, m.pair.start_W, m.pair.start_yaw_rad));
   m.controller = std::make_unique<CascadedController>(qp, m.resolved.vehicle.controller);
   std::ostringstream s;
   s << fr.scene << " (density " << fr.density_per_m2 << ", seed " << fr.seed << ") pair " << fr.pair

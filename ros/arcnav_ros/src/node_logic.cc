@@ -13,15 +13,24 @@ namespace arcnav::ros_logic {
 
 const char* ToString(NodeStatus status) {
   switch (status) {
-    case NodeStatus::kOk: return "ok";
-    case NodeStatus::kWaitingOdometry: return "waiting_for_odometry";
-    case NodeStatus::kWaitingGoal: return "waiting_for_goal";
-    case NodeStatus::kWaitingDepth: return "waiting_for_depth";
-    case NodeStatus::kStaleOdometry: return "stale_odometry";
-    case NodeStatus::kStaleDepth: return "stale_depth";
-    case NodeStatus::kTimeJump: return "time_jump";
-    case NodeStatus::kBadInput: return "bad_input";
-    case NodeStatus::kPlannerError: return "planner_error";
+    case NodeStatus::kOk:
+      return "ok";
+    case NodeStatus::kWaitingOdometry:
+      return "waiting_for_odometry";
+    case NodeStatus::kWaitingGoal:
+      return "waiting_for_goal";
+    case NodeStatus::kWaitingDepth:
+      return "waiting_for_depth";
+    case NodeStatus::kStaleOdometry:
+      return "stale_odometry";
+    case NodeStatus::kStaleDepth:
+      return "stale_depth";
+    case NodeStatus::kTimeJump:
+      return "time_jump";
+    case NodeStatus::kBadInput:
+      return "bad_input";
+    case NodeStatus::kPlannerError:
+      return "planner_error";
   }
   return "unknown";
 }
@@ -210,9 +219,8 @@ std::optional<Eigen::Isometry3d> OdometryBuffer::PoseAt(TimeNs t_ns) const {
     if (t_ns - samples_.back().stamp_ns > max_extrapolation_ns_) return std::nullopt;
     return pose(samples_.back());
   }
-  const auto it = std::lower_bound(
-      samples_.begin(), samples_.end(), t_ns,
-      [](const Odometry& o, TimeNs t) { return o.stamp_ns < t; });
+  const auto it = std::lower_bound(samples_.begin(), samples_.end(), t_ns,
+                                   [](const Odometry& o, TimeNs t) { return o.stamp_ns < t; });
   const Odometry& b = *it;
   const Odometry& a = *(it - 1);
   const double span = static_cast<double>(b.stamp_ns - a.stamp_ns);

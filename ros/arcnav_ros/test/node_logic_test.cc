@@ -65,8 +65,8 @@ TEST(ConvertDepthImage, MillimetresRoundTripOverRandomImages) {
     const int pad = static_cast<int>(rng() % 4) * 2;
     const bool big = (rng() & 1) != 0;
     Image16 im = MakeImage16(rng, w, h, pad, big);
-    const ConvertedFrame c = ConvertDepthImage(im.view, Info(w, h), 0.4, 10.0,
-                                               Eigen::Isometry3d::Identity(), 123);
+    const ConvertedFrame c =
+        ConvertDepthImage(im.view, Info(w, h), 0.4, 10.0, Eigen::Isometry3d::Identity(), 123);
     ASSERT_TRUE(c.frame) << c.error;
     ASSERT_EQ(c.frame->depth_m.size(), im.mm.size());
     EXPECT_EQ(c.frame->stamp_ns, 123);
@@ -174,8 +174,8 @@ TEST(MonotonicClock, NeverGoesBackwardsAndAbsorbsJumps) {
   for (int k = 0; k < 5000; ++k) {
     const int r = static_cast<int>(rng() % 100);
     TimeNs step = FromSeconds(0.01);
-    if (r == 0) step = -FromSeconds(3.0);   // bag loop / sim restart
-    if (r == 1) step = FromSeconds(30.0);   // NTP step forward
+    if (r == 0) step = -FromSeconds(3.0);  // bag loop / sim restart
+    if (r == 1) step = FromSeconds(30.0);  // NTP step forward
     ros += step;
     const MonotonicClock::Tick t = clock.Advance(ros);
     ASSERT_GT(t.planner_ns, last);
@@ -272,9 +272,9 @@ TEST(SampleSchedule, CommittedScheduleEndsAtRestWhenPlanningStops) {
     o.p_WB = ref.p_W;
     o.v_WB = ref.v_W;
     frame.stamp_ns = t;
-    frame.X_WC = Eigen::Translation3d(ref.p_W) * Eigen::Quaterniond(
-        Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitZ()) *
-        Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()));
+    frame.X_WC = Eigen::Translation3d(ref.p_W) *
+                 Eigen::Quaterniond(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()));
     planner.AddOdometry(o);
     planner.AddDepthFrame(frame);
     planner.Plan(t);

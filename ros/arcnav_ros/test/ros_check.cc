@@ -75,7 +75,8 @@ struct Observer {
 int main(int argc, char** argv) {
   ros::init(argc, argv, "arcnav_ros_check", ros::init_options::AnonymousName);
   if (argc < 3) {
-    std::fprintf(stderr, "usage: arcnav_ros_check reach_goal|odometry_loss|bad_depth <timeout_s>\n");
+    std::fprintf(stderr,
+                 "usage: arcnav_ros_check reach_goal|odometry_loss|bad_depth <timeout_s>\n");
     return 2;
   }
   const std::string mode = argv[1];
@@ -93,22 +94,31 @@ int main(int argc, char** argv) {
     ros::spinOnce();
     if (obs.non_finite > 0) break;
     if (mode == "reach_goal") {
-      if (obs.sim_status == "success") { rc = 0; break; }
-      if (obs.sim_status == "collision" || obs.sim_status == "timeout" || obs.sim_status == "diverged") break;
+      if (obs.sim_status == "success") {
+        rc = 0;
+        break;
+      }
+      if (obs.sim_status == "collision" || obs.sim_status == "timeout" ||
+          obs.sim_status == "diverged")
+        break;
     } else if (mode == "odometry_loss" || mode == "bad_depth") {
-      if (obs.rest_confirmed) { rc = 0; break; }
+      if (obs.rest_confirmed) {
+        rc = 0;
+        break;
+      }
       if (obs.sim_status == "collision" || obs.sim_status == "diverged") break;
     } else {
       std::fprintf(stderr, "unknown mode %s\n", mode.c_str());
       return 2;
     }
   }
-  std::printf("arcnav_ros_check %s: %s | sim status %s, %d references (%d non-finite), max ref "
-              "speed %.2f m/s, speed at the fault %.2f m/s, status after the fault '%s', at rest "
-              "%s (drift %.4f m)\n",
-              mode.c_str(), rc == 0 ? "PASS" : "FAIL", obs.sim_status.c_str(), obs.references,
-              obs.non_finite, obs.max_speed, obs.speed_at_loss, obs.status_after_loss.c_str(),
-              obs.rest_confirmed ? "confirmed" : "no", obs.rest_drift);
+  std::printf(
+      "arcnav_ros_check %s: %s | sim status %s, %d references (%d non-finite), max ref "
+      "speed %.2f m/s, speed at the fault %.2f m/s, status after the fault '%s', at rest "
+      "%s (drift %.4f m)\n",
+      mode.c_str(), rc == 0 ? "PASS" : "FAIL", obs.sim_status.c_str(), obs.references,
+      obs.non_finite, obs.max_speed, obs.speed_at_loss, obs.status_after_loss.c_str(),
+      obs.rest_confirmed ? "confirmed" : "no", obs.rest_drift);
   if (mode != "reach_goal" && rc == 0 && obs.speed_at_loss < 0.5) {
     std::printf("arcnav_ros_check: FAIL: the vehicle was not flying when odometry stopped\n");
     rc = 1;

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <yaml-cpp/yaml.h>
+#include <Eigen/Geometry>
 
 #include "arcnav/common/flat_state.h"
 #include "arcnav/common/time.h"
@@ -36,7 +36,8 @@ struct NodeConfig {
 NodeConfig LoadNodeConfig(const std::string& path, const std::string& planner);
 
 /// X_BC from the simulator's mount convention (DepthCameraOptions::X_BC).
-Eigen::Isometry3d CameraExtrinsics(const Eigen::Vector3d& p_BC_m, const Eigen::Vector3d& rpy_BM_rad);
+Eigen::Isometry3d CameraExtrinsics(const Eigen::Vector3d& p_BC_m,
+                                   const Eigen::Vector3d& rpy_BM_rad);
 
 /// Builds the planner (MakePlanner). For forward_arc with `keep_details`, per-primitive round
 /// records are kept so that LibraryStrips can draw them.

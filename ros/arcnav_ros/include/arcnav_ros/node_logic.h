@@ -26,15 +26,15 @@ namespace arcnav::ros_logic {
 
 /// Why the node is (or is not) planning. Published as the reference's `status` string.
 enum class NodeStatus {
-  kOk,                ///< all inputs fresh: planning
-  kWaitingOdometry,   ///< no odometry yet: hover reference not yet defined, nothing published
-  kWaitingGoal,       ///< no goal yet: the hover stands
-  kWaitingDepth,      ///< no depth frame yet: the hover stands
-  kStaleOdometry,     ///< odometry older than its limit: committed stop
-  kStaleDepth,        ///< depth older than its limit: committed stop
-  kTimeJump,          ///< the clock jumped: committed stop for the hold time
-  kBadInput,          ///< a malformed message was rejected recently: committed stop
-  kPlannerError,      ///< the planner threw (malformed input it detected): committed stop
+  kOk,               ///< all inputs fresh: planning
+  kWaitingOdometry,  ///< no odometry yet: hover reference not yet defined, nothing published
+  kWaitingGoal,      ///< no goal yet: the hover stands
+  kWaitingDepth,     ///< no depth frame yet: the hover stands
+  kStaleOdometry,    ///< odometry older than its limit: committed stop
+  kStaleDepth,       ///< depth older than its limit: committed stop
+  kTimeJump,         ///< the clock jumped: committed stop for the hold time
+  kBadInput,         ///< a malformed message was rejected recently: committed stop
+  kPlannerError,     ///< the planner threw (malformed input it detected): committed stop
 };
 const char* ToString(NodeStatus status);
 
@@ -99,11 +99,17 @@ class Watchdog {
   void DepthReceived(TimeNs stamp_ns) { last_depth_ns_ = stamp_ns; }
   void GoalReceived() { have_goal_ = true; }
   /// A message was rejected at `now`: hold for bad_input_hold_s.
-  void BadInput(TimeNs now_ns) { bad_input_until_ns_ = now_ns + FromSeconds(options_.bad_input_hold_s); }
+  void BadInput(TimeNs now_ns) {
+    bad_input_until_ns_ = now_ns + FromSeconds(options_.bad_input_hold_s);
+  }
   /// The planner threw at `now`: hold like BadInput.
-  void PlannerError(TimeNs now_ns) { planner_error_until_ns_ = now_ns + FromSeconds(options_.bad_input_hold_s); }
+  void PlannerError(TimeNs now_ns) {
+    planner_error_until_ns_ = now_ns + FromSeconds(options_.bad_input_hold_s);
+  }
   /// The clock jumped at `now` (planner clock): hold for time_jump_hold_s.
-  void TimeJump(TimeNs now_ns) { time_jump_until_ns_ = now_ns + FromSeconds(options_.time_jump_hold_s); }
+  void TimeJump(TimeNs now_ns) {
+    time_jump_until_ns_ = now_ns + FromSeconds(options_.time_jump_hold_s);
+  }
   /// The status at `now`, in priority order: waiting for odometry, time jump, stale odometry,
   /// planner error, bad input, waiting for goal, waiting for depth, stale depth, ok.
   NodeStatus Check(TimeNs now_ns) const;

@@ -159,23 +159,23 @@ TEST(RappidsPlanner, CommitsWhenPitchedAtCruiseOverGround) {
   start.v_W = Eigen::Vector3d(3.0, 0, 0);
   start.a_W = Eigen::Vector3d(2.0, 0, 0);
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const auto plan_once = [&](RappidsPlanner* planner) {
+      planner->Reset(start, 0);
+      planner->SetGoal(Eigen::Vector3d(70, 0, 1.5));
+      planner->AddDepthFrame(frame);
+      return planner->Plan(0);
+    };
     RappidsOptions o;
     o.seed = seed;
     o.budget_candidates = 300;
     RappidsPlanner planner(o);
-    planner.Reset(start, 0);
-    planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
-    planner.AddDepthFrame(frame);
-    const PlanDiagnostics d = planner.Plan(0);
+    const PlanDiagnostics d = plan_once(&planner);
     EXPECT_EQ(d.status, PlanStatus::kCommitted) << "seed " << seed;
     RappidsOptions old = o;
     old.collision.min_collision_distance_m = 1.0;
     old.collision.max_pyramids_per_section = 1;
     RappidsPlanner old_planner(old);
-    old_planner.Reset(start, 0);
-    old_planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
-    old_planner.AddDepthFrame(frame);
-    const PlanDiagnostics od = old_planner.Plan(0);
+    const PlanDiagnostics od = plan_once(&old_planner);
     EXPECT_EQ(od.status, PlanStatus::kNoFeasiblePlan) << "seed " << seed;
     std::printf("seed %d: checked %d (old rules: %s after %d)\n", static_cast<int>(seed),
                 planner.last_stats().candidates_checked,
