@@ -26,7 +26,7 @@ arcnav_add_benchmark(florence_benchmark
 
 arcnav_add_benchmark(disaster_benchmark
   SOURCES disaster_benchmark.cc
-  DEPS arcnav::scene)
+  DEPS arcnav::scene arcnav::planning)
 
 arcnav_add_benchmark(sim_benchmark
   SOURCES sim_benchmark.cc

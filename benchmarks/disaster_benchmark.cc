@@ -1,12 +1,15 @@
 // The disaster suite (DESIGN §7): build time and triangle count per scene, and the cost of a
 // 424x240 depth frame (D455 defaults, 10 m range) rendered on one core from poses along the
-// scene's checked start-goal paths, looking along the path.
+// scene's checked start-goal paths, looking along the path; and Forward-Arc's goal guidance
+// (planning/guidance.h) on those frames: inserting one frame, the first update of a map that
+// holds a whole flight's frames (blocked cells rebuilt + A*), and the cost-to-go of 15 arc ends.
 //   build-*/benchmarks/disaster_benchmark --benchmark_min_time=0.5
 #include <map>
 #include <memory>
 
 #include <benchmark/benchmark.h>
 
+#include "arcnav/planning/guidance.h"
 #include "arcnav/scene/depth_camera.h"
 #include "arcnav/scene/disaster_reachability.h"
 #include "arcnav/scene/disaster_scenes.h"
@@ -66,6 +69,74 @@ void BM_Render(benchmark::State& state, std::string name) {
   state.counters["poses"] = static_cast<double>(b.poses.size());
 }
 
+// Frames along pair 0's checked path, and a guidance map for pair 0 holding all of them.
+struct GuidanceSetup {
+  std::vector<DepthFrame> frames;
+  Eigen::Vector3d start, goal;
+};
+
+const GuidanceSetup& GetGuidance(const std::string& name) {
+  static std::map<std::string, std::unique_ptr<GuidanceSetup>> cache;
+  auto& slot = cache[name];
+  if (!slot) {
+    const Built& b = Get(name);
+    slot = std::make_unique<GuidanceSetup>();
+    slot->start = b.scene.pairs[0].start_W;
+    slot->goal = b.scene.pairs[0].goal_W;
+    const DepthCamera camera;
+    for (std::size_t i = 0; i < b.poses.size(); i += 2) {
+      DepthFrame f;
+      camera.RenderInto(b.scene.scene, b.poses[i], 0, &f);
+      slot->frames.push_back(std::move(f));
+    }
+  }
+  return *slot;
+}
+
+void BM_GuidanceInsert(benchmark::State& state, std::string name) {
+  const GuidanceSetup& s = GetGuidance(name);
+  Guidance g;
+  g.SetGoal(s.goal, s.start);
+  std::size_t k = 0;
+  for (auto _ : state) g.Insert(s.frames[k++ % s.frames.size()]);
+  state.counters["points"] = static_cast<double>(g.stats().points_inserted) / state.iterations();
+}
+
+void BM_GuidanceFirstUpdate(benchmark::State& state, std::string name) {
+  const GuidanceSetup& s = GetGuidance(name);
+  Guidance g;
+  g.SetGoal(s.goal, s.start);
+  for (const DepthFrame& f : s.frames) g.Insert(f);
+  double t = 0.0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    g.SetGoal(s.goal, s.start);  // forgets the path and the blocked cells, keeps the returns
+    state.ResumeTiming();
+    g.Update(s.start, t += 1.0);
+  }
+  state.counters["blocked_cells"] = g.stats().blocked_cells;
+  state.counters["expansions"] = g.stats().last_expansions;
+}
+
+void BM_GuidanceCostToGo15(benchmark::State& state, std::string name) {
+  const GuidanceSetup& s = GetGuidance(name);
+  Guidance g;
+  g.SetGoal(s.goal, s.start);
+  for (const DepthFrame& f : s.frames) g.Insert(f);
+  g.Update(s.start, 0.0);
+  std::vector<Eigen::Vector3d> ends;
+  for (int i = 0; i < 15; ++i) {
+    const double a = -1.2 + 2.4 * i / 14.0;
+    ends.push_back(s.start + 6.0 * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0));
+  }
+  for (auto _ : state) {
+    double c = 0.0;
+    for (const Eigen::Vector3d& e : ends) c += g.CostToGo(e);
+    benchmark::DoNotOptimize(c);
+  }
+  state.counters["path_points"] = static_cast<double>(g.path().size());
+}
+
 const bool registered = [] {
   for (const DisasterSceneInfo& info : DisasterScenes()) {
     benchmark::RegisterBenchmark(("BM_Build/" + info.name).c_str(), BM_Build, info.name)
@@ -73,6 +144,16 @@ const bool registered = [] {
         ->Iterations(1);
     benchmark::RegisterBenchmark(("BM_Render/" + info.name).c_str(), BM_Render, info.name)
         ->Unit(benchmark::kMillisecond);
+  }
+  for (const std::string name : {"cave2", "sewer5"}) {
+    benchmark::RegisterBenchmark(("BM_GuidanceInsert/" + name).c_str(), BM_GuidanceInsert, name)
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(("BM_GuidanceFirstUpdate/" + name).c_str(), BM_GuidanceFirstUpdate,
+                                 name)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("BM_GuidanceCostToGo15/" + name).c_str(), BM_GuidanceCostToGo15,
+                                 name)
+        ->Unit(benchmark::kMicrosecond);
   }
   return true;
 }();

@@ -38,3 +38,19 @@ forward_arc:
   keep_round_details: false
   recovery_yaw_rate_radps: 0.8   # arcnav extension: turn in place when stuck; 0 = paper
   goal_approach_min_speed_mps: 1.0  # arcnav extension: slow down near the goal so arcs can turn onto it; 0 = paper
+  guidance:                      # arcnav extension: cost-to-go on a map of all returns seen (docs/forward_arc.md)
+    enabled: true                # false: the paper's straight-line cost
+    cell_m: 0.25
+    margin_m: 20.0               # map: the (x, y) box of vehicle and goal grown by this
+    band_m: 0.4                  # returns within this of the flight altitude block their cell
+    z_extent_m: 8.0              # altitude span kept per cell (32 slices)
+    blocked_radius_m: 0.3        # the path keeps this from blocked cells
+    pixel_stride: 2
+    replan_period_s: 0.5
+    switch_margin_m: 2.0         # a new path must be this much shorter to replace an open one
+    leave_distance_m: 2.0
+    min_progress_m: 0.5          # no primitive lowers the cost-to-go this much: stop and turn
+    min_bend_rad: 0.6            # slow down before a bend out of sight sharper than this
+    stall_s: 10.0                # no 1 m of progress for this long: close the path ahead
+    stall_block_m: 3.0
+  max_backward_speed_mps: 0.1    # arcnav: reject primitives that swing backwards faster than this

@@ -1,11 +1,12 @@
 #!/usr/bin/python3
 """Outcomes and failure modes per scene of a campaign's trials.jsonl (docs/results.md).
 
-  failure_modes.py RESULTS/trials.jsonl [--planner forward_arc] [--list]
+  failure_modes.py RESULTS/trials.jsonl [--planner forward_arc] [--list] [--by-pair]
 
 Uses each trial's `failure_mode` (sim/trial.h: collision_while_committed, collision_at_rest,
 collision_tracking, stuck_no_feasible, no_progress, too_slow); trials recorded before that
-field existed are shown as "?". --list prints every failed trial.
+field existed are shown as "?". --list prints every failed trial; --by-pair one Markdown row per
+start-goal pair with a failed run (its runs and their modes).
 """
 import argparse
 import collections
@@ -17,6 +18,7 @@ def main():
     p.add_argument("trials")
     p.add_argument("--planner")
     p.add_argument("--list", action="store_true")
+    p.add_argument("--by-pair", action="store_true")
     a = p.parse_args()
     rows = [json.loads(line) for line in open(a.trials) if line.strip()]
     if a.planner:
@@ -54,6 +56,17 @@ def main():
                       "feasible plan)" % (r["scene"], r["pair"], r["run"], r["outcome"],
                                           r.get("failure_mode", "?"), r["final_goal_distance_m"],
                                           r["flight_time_s"], r["rounds_no_feasible"], r["rounds"]))
+    if a.by_pair:
+        pairs = collections.OrderedDict()
+        for r in sorted(rows, key=lambda r: (list(scenes).index(r["scene"]), r["pair"], r["run"])):
+            if r["outcome"] != "success":
+                pairs.setdefault((r["scene"], r["pair"]), []).append(
+                    "r%d %s" % (r["run"], r.get("failure_mode") or "?"))
+        print()
+        print("| scene | pair | failed runs |")
+        print("|---|---|---|")
+        for (scene, pair), runs in pairs.items():
+            print("| %s | %d | %s |" % (scene, pair, ", ".join(runs)))
 
 
 if __name__ == "__main__":

@@ -41,7 +41,12 @@ def main():
         return COLOURS["feasible"] if e["verdict"] == "feasible" else COLOURS["other"]
 
     order = sorted(paths.items(), key=lambda kv: (kv[0][0] == "stop", kv[1]["selected"]))
-    fig, (ax_d, ax_t) = plt.subplots(1, 2, figsize=(13, 4.6), gridspec_kw={"width_ratios": [1.6, 1]})
+    guidance = meta.get("guidance")
+    if guidance:
+        fig, (ax_d, ax_t, ax_g) = plt.subplots(1, 3, figsize=(17.5, 4.6),
+                                               gridspec_kw={"width_ratios": [1.6, 1, 1]})
+    else:
+        fig, (ax_d, ax_t) = plt.subplots(1, 2, figsize=(13, 4.6), gridspec_kw={"width_ratios": [1.6, 1]})
     depth = mpimg.imread(a.round + "_depth.png").astype(float)
     if depth.max() <= 1.0:
         depth = depth * 65.535  # matplotlib scales 16-bit PNGs to [0, 1]
@@ -86,6 +91,25 @@ def main():
     ax_t.set_ylabel("y_W [m]")
     handles = [plt.Line2D([], [], color=COLOURS[n], lw=2) for n in ("other", "feasible", "selected", "stop")]
     ax_t.legend(handles, ["infeasible", "feasible", "selected", "stop"], loc="upper left", fontsize=8)
+    if guidance:
+        # The guidance map (cells with a return at the flight altitude) and its path to the goal.
+        c = guidance["cell_m"]
+        for x, y in guidance["blocked"]:
+            ax_g.add_patch(plt.Rectangle((x - c / 2, y - c / 2), c, c, color="0.35", lw=0))
+        if guidance["path"]:
+            P = np.array(guidance["path"])
+            ax_g.plot(P[:, 0], P[:, 1], color="darkorange", lw=1.8, label="guidance path")
+        for (kind, _), e in order:
+            if e["selected"] and kind == "primitive":
+                P = np.array(e["p"])
+                ax_g.plot(P[:, 0], P[:, 1], color=COLOURS["selected"], lw=2.2)
+        ax_g.plot(*takeover[:2], "k^", ms=7)
+        ax_g.set_aspect("equal")
+        ax_g.set_xlim(takeover[0] - 20, takeover[0] + 20)
+        ax_g.set_ylim(takeover[1] - 15, takeover[1] + 15)
+        ax_g.set_title("guidance map (returns at flight altitude) and path")
+        ax_g.set_xlabel("x_W [m]")
+        ax_g.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     fig.savefig(a.out, dpi=90)
 

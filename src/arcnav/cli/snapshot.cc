@@ -66,6 +66,15 @@ std::string WriteSnapshot(const std::string& dir, int round, const ForwardArcPla
   j["chosen"] = r.chosen;
   j["counts"] = {
       {"collision", r.count_collision}, {"unknown", r.count_unknown}, {"limits", r.count_limits}};
+  if (planner.options().guidance.enabled) {
+    nlohmann::json gp = nlohmann::json::array(), gb = nlohmann::json::array();
+    for (const Eigen::Vector3d& q : r.guidance_path) gp.push_back({q.x(), q.y()});
+    for (const Eigen::Vector2d& q :
+         planner.guidance().BlockedCells(r.takeover.p_W.head<2>(), 20.0)) {
+      gb.push_back({q.x(), q.y()});
+    }
+    j["guidance"] = {{"path", gp}, {"blocked", gb}, {"cell_m", planner.guidance().cell_m()}};
+  }
   std::ofstream(path + ".json") << j.dump(2) << "\n";
 
   WriteDepthPngMillimetres(path + "_depth.png", newest);

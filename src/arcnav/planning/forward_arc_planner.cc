@@ -22,6 +22,8 @@ void ForwardArcOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".recovery_yaw_rate_radps", recovery_yaw_rate_radps, 0.0,
                library.max_yaw_rate_radps);
   CheckInRange(path + ".goal_approach_min_speed_mps", goal_approach_min_speed_mps, 0.0, 100.0);
+  guidance.Validate(path + ".guidance");
+  CheckNonNegative(path + ".max_backward_speed_mps", max_backward_speed_mps);
 }
 
 const char* ToString(PrimitiveVerdict verdict) {
@@ -43,7 +45,8 @@ const char* ToString(PrimitiveVerdict verdict) {
 ForwardArcPlanner::ForwardArcPlanner(const ForwardArcOptions& options)
     : options_(options),
       period_ns_(FromSeconds(options.period_s)),
-      history_((options.Validate(), options.history)) {
+      history_((options.Validate(), options.history)),
+      guidance_(options.guidance) {
   Reset(FlatState(), 0);
 }
 
@@ -51,7 +54,9 @@ void ForwardArcPlanner::Reset(const FlatState& start, TimeNs t_ns) {
   ARCNAV_THROW_UNLESS(start.AllFinite(), "forward_arc: non-finite start state");
   schedule_.Reset(start, ToSeconds(t_ns));
   history_.Clear();
+  guidance_.Clear();
   p_WG_.reset();
+  p_last_ = start.p_W;
   odometry_.Reset();
   goal_reached_ = false;
   recovery_sense_ = 0.0;
@@ -62,9 +67,13 @@ void ForwardArcPlanner::SetGoal(const Eigen::Vector3d& p_WG) {
   ARCNAV_THROW_UNLESS(p_WG.allFinite(), "forward_arc: non-finite goal");
   p_WG_ = p_WG;
   goal_reached_ = false;
+  if (options_.guidance.enabled) guidance_.SetGoal(p_WG, p_last_);
 }
 
-void ForwardArcPlanner::AddDepthFrame(const DepthFrame& frame) { history_.Insert(frame); }
+void ForwardArcPlanner::AddDepthFrame(const DepthFrame& frame) {
+  history_.Insert(frame);  // validates the frame
+  if (options_.guidance.enabled) guidance_.Insert(frame);
+}
 
 void ForwardArcPlanner::AddOdometry(const Odometry& odometry) {
   // The planner plans on its own reference (the paper); odometry is validated so that a
@@ -87,10 +96,24 @@ PrimitiveVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double t
                                                 : PrimitiveVerdict::kUnknown;
 }
 
+bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive) const {
+  constexpr int kSamples = 16;
+  const double T = primitive.duration_s();
+  for (int k = 1; k <= kSamples; ++k) {
+    const FlatState s = primitive.Evaluate(T * k / kSamples);
+    const double forward = s.v_W.x() * std::cos(s.yaw) + s.v_W.y() * std::sin(s.yaw);
+    if (forward < -options_.max_backward_speed_mps) return true;
+  }
+  return false;
+}
+
 double ForwardArcPlanner::Cost(const ForwardArcPrimitive& primitive, bool near_goal) const {
   const Eigen::Vector3d& g = *p_WG_;
   const double T = primitive.duration_s();
-  if (!near_goal) return (g - primitive.Position(T)).norm();
+  if (!near_goal) {
+    return options_.guidance.enabled ? guidance_.CostToGo(primitive.Position(T))
+                                     : (g - primitive.Position(T)).norm();
+  }
   // Closest approach, sampled at the collision spacing.
   const double dt = options_.library.sample_spacing_m / std::max(primitive.SpeedBound_mps(), 0.1);
   double best = std::numeric_limits<double>::infinity();
@@ -118,7 +141,12 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
   }
   const FlatState S = schedule_.Evaluate(t_k + t_p);
   round_.takeover = S;
+  p_last_ = S.p_W;
   const Eigen::Vector3d& g = *p_WG_;
+  if (options_.guidance.enabled) {
+    guidance_.Update(S.p_W, t_k);
+    if (options_.keep_round_details) round_.guidance_path = guidance_.path();
+  }
 
   if ((S.p_W - g).norm() < options_.goal_tolerance_m) {
     // Terminal: stop here. The stop's own stop keeps the schedule continuous up to snap.
@@ -134,11 +162,20 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
 
   const double d_goal = (S.p_W - g).norm();
   const double reach = options_.library.speed_mps * options_.library.duration_s;
-  const bool near_goal = d_goal < reach;
+  // Within reach, and (with guidance) with no wall seen in between.
+  const bool near_goal =
+      d_goal < reach && (!options_.guidance.enabled || guidance_.Visible(S.p_W, g));
+  round_.goal_in_sight = near_goal;
   LibraryOptions library = options_.library;
-  if (options_.goal_approach_min_speed_mps > 0.0 && near_goal) {
+  // Approach: slow down when the goal, or (with guidance) the bend of the path where it passes
+  // out of sight, is nearer than the library's reach, so that the arcs can still turn there.
+  double approach_m = near_goal ? d_goal : reach;
+  if (options_.guidance.enabled && !near_goal) {
+    approach_m = guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad);
+  }
+  if (options_.goal_approach_min_speed_mps > 0.0 && approach_m < reach) {
     library.speed_mps = std::clamp(
-        std::sqrt(library.max_lateral_accel_mps2 * d_goal / 4.0),
+        std::sqrt(library.max_lateral_accel_mps2 * approach_m / 4.0),
         std::min(options_.goal_approach_min_speed_mps, library.speed_mps), library.speed_mps);
   }
   BuildLibrary(S, library, &library_);
@@ -157,7 +194,9 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
     if (chosen >= 0 && !options_.check_all_primitives) break;
     const ForwardArcPrimitive& prim = library_[i].trajectory;
     ++d.candidates_evaluated;
-    PrimitiveVerdict verdict = Check(prim, 0.0, prim.duration_s(), prim.SpeedBound_mps());
+    PrimitiveVerdict verdict = MovesBackward(prim)
+                                   ? PrimitiveVerdict::kLimits
+                                   : Check(prim, 0.0, prim.duration_s(), prim.SpeedBound_mps());
     bool stop_failed = false;
     std::shared_ptr<const ForwardArcPrimitive> stop;
     if (verdict == PrimitiveVerdict::kFeasible || options_.keep_round_details) {
@@ -214,6 +253,12 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
     }
   }
   d.queries = history_.query_count() - queries_before;
+  if (chosen >= 0 && options_.guidance.enabled && !near_goal &&
+      cost[chosen] > guidance_.CostToGo(S.p_W) - options_.guidance.min_progress_m) {
+    // Nothing feasible leads on along the guidance path: stop on the verified stop, then turn.
+    round_.no_progress = true;
+    chosen = -1;
+  }
   round_.chosen = chosen;
   d.chosen_index = chosen;
   if (chosen < 0) {
@@ -224,7 +269,15 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
     if (options_.recovery_yaw_rate_radps > 0.0 && S.v_W.norm() < kRestSpeed &&
         S.a_W.norm() < kRestAccel) {
       if (recovery_sense_ == 0.0) {
-        const Eigen::Vector3d to_goal = g - S.p_W;
+        // Toward the goal's side, or with guidance the side where its path leads.
+        Eigen::Vector3d target = g;
+        const auto& path = guidance_.path();
+        const auto& left = guidance_.path_remaining();
+        for (std::size_t j = 0; options_.guidance.enabled && j < path.size(); ++j) {
+          target = path[j];
+          if (left.front() - left[j] >= 2.0) break;
+        }
+        const Eigen::Vector3d to_goal = target - S.p_W;
         const double cross = std::cos(S.yaw) * to_goal.y() - std::sin(S.yaw) * to_goal.x();
         recovery_sense_ = cross >= 0.0 ? 1.0 : -1.0;
       }

@@ -12,6 +12,11 @@
 // goal instead of orbiting it; once the takeover state is within goal_tolerance_m of the goal,
 // a stop is committed there and the planner reports kGoalReached. Near the goal the library's
 // speed comes down so that its arcs can still turn onto the goal (goal_approach_min_speed_mps).
+//
+// Guidance (arcnav's extension): with guidance.enabled the end-point cost is the cost-to-go
+// along the shortest path to the goal on a map of all returns seen so far (planning/guidance.h)
+// instead of the straight-line distance; it equals the straight-line distance while nothing
+// seen lies in between, and the terminal behaviour applies once the goal is in sight.
 
 #include <memory>
 #include <optional>
@@ -19,6 +24,7 @@
 #include <vector>
 
 #include "arcnav/perception/depth_history.h"
+#include "arcnav/planning/guidance.h"
 #include "arcnav/planning/planner.h"
 #include "arcnav/primitives/library.h"
 #include "arcnav/primitives/schedule.h"
@@ -69,6 +75,16 @@ struct ForwardArcOptions {
   /// alone a fast vehicle that misses the 1 m goal circle orbits it (5 m/s: radius 8.3 m).
   /// 0 disables (the fixed-speed library of the paper).
   double goal_approach_min_speed_mps = 1.0;
+  /// Goal guidance (arcnav's extension, not in the paper; planning/guidance.h): the cost of a
+  /// primitive is the cost-to-go of its end along the shortest path to the goal on a map of
+  /// everything seen so far (unknown space free) instead of the straight-line distance, so
+  /// the vehicle goes around walls and out of dead ends it has seen. It ranks primitives only:
+  /// feasibility stays with the depth history. enabled: false gives the paper's cost.
+  GuidanceOptions guidance;
+  /// A primitive whose velocity along its heading falls below −this [m/s] anywhere is
+  /// rejected (`limits`): the 7th-order blend from a hard-braking takeover state to a new arc
+  /// can swing backwards by metres before it goes forward (arcnav's rule; large = off).
+  double max_backward_speed_mps = 0.1;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -81,6 +97,8 @@ struct ForwardArcOptions {
     a->Visit("keep_round_details", &keep_round_details);
     a->Visit("recovery_yaw_rate_radps", &recovery_yaw_rate_radps);
     a->Visit("goal_approach_min_speed_mps", &goal_approach_min_speed_mps);
+    a->Visit("guidance", &guidance);
+    a->Visit("max_backward_speed_mps", &max_backward_speed_mps);
   }
   void Validate(const std::string& path = "forward_arc") const;
 };
@@ -90,7 +108,7 @@ enum class PrimitiveVerdict {
   kFeasible,
   kCollision,   ///< a sample has an obstacle point within collision_radius_m
   kUnknown,     ///< a sample no frame of the history sees as free
-  kLimits,      ///< its stop cannot respect the deceleration / jerk limits
+  kLimits,      ///< it swings backwards, or its stop cannot respect the deceleration / jerk limits
   kNotChecked,  ///< skipped (check_all_primitives = false, after the first feasible)
 };
 const char* ToString(PrimitiveVerdict verdict);
@@ -112,6 +130,12 @@ struct ForwardArcRound {
   int chosen = -1;
   int count_collision = 0, count_unknown = 0, count_limits = 0;
   bool recovery_turn = false;  ///< nothing feasible: a turn in place was committed
+  bool goal_in_sight = false;  ///< the goal was within reach and visible on the guidance map
+  /// Feasible primitives existed but none lowered the guidance cost-to-go by
+  /// guidance.min_progress_m: nothing was committed (the vehicle stops, then turns).
+  bool no_progress = false;
+  /// The guidance path at this round (when keep_round_details and guidance is enabled).
+  std::vector<Eigen::Vector3d> guidance_path;
 };
 
 class ForwardArcPlanner final : public Planner {
@@ -130,6 +154,7 @@ class ForwardArcPlanner final : public Planner {
   const ForwardArcOptions& options() const { return options_; }
   const Schedule& schedule() const { return schedule_; }
   const DepthHistory& history() const { return history_; }
+  const Guidance& guidance() const { return guidance_; }
   /// The last round's details (counts always; per-primitive records when keep_round_details).
   const ForwardArcRound& last_round() const { return round_; }
 
@@ -137,12 +162,15 @@ class ForwardArcPlanner final : public Planner {
   PrimitiveVerdict Check(const Trajectory& trajectory, double t0_s, double t1_s,
                          double speed_bound_mps);
   double Cost(const ForwardArcPrimitive& primitive, bool near_goal) const;
+  bool MovesBackward(const ForwardArcPrimitive& primitive) const;
 
   ForwardArcOptions options_;
   TimeNs period_ns_;
   DepthHistory history_;
+  Guidance guidance_;
   Schedule schedule_;
   std::optional<Eigen::Vector3d> p_WG_;
+  Eigen::Vector3d p_last_ = Eigen::Vector3d::Zero();  ///< the last takeover (or start) position
   OdometryMonitor odometry_;
   bool goal_reached_ = false;
   double recovery_sense_ = 0.0;  ///< +1 / −1 while recovering, 0 otherwise

@@ -7,5 +7,5 @@ arcnav_add_library(sim
   DEPS arcnav::planning arcnav::baselines arcnav::scene arcnav::vehicle nlohmann_json::nlohmann_json)
 
 arcnav_add_test(sim_test
-  SOURCES test/trial_test.cc test/forward_arc_safety_test.cc
+  SOURCES test/trial_test.cc test/forward_arc_safety_test.cc test/guidance_trial_test.cc
   DEPS arcnav::sim)

@@ -1,0 +1,184 @@
+#include "arcnav/planning/guidance.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "arcnav/common/check.h"
+
+namespace arcnav {
+namespace {
+
+// A camera at p looking along +x_W (optical z = x_W, optical x = −y_W, optical y = −z_W).
+Eigen::Isometry3d LookAlongX(const Eigen::Vector3d& p) {
+  Eigen::Matrix3d R;
+  R.col(0) = -Eigen::Vector3d::UnitY();
+  R.col(1) = -Eigen::Vector3d::UnitZ();
+  R.col(2) = Eigen::Vector3d::UnitX();
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = R;
+  X.translation() = p;
+  return X;
+}
+
+// A frame from a camera at p (looking along +x) of a wall x = p.x + distance spanning
+// |y − p.y| <= half_width; rows are kept when keep_row(v) (e.g. only the upper part).
+DepthFrame WallFrame(const Eigen::Vector3d& p, double distance, double half_width,
+                     bool (*keep_row)(int) = nullptr) {
+  DepthFrame f;
+  f.X_WC = LookAlongX(p);
+  const CameraIntrinsics& k = f.intrinsics;
+  f.depth_m.assign(static_cast<std::size_t>(k.width_px) * k.height_px, 0.0f);
+  for (int v = 0; v < k.height_px; ++v) {
+    if (keep_row && !keep_row(v)) continue;
+    for (int u = 0; u < k.width_px; ++u) {
+      if (std::abs((u - k.cx_px) * distance / k.fx_px) <= half_width) {
+        f.depth_m[static_cast<std::size_t>(v) * k.width_px + u] = static_cast<float>(distance);
+      }
+    }
+  }
+  f.Validate();
+  return f;
+}
+
+DepthFrame EmptyFrame(const Eigen::Vector3d& p) {
+  DepthFrame f = WallFrame(p, 5.0, -1.0);  // no pixel passes |y| <= -1
+  return f;
+}
+
+const Eigen::Vector3d kStart(0, 0, 1.5), kGoal(12, 0, 1.5);
+
+TEST(Guidance, WithNothingSeenTheCostIsTheStraightLineDistance) {
+  Guidance guidance;
+  guidance.SetGoal(kGoal, kStart);
+  guidance.Insert(EmptyFrame(kStart));
+  guidance.Update(kStart, 0.0);
+  ASSERT_TRUE(guidance.has_path());
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, 0, 1.5), Eigen::Vector3d(3, 2, 1.5),
+                                   Eigen::Vector3d(5, -4, 2.5), Eigen::Vector3d(14, 1, 1.0)}) {
+    EXPECT_NEAR(guidance.CostToGo(p), (kGoal - p).norm(), 1e-9) << p.transpose();
+  }
+  EXPECT_DOUBLE_EQ(guidance.SightDistance(kStart, 6.0), 6.0);
+}
+
+TEST(Guidance, TheCostGoesAroundASeenWallAndRemembersIt) {
+  GuidanceOptions options;
+  Guidance guidance(options);
+  guidance.SetGoal(kGoal, kStart);
+  // A 6 m wide wall 6 m ahead, between start and goal.
+  guidance.Insert(WallFrame(kStart, 6.0, 3.0));
+  guidance.Update(kStart, 0.0);
+  ASSERT_TRUE(guidance.has_path());
+  const auto& path = guidance.path();
+  // The path keeps blocked_radius from the wall (cell centres; the wall occupies x in the
+  // cell at 6 m, |y| <= 3) and goes around one end.
+  bool around = false;
+  for (const Eigen::Vector3d& q : path) {
+    EXPECT_FALSE(guidance.Blocked(q) && (q - kStart).head<2>().norm() > 1.0) << q.transpose();
+    if (std::abs(q.x() - 6.0) < 0.5)
+      around = around || std::abs(q.y()) > 3.0 + options.blocked_radius_m;
+  }
+  EXPECT_TRUE(around);
+  // Around the wall's end: sqrt(6² + 3.5²) twice at least.
+  const double geodesic = 2.0 * std::hypot(6.0, 3.0 + options.blocked_radius_m);
+  EXPECT_GT(guidance.CostToGo(kStart), geodesic - 0.3);
+  EXPECT_LT(guidance.CostToGo(kStart), geodesic + 1.0);
+  EXPECT_FALSE(guidance.Visible(kStart, kGoal));
+  // A point beside the wall's end is nearer to go than one straight in front of the wall,
+  // although the latter is nearer the goal in a straight line.
+  const Eigen::Vector3d beside(6.0, 4.5, 1.5), in_front(5.0, 0.0, 1.5);
+  ASSERT_LT((kGoal - in_front).norm(), (kGoal - beside).norm());
+  EXPECT_LT(guidance.CostToGo(beside), guidance.CostToGo(in_front));
+  // The path sees about 6 m (to where it bends around the wall), less than 12.
+  EXPECT_LT(guidance.SightDistance(kStart, 12.0), 9.0);
+
+  // Memory: frames without the wall (it left the view) do not open it again.
+  for (int i = 0; i < 40; ++i) guidance.Insert(EmptyFrame(kStart));
+  guidance.Update(Eigen::Vector3d(0.2, 0, 1.5), 2.0);
+  EXPECT_GT(guidance.CostToGo(kStart), geodesic - 0.3);
+
+  // A new goal beyond the old map keeps what was seen.
+  const Eigen::Vector3d far_goal(40, 0, 1.5);
+  guidance.SetGoal(far_goal, kStart);
+  guidance.Update(kStart, 3.0);
+  ASSERT_TRUE(guidance.has_path());
+  EXPECT_GT(guidance.CostToGo(kStart), (far_goal - kStart).norm() + 0.5);
+  EXPECT_GT(guidance.stats().searches, 1);
+}
+
+bool UpperRowsOnly(int v) { return v < 40; }
+
+TEST(Guidance, OnlyReturnsNearTheFlightAltitudeBlock) {
+  // Rows above v = 40 see the wall at least (120 − 40) · 6 / 212.5 = 2.26 m above the camera:
+  // outside the 0.6 m band at the camera's altitude, inside it 2.3 m higher up.
+  Guidance guidance;
+  guidance.SetGoal(kGoal, kStart);
+  guidance.Insert(WallFrame(kStart, 6.0, 3.0, &UpperRowsOnly));
+  guidance.Update(kStart, 0.0);
+  EXPECT_NEAR(guidance.CostToGo(kStart), (kGoal - kStart).norm(), 1e-9);
+  const Eigen::Vector3d high = kStart + Eigen::Vector3d(0, 0, 2.6);
+  guidance.Update(high, 1.0);
+  EXPECT_GT(guidance.CostToGo(high), (kGoal - high).norm() + 1.0);
+}
+
+TEST(Guidance, DisabledGivesTheStraightLineDistance) {
+  GuidanceOptions options;
+  options.enabled = false;
+  Guidance guidance(options);
+  guidance.SetGoal(kGoal, kStart);
+  guidance.Insert(WallFrame(kStart, 6.0, 3.0));
+  guidance.Update(kStart, 0.0);
+  EXPECT_FALSE(guidance.has_path());
+  EXPECT_DOUBLE_EQ(guidance.CostToGo(kStart), (kGoal - kStart).norm());
+}
+
+TEST(Guidance, AnEnclosedGoalFallsBackToTheStraightLine) {
+  // Walls all around the start (four frames, one per direction) leave no path.
+  Guidance guidance;
+  guidance.SetGoal(kGoal, kStart);
+  for (int k = 0; k < 4; ++k) {
+    DepthFrame f = WallFrame(kStart, 3.0, 4.0);
+    f.X_WC.linear() = Eigen::AngleAxisd(k * M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                      f.X_WC.linear();
+    guidance.Insert(f);
+  }
+  guidance.Update(kStart, 0.0);
+  EXPECT_FALSE(guidance.has_path());
+  EXPECT_DOUBLE_EQ(guidance.CostToGo(kStart), (kGoal - kStart).norm());
+}
+
+TEST(Guidance, SameInputsGiveTheSamePath) {
+  auto run = [] {
+    Guidance g;
+    g.SetGoal(kGoal, kStart);
+    g.Insert(WallFrame(kStart, 6.0, 3.0));
+    g.Update(kStart, 0.0);
+    return g.path();
+  };
+  const auto a = run(), b = run();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]);
+}
+
+TEST(Guidance, BadInputIsNamed) {
+  Guidance guidance;
+  const double nan = std::nan("");
+  EXPECT_THROW(guidance.SetGoal(Eigen::Vector3d(nan, 0, 0), kStart), InputError);
+  EXPECT_THROW(guidance.SetGoal(kGoal, Eigen::Vector3d(0, nan, 0)), InputError);
+  guidance.SetGoal(kGoal, kStart);
+  EXPECT_THROW(guidance.Update(Eigen::Vector3d(0, 0, nan), 0.0), InputError);
+  GuidanceOptions bad;
+  bad.cell_m = 0.0;
+  try {
+    Guidance g(bad);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("guidance.cell_m"), std::string::npos) << e.what();
+  }
+  bad = GuidanceOptions();
+  bad.pixel_stride = 0;
+  EXPECT_THROW(Guidance{bad}, InputError);
+}
+
+}  // namespace
+}  // namespace arcnav
