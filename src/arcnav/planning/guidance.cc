@@ -261,11 +261,12 @@ int Guidance::NearestOpen(int cell) const {
 }
 
 bool Guidance::Search(const Eigen::Vector3d& p_WV, std::vector<Eigen::Vector3d>* path,
-                      std::vector<double>* remaining) {
+                      std::vector<double>* remaining, std::vector<int>* cells) {
   ++stats_.searches;
   stats_.last_expansions = 0;
   path->clear();
   remaining->clear();
+  cells->clear();
   const int c0 = CellOf(p_WV.x(), p_WV.y());
   const int c1 = CellOf(p_WG_.x(), p_WG_.y());
   if (c0 < 0 || c1 < 0) return false;
@@ -325,12 +326,10 @@ bool Guidance::Search(const Eigen::Vector3d& p_WV, std::vector<Eigen::Vector3d>*
     }
   }
   if (!found) return false;
-  std::vector<int> cells;
-  for (int cell = goal; cell >= 0; cell = parent_[cell]) cells.push_back(cell);
-  std::reverse(cells.begin(), cells.end());
-  path_cells_.swap(cells);
+  for (int cell = goal; cell >= 0; cell = parent_[cell]) cells->push_back(cell);
+  std::reverse(cells->begin(), cells->end());
   const double z = p_WV.z();
-  for (int cell : path_cells_) {
+  for (int cell : *cells) {
     const Eigen::Vector2d c = Centre(cell);
     path->emplace_back(c.x(), c.y(), z);
   }
@@ -375,39 +374,36 @@ void Guidance::Update(const Eigen::Vector3d& p_WV, double t_s) {
   const bool left = !path_.empty() && off_path > options_.leave_distance_m;
   const bool must =
       path_blocked_ || left || (path_.empty() && t_s - last_search_s_ >= options_.replan_period_s);
-  if (!path_.empty() && !must && !due) {
-    // Keep the path; drop what lies behind the vehicle.
-    if (nearest > 0) {
-      path_.erase(path_.begin(), path_.begin() + nearest);
-      remaining_.erase(remaining_.begin(), remaining_.begin() + nearest);
-      const int cells = static_cast<int>(path_cells_.size());
-      path_cells_.erase(path_cells_.begin(), path_cells_.begin() + std::min(nearest, cells));
-    }
+  if (!must && !due) {
+    DropBehind(nearest);  // keep the path
     return;
   }
-  if (!must && !due) return;
   last_search_s_ = t_s;
   dirty_ = false;
-  std::vector<int> old_cells = path_cells_;
   std::vector<Eigen::Vector3d> path;
   std::vector<double> remaining;
-  const bool found = Search(p_WV, &path, &remaining);
+  std::vector<int> cells;
+  const bool found = Search(p_WV, &path, &remaining, &cells);
   const bool keep_old =
       found && !path_.empty() && !path_blocked_ && !left &&
       remaining.front() + options_.switch_margin_m >= remaining_[nearest] + off_path;
   path_blocked_ = false;
   if (keep_old) {
-    path_cells_.swap(old_cells);
-    path_.erase(path_.begin(), path_.begin() + nearest);
-    remaining_.erase(remaining_.begin(), remaining_.begin() + nearest);
-    path_cells_.erase(path_cells_.begin(),
-                      path_cells_.begin() + std::min<int>(nearest, path_cells_.size()));
+    DropBehind(nearest);
     return;
   }
   if (found && !path_.empty()) ++stats_.path_switches;
-  if (!found) path_cells_.clear();
   path_.swap(path);
   remaining_.swap(remaining);
+  path_cells_.swap(cells);
+}
+
+void Guidance::DropBehind(int nearest) {
+  if (nearest <= 0) return;
+  path_.erase(path_.begin(), path_.begin() + nearest);
+  remaining_.erase(remaining_.begin(), remaining_.begin() + nearest);
+  const int cells = static_cast<int>(path_cells_.size());
+  path_cells_.erase(path_cells_.begin(), path_cells_.begin() + std::min(nearest, cells));
 }
 
 void Guidance::Stall(const Eigen::Vector3d& p_WV) {

@@ -154,8 +154,12 @@ class Guidance {
   void MarkBlocked(int cell);
   bool PathOpen() const;
   double DistanceToPath(const Eigen::Vector2d& p, int* nearest) const;
+  /// A* from the vehicle's cell to the goal's: the path points, the length left from each,
+  /// and its cells. False (all empty) when either end has no open cell or no path exists.
   bool Search(const Eigen::Vector3d& p_WV, std::vector<Eigen::Vector3d>* path,
-              std::vector<double>* remaining);
+              std::vector<double>* remaining, std::vector<int>* cells);
+  /// Drops the path points before `nearest` (behind the vehicle).
+  void DropBehind(int nearest);
   int NearestOpen(int cell) const;
   void Stall(const Eigen::Vector3d& p_WV);
 
