@@ -67,12 +67,12 @@ void ForwardArcPlanner::SetGoal(const Eigen::Vector3d& p_WG) {
   ARCNAV_THROW_UNLESS(p_WG.allFinite(), "forward_arc: non-finite goal");
   p_WG_ = p_WG;
   goal_reached_ = false;
-  if (options_.guidance.enabled) guidance_.SetGoal(p_WG, p_last_);
+  guidance_.SetGoal(p_WG, p_last_);  // with guidance disabled it only keeps the goal
 }
 
 void ForwardArcPlanner::AddDepthFrame(const DepthFrame& frame) {
   history_.Insert(frame);  // validates the frame
-  if (options_.guidance.enabled) guidance_.Insert(frame);
+  guidance_.Insert(frame);
 }
 
 void ForwardArcPlanner::AddOdometry(const Odometry& odometry) {
@@ -110,10 +110,8 @@ bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive) cons
 double ForwardArcPlanner::Cost(const ForwardArcPrimitive& primitive, bool near_goal) const {
   const Eigen::Vector3d& g = *p_WG_;
   const double T = primitive.duration_s();
-  if (!near_goal) {
-    return options_.guidance.enabled ? guidance_.CostToGo(primitive.Position(T))
-                                     : (g - primitive.Position(T)).norm();
-  }
+  // Disabled (or without a path), the cost-to-go is the paper's ‖g − γ(T)‖.
+  if (!near_goal) return guidance_.CostToGo(primitive.Position(T));
   // Closest approach, sampled at the collision spacing.
   const double dt = options_.library.sample_spacing_m / std::max(primitive.SpeedBound_mps(), 0.1);
   double best = std::numeric_limits<double>::infinity();
@@ -143,10 +141,8 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
   round_.takeover = S;
   p_last_ = S.p_W;
   const Eigen::Vector3d& g = *p_WG_;
-  if (options_.guidance.enabled) {
-    guidance_.Update(S.p_W, t_k);
-    if (options_.keep_round_details) round_.guidance_path = guidance_.path();
-  }
+  guidance_.Update(S.p_W, t_k);
+  if (options_.keep_round_details) round_.guidance_path = guidance_.path();
 
   if ((S.p_W - g).norm() < options_.goal_tolerance_m) {
     // Terminal: stop here. The stop's own stop keeps the schedule continuous up to snap.
@@ -163,16 +159,13 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
   const double d_goal = (S.p_W - g).norm();
   const double reach = options_.library.speed_mps * options_.library.duration_s;
   // Within reach, and (with guidance) with no wall seen in between.
-  const bool near_goal =
-      d_goal < reach && (!options_.guidance.enabled || guidance_.Visible(S.p_W, g));
+  const bool near_goal = d_goal < reach && guidance_.Visible(S.p_W, g);
   round_.goal_in_sight = near_goal;
   LibraryOptions library = options_.library;
   // Approach: slow down when the goal, or (with guidance) the bend of the path where it passes
   // out of sight, is nearer than the library's reach, so that the arcs can still turn there.
-  double approach_m = near_goal ? d_goal : reach;
-  if (options_.guidance.enabled && !near_goal) {
-    approach_m = guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad);
-  }
+  const double approach_m =
+      near_goal ? d_goal : guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad);
   if (options_.goal_approach_min_speed_mps > 0.0 && approach_m < reach) {
     library.speed_mps = std::clamp(
         std::sqrt(library.max_lateral_accel_mps2 * approach_m / 4.0),
@@ -270,14 +263,7 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
         S.a_W.norm() < kRestAccel) {
       if (recovery_sense_ == 0.0) {
         // Toward the goal's side, or with guidance the side where its path leads.
-        Eigen::Vector3d target = g;
-        const auto& path = guidance_.path();
-        const auto& left = guidance_.path_remaining();
-        for (std::size_t j = 0; options_.guidance.enabled && j < path.size(); ++j) {
-          target = path[j];
-          if (left.front() - left[j] >= 2.0) break;
-        }
-        const Eigen::Vector3d to_goal = target - S.p_W;
+        const Eigen::Vector3d to_goal = guidance_.PointAhead(2.0) - S.p_W;
         const double cross = std::cos(S.yaw) * to_goal.y() - std::sin(S.yaw) * to_goal.x();
         recovery_sense_ = cross >= 0.0 ? 1.0 : -1.0;
       }

@@ -465,6 +465,13 @@ double Guidance::SightDistance(const Eigen::Vector3d& p_W, double max_length_m,
   return bend > min_bend_rad ? seen : max_length_m;
 }
 
+Eigen::Vector3d Guidance::PointAhead(double along_m) const {
+  for (std::size_t i = 0; i < path_.size(); ++i) {
+    if (remaining_.front() - remaining_[i] >= along_m) return path_[i];
+  }
+  return path_.empty() ? p_WG_ : path_.back();
+}
+
 double Guidance::CostToGo(const Eigen::Vector3d& p_W) const {
   const double dz = p_WG_.z() - p_W.z();
   if (path_.empty()) return (p_WG_ - p_W).norm();

@@ -108,7 +108,9 @@ class Guidance {
   /// Forgets the map and the goal.
   void Clear();
   /// Sets the goal; the vehicle is at p_WV. Lays out the map (keeping what was seen where the
-  /// new box overlaps the old one). Throws InputError on non-finite input.
+  /// new box overlaps the old one). Disabled, only the goal is kept, and every query below
+  /// answers as the paper's planner would (no map, no path). Throws InputError on non-finite
+  /// input.
   void SetGoal(const Eigen::Vector3d& p_WG, const Eigen::Vector3d& p_WV);
   /// Inserts a validated depth frame's returns (no-op before SetGoal).
   void Insert(const DepthFrame& frame);
@@ -130,6 +132,10 @@ class Guidance {
   /// `max_length_m` (without a path, seeing the goal, or round a gentle bend: that).
   double SightDistance(const Eigen::Vector3d& p_W, double max_length_m,
                        double min_bend_rad = 0.0) const;
+
+  /// The first path point at least `along_m` along the path (its end when shorter); the goal
+  /// without a path.
+  Eigen::Vector3d PointAhead(double along_m) const;
 
   bool has_path() const { return !path_.empty(); }
   /// The current path (x, y of cell centres at the flight altitude, ending at the goal).
