@@ -2,8 +2,12 @@
 """Top-down figure of a scene: obstacles (x_m,y_m,radius_m), start-goal pairs, and
 optionally flown paths (CSV with columns px,py) drawn over it.
 
-  plot_scene.py --pairs pairs.csv [--obstacles obstacles.csv] [--region XMIN XMAX YMIN YMAX]
-                [--trajectory traj.csv ...] [--title TEXT] --out topdown.png
+  plot_scene.py --pairs pairs.csv [--obstacles obstacles.csv] [--slice slice.csv]
+                [--region XMIN XMAX YMIN YMAX] [--trajectory traj.csv ...] [--title TEXT]
+                --out topdown.png
+
+slice.csv (mesh scenes): a first line "# x0_m,y0_m,cell_m,z_m,radius_m: X0,Y0,CELL,Z,R" and
+one row of 0/1 per cell row (1: within R of a surface at altitude Z).
 """
 import argparse
 import csv
@@ -25,6 +29,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--pairs", help="pairs.csv (pair,start_x,start_y,start_z,goal_x,goal_y,goal_z)")
     p.add_argument("--obstacles", help="obstacles.csv (x_m,y_m,radius_m)")
+    p.add_argument("--slice", help="slice.csv: blocked cells at the flight altitude (mesh scenes)")
     p.add_argument("--region", nargs=4, type=float, metavar=("XMIN", "XMAX", "YMIN", "YMAX"))
     p.add_argument("--trajectory", action="append", default=[],
                    help="flown path CSV with columns px,py (repeatable)")
@@ -37,6 +42,14 @@ def main():
         x0, x1, y0, y1 = a.region
         ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ls="--",
                                    ec="0.6", lw=0.8))
+    if a.slice:
+        with open(a.slice) as f:
+            x0, y0, cell, z, r = (float(v) for v in f.readline().split(":")[1].split(","))
+            grid = [[int(v) for v in line.split(",")] for line in f if line.strip()]
+        ny, nx = len(grid), len(grid[0])
+        ax.imshow(grid, origin="lower", cmap="Greys", vmin=0, vmax=1.6, interpolation="nearest",
+                  extent=(x0, x0 + nx * cell, y0, y0 + ny * cell), zorder=0)
+        ax.plot([], [], "s", color="0.45", label=f"within {r:g} m of a surface at z = {z:g} m")
     if a.obstacles:
         obs = read_csv(a.obstacles)
         ax.add_collection(PatchCollection(

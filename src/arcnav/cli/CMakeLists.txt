@@ -27,3 +27,7 @@ if(TARGET report_test)
   add_dependencies(report_test arcnav)
   target_compile_definitions(report_test PRIVATE ARCNAV_BINARY="$<TARGET_FILE:arcnav>")
 endif()
+
+arcnav_add_test(scene_files_test
+  SOURCES test/scene_files_test.cc scene_files.cc
+  DEPS arcnav::scene)

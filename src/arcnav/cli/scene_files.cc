@@ -1,5 +1,6 @@
 #include "arcnav/cli/scene_files.h"
 
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 
@@ -28,6 +29,28 @@ std::vector<std::string> WriteSceneFiles(const SceneInstance& scene, const std::
     for (const auto& o : scene.obstacles) out << o.x_m << ',' << o.y_m << ',' << o.radius_m << '\n';
     ARCNAV_THROW_UNLESS(out.good(), "cannot write " << path);
     args.insert(args.end(), {"--obstacles", path});
+  }
+  if (scene.obstacles.empty() && !scene.region.isEmpty() && !scene.pairs.empty()) {
+    // Mesh scenes: which cells of the flight altitude the vehicle's sphere cannot occupy
+    // (within 0.3 m of a surface), on a 0.2 m grid, so the pictures show the walls.
+    constexpr double kCell = 0.2, kRadius = 0.3;
+    const double z = scene.pairs.front().start_W.z();
+    const Eigen::Vector3d lo = scene.region.min(), size = scene.region.sizes();
+    const int nx = static_cast<int>(std::ceil(size.x() / kCell));
+    const int ny = static_cast<int>(std::ceil(size.y() / kCell));
+    const std::string path = dir + "/slice.csv";
+    std::ofstream out(path);
+    out << "# x0_m,y0_m,cell_m,z_m,radius_m: " << std::setprecision(6) << lo.x() << ',' << lo.y()
+        << ',' << kCell << ',' << z << ',' << kRadius << "\n";
+    for (int j = 0; j < ny; ++j) {
+      for (int i = 0; i < nx; ++i) {
+        const Eigen::Vector3d p(lo.x() + (i + 0.5) * kCell, lo.y() + (j + 0.5) * kCell, z);
+        out << (i > 0 ? "," : "") << (scene.scene.DistanceToSurface(p) < kRadius ? 1 : 0);
+      }
+      out << '\n';
+    }
+    ARCNAV_THROW_UNLESS(out.good(), "cannot write " << path);
+    args.insert(args.end(), {"--slice", path});
   }
   if (!scene.region.isEmpty()) {
     args.insert(
