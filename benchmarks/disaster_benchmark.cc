@@ -2,13 +2,16 @@
 // 424x240 depth frame (D455 defaults, 10 m range) rendered on one core from poses along the
 // scene's checked start-goal paths, looking along the path; and Forward-Arc's goal guidance
 // (planning/guidance.h) on those frames: inserting one frame, the first update of a map that
-// holds a whole flight's frames (blocked cells rebuilt + A*), and the cost-to-go of 15 arc ends.
+// holds a whole flight's frames (blocked cells rebuilt + A*), and the cost-to-go of 15 arc ends;
+// and a Forward-Arc planning round from hover with 30 of those frames in its history, with and
+// without the near-field check against every kept frame.
 //   build-*/benchmarks/disaster_benchmark --benchmark_min_time=0.5
 #include <map>
 #include <memory>
 
 #include <benchmark/benchmark.h>
 
+#include "arcnav/planning/forward_arc_planner.h"
 #include "arcnav/planning/guidance.h"
 #include "arcnav/scene/depth_camera.h"
 #include "arcnav/scene/disaster_reachability.h"
@@ -137,6 +140,39 @@ void BM_GuidanceCostToGo15(benchmark::State& state, std::string name) {
   state.counters["path_points"] = static_cast<double>(g.path().size());
 }
 
+// One round of the planner from hover at the 30th frame's pose (a third of the way along pair
+// 0's path), the 30 frames before it in the history; Arg: fallback_checks_all_frames.
+void BM_ForwardArcRound(benchmark::State& state, std::string name) {
+  const GuidanceSetup& s = GetGuidance(name);
+  ForwardArcOptions options;
+  options.history.fallback_checks_all_frames = state.range(0) != 0;
+  ForwardArcPlanner planner(options);
+  const std::size_t last = std::min<std::size_t>(s.frames.size() / 3 + 30, s.frames.size()) - 1;
+  const std::size_t first = last >= 29 ? last - 29 : 0;
+  const Eigen::Isometry3d& X = s.frames[last].X_WC;
+  const Eigen::Vector3d forward = X.linear().col(2);
+  const FlatState hover = FlatState::Hover(X.translation(), std::atan2(forward.y(), forward.x()));
+  constexpr TimeNs kFrame = 33'333'333;
+  int feasible = 0, narrow = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    planner.Reset(hover, 0);
+    planner.SetGoal(s.goal);
+    for (std::size_t i = first; i <= last; ++i) {
+      DepthFrame f = s.frames[i];
+      f.stamp_ns = static_cast<TimeNs>(i - first) * kFrame;
+      planner.AddDepthFrame(f);
+    }
+    state.ResumeTiming();
+    const PlanDiagnostics d = planner.Plan(static_cast<TimeNs>(last - first) * kFrame);
+    feasible = d.feasible_count;
+    narrow = planner.last_round().narrow ? 1 : 0;
+    benchmark::DoNotOptimize(d.cost);
+  }
+  state.counters["feasible"] = feasible;
+  state.counters["narrow"] = narrow;
+}
+
 const bool registered = [] {
   for (const DisasterSceneInfo& info : DisasterScenes()) {
     benchmark::RegisterBenchmark(("BM_Build/" + info.name).c_str(), BM_Build, info.name)
@@ -154,6 +190,10 @@ const bool registered = [] {
     benchmark::RegisterBenchmark(("BM_GuidanceCostToGo15/" + name).c_str(), BM_GuidanceCostToGo15,
                                  name)
         ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(("BM_ForwardArcRound/" + name).c_str(), BM_ForwardArcRound, name)
+        ->Arg(1)
+        ->Arg(0)
+        ->Unit(benchmark::kMillisecond);
   }
   return true;
 }();

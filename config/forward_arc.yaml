@@ -29,6 +29,7 @@ forward_arc:
     view_margin_fallback: false  # no NanoMap fallback beyond the near field ...
     fallback_near_field_m: 1.25  # ... r_coll / sin(half vertical FOV) in front of the camera
     fallback_needs_image: false  # true: points seen only by the self radius need a holding frame (stricter)
+    fallback_checks_all_frames: true  # near-field samples: every kept frame's points count
     max_keyframes: 10            # frames kept past the 1 s window when the camera moved/turned
     keyframe_spacing_m: 0.75
     keyframe_angle_rad: 0.5
@@ -54,3 +55,7 @@ forward_arc:
     stall_s: 10.0                # no 1 m of progress for this long: close the path ahead
     stall_block_m: 3.0
   max_backward_speed_mps: 0.1    # arcnav: reject primitives that swing backwards faster than this
+  narrow:                        # arcnav: nothing feasible makes progress -> check the library again, slower and closer
+    enabled: true
+    speed_mps: 1.0
+    collision_radius_m: 0.45     # vehicle sphere 0.3 m + 0.15 m (tracking error ~1 cm at 1 m/s)

@@ -85,8 +85,9 @@ def main():
     ax_t.set_xlim(takeover[0] - 4, takeover[0] + 10)
     ax_t.set_ylim(takeover[1] - 6, takeover[1] + 6)
     c = meta["counts"]
-    ax_t.set_title("from above: %d collision, %d unknown, %d limits" %
-                   (c["collision"], c["unknown"], c["limits"]))
+    ax_t.set_title("from above: %d collision, %d unknown, %d limits%s" %
+                   (c["collision"], c["unknown"], c["limits"],
+                    " (narrow pass)" if meta.get("narrow") else ""))
     ax_t.set_xlabel("x_W [m]")
     ax_t.set_ylabel("y_W [m]")
     handles = [plt.Line2D([], [], color=COLOURS[n], lw=2) for n in ("other", "feasible", "selected", "stop")]

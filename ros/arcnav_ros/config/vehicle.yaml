@@ -13,6 +13,9 @@ forward_arc:
     speed_mps: 2.0
     vz_values_mps: [-0.5, 0.0, 0.5]  # a few z primitives on hardware (DESIGN §3)
   collision_radius_m: 0.8
+  narrow:                            # the slow pass for narrow passages (docs/ros.md)
+    speed_mps: 0.5
+    collision_radius_m: 0.6
 ros:
   watchdog:
     odometry_timeout_s: 0.1

@@ -64,6 +64,7 @@ std::string WriteSnapshot(const std::string& dir, int round, const ForwardArcPla
   j["t_k_s"] = r.t_k_s;
   j["takeover_p_W"] = {r.takeover.p_W.x(), r.takeover.p_W.y(), r.takeover.p_W.z()};
   j["chosen"] = r.chosen;
+  j["narrow"] = r.narrow;
   j["counts"] = {
       {"collision", r.count_collision}, {"unknown", r.count_unknown}, {"limits", r.count_limits}};
   if (planner.options().guidance.enabled) {

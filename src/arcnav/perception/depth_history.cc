@@ -499,11 +499,12 @@ bool DepthHistory::SeenInImage(const Frame& f, const Eigen::Vector3d& p_C) const
   return SeenInImageImpl(f, p_C, options_);
 }
 
-QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index,
-                                    Eigen::Vector3d* p_C) const {
+QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index, Eigen::Vector3d* p_C,
+                                    bool* by_fallback) const {
   ARCNAV_THROW_UNLESS(p_W.allFinite(), "depth history: query point is not finite");
   ++query_count_;
   *index = -1;
+  *by_fallback = false;
   if (frames_.empty()) return QueryStatus::kNoData;
   QueryStatus newest_status = QueryStatus::kNoData;
   int fallback = -1;
@@ -533,9 +534,17 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index,
   if (fallback >= 0) {
     *index = fallback;
     *p_C = fallback_p_C;
+    *by_fallback = true;
     return QueryStatus::kFree;
   }
   return newest_status;
+}
+
+bool DepthHistory::AnyFrameWithin(const Eigen::Vector3d& p_W, double r) const {
+  for (const auto& f : frames_) {
+    if (f->AnyWithin(f->R_CW * p_W + f->p_CW, r)) return true;
+  }
+  return false;
 }
 
 namespace {
@@ -559,13 +568,23 @@ QueryResult DepthHistory::Query(
     const std::function<double(int, const Eigen::Vector3d&)>& cutoff_m) const {
   QueryResult out;
   Eigen::Vector3d p_C;
-  out.status = FirstFree(p_W, &out.frame_index, &p_C);
+  bool by_fallback;
+  out.status = FirstFree(p_W, &out.frame_index, &p_C, &by_fallback);
   if (out.frame_index < 0) return out;
   const Frame& f = *frames_[static_cast<std::size_t>(out.frame_index)];
   out.frame_stamp_ns = f.stamp_ns;
   const double cutoff = cutoff_m(out.frame_index, p_C);
   ARCNAV_THROW_UNLESS(!std::isnan(cutoff), "depth history: the query cutoff is NaN");
   out.nearest_distance_m = f.NearestDistance(p_C, std::max(cutoff, 0.0));
+  if (by_fallback && options_.fallback_checks_all_frames) {
+    // Every kept frame's points count; the answering frame's cutoff bounds the search.
+    for (const auto& g : frames_) {
+      out.nearest_distance_m =
+          std::min(out.nearest_distance_m,
+                   g->NearestDistance(g->R_CW * p_W + g->p_CW,
+                                      std::min(out.nearest_distance_m, std::max(cutoff, 0.0))));
+    }
+  }
   return out;
 }
 
@@ -573,11 +592,13 @@ QueryStatus DepthHistory::IsFree(const Eigen::Vector3d& p_W, double r_coll_m) co
   CheckRadius(r_coll_m);
   int index;
   Eigen::Vector3d p_C;
-  const QueryStatus s = FirstFree(p_W, &index, &p_C);
+  bool by_fallback;
+  const QueryStatus s = FirstFree(p_W, &index, &p_C, &by_fallback);
   if (index < 0) return s;
-  return frames_[static_cast<std::size_t>(index)]->AnyWithin(p_C, r_coll_m)
-             ? QueryStatus::kNearObstacle
-             : QueryStatus::kFree;
+  const bool near = by_fallback && options_.fallback_checks_all_frames
+                        ? AnyFrameWithin(p_W, r_coll_m)
+                        : frames_[static_cast<std::size_t>(index)]->AnyWithin(p_C, r_coll_m);
+  return near ? QueryStatus::kNearObstacle : QueryStatus::kFree;
 }
 
 BatchResult DepthHistory::IsFreeBatch(std::span<const Eigen::Vector3d> p_W, double r_coll_m) const {

@@ -17,7 +17,9 @@
 //   3. If no frame sees p free, the status is the newest frame's reason; kNoData when empty.
 //   Options refine step 1 (defaults off, the Forward-Arc planner turns them on): view_margin_m
 //   prefers a frame that holds the whole ball about p in its view and range, and with
-//   view_margin_fallback = false no other frame may answer beyond fallback_near_field_m;
+//   view_margin_fallback = false no other frame may answer beyond fallback_near_field_m,
+//   and with fallback_checks_all_frames a point answered by the fallback is in collision when
+//   any kept frame has an obstacle point within r_coll;
 //   max_keyframes keeps frames that left the window, queried after it.
 //
 // Structure per frame: a min/max-depth pyramid over 4x4-pixel tiles. Every node bounds the
@@ -96,6 +98,12 @@ struct DepthHistoryOptions {
   /// closes the near-field creep beside a wall, docs/forward_arc.md; can leave a vehicle that
   /// stopped where no kept frame holds its position unable to move).
   bool fallback_needs_image = false;
+  /// With view_margin_m > 0: whether a point answered by the fallback (no frame holds its
+  /// r_coll-ball) is checked against the obstacle points of every kept frame, window and
+  /// keyframes, instead of only the answering frame's (true: a wall that left the view while
+  /// the vehicle turned in place beside it is still found; false, the default: NanoMap's
+  /// one-frame check). The scenes are static, so every return seen is a surface.
+  bool fallback_checks_all_frames = false;
   /// Keyframes (arcnav's extension): frames leaving the history_s window are kept, up to
   /// max_keyframes and for keyframe_max_age_s, when their camera is at least
   /// keyframe_spacing_m from, or keyframe_angle_rad rotated from, the newest keyframe. A
@@ -120,6 +128,7 @@ struct DepthHistoryOptions {
     a->Visit("view_margin_fallback", &view_margin_fallback);
     a->Visit("fallback_near_field_m", &fallback_near_field_m);
     a->Visit("fallback_needs_image", &fallback_needs_image);
+    a->Visit("fallback_checks_all_frames", &fallback_checks_all_frames);
     a->Visit("max_keyframes", &max_keyframes);
     a->Visit("keyframe_spacing_m", &keyframe_spacing_m);
     a->Visit("keyframe_angle_rad", &keyframe_angle_rad);
@@ -233,7 +242,13 @@ class DepthHistory {
  private:
   struct Frame;
   const Frame& frame(int i) const;
-  QueryStatus FirstFree(const Eigen::Vector3d& p_W, int* index, Eigen::Vector3d* p_C) const;
+  /// The frame that answers for p_W (index -1 if none); *by_fallback tells whether it answers
+  /// by the fallback rule (it does not hold the r_coll-ball with view_margin_m).
+  QueryStatus FirstFree(const Eigen::Vector3d& p_W, int* index, Eigen::Vector3d* p_C,
+                        bool* by_fallback) const;
+  /// With fallback_checks_all_frames: whether any kept frame has an obstacle point within r of
+  /// p_W.
+  bool AnyFrameWithin(const Eigen::Vector3d& p_W, double r) const;
   bool SeenInImage(const Frame& f, const Eigen::Vector3d& p_C) const;
 
   DepthHistoryOptions options_;

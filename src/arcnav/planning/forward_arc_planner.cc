@@ -10,6 +10,11 @@
 
 namespace arcnav {
 
+void NarrowPassageOptions::Validate(const std::string& path) const {
+  CheckInRange(path + ".speed_mps", speed_mps, 0.1, 100.0);
+  CheckInRange(path + ".collision_radius_m", collision_radius_m, 0.05, 5.0);
+}
+
 void ForwardArcOptions::Validate(const std::string& path) const {
   library.Validate(path + ".library");
   CheckInRange(path + ".period_s", period_s, 1e-3, 1.0);
@@ -24,6 +29,11 @@ void ForwardArcOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".goal_approach_min_speed_mps", goal_approach_min_speed_mps, 0.0, 100.0);
   guidance.Validate(path + ".guidance");
   CheckNonNegative(path + ".max_backward_speed_mps", max_backward_speed_mps);
+  narrow.Validate(path + ".narrow");
+  ARCNAV_THROW_UNLESS(narrow.collision_radius_m <= collision_radius_m,
+                      path << ".narrow.collision_radius_m (" << narrow.collision_radius_m
+                           << ") must not exceed " << path << ".collision_radius_m ("
+                           << collision_radius_m << ")");
 }
 
 const char* ToString(PrimitiveVerdict verdict) {
@@ -86,11 +96,11 @@ FlatState ForwardArcPlanner::Reference(TimeNs t_ns) const {
 }
 
 PrimitiveVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double t0_s, double t1_s,
-                                          double speed_bound_mps) {
+                                          double speed_bound_mps, double r_coll) {
   samples_.clear();
   AppendSamplePositions(trajectory, t0_s, t1_s, speed_bound_mps, options_.library.sample_spacing_m,
                         &samples_);
-  const BatchResult r = history_.IsFreeBatch(samples_, options_.collision_radius_m);
+  const BatchResult r = history_.IsFreeBatch(samples_, r_coll);
   if (r.first_failure < 0) return PrimitiveVerdict::kFeasible;
   return r.status == QueryStatus::kNearObstacle ? PrimitiveVerdict::kCollision
                                                 : PrimitiveVerdict::kUnknown;
@@ -119,6 +129,100 @@ double ForwardArcPlanner::Cost(const ForwardArcPrimitive& primitive, bool near_g
     best = std::min(best, (g - primitive.Position(std::min(t, T))).norm());
   }
   return best;
+}
+
+ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S,
+                                                       const LibraryOptions& library, double r_coll,
+                                                       bool near_goal, ForwardArcRound* round,
+                                                       PlanDiagnostics* d) {
+  const double t_p = options_.period_s;
+  BuildLibrary(S, library, &library_);
+  const int n = static_cast<int>(library_.size());
+  std::vector<double> cost(n);
+  for (int i = 0; i < n; ++i) cost[i] = Cost(library_[i].trajectory, near_goal);
+  // Cost order, ties by index: the same choice whether or not every primitive is checked.
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
+
+  round->primitives.resize(options_.keep_round_details ? n : 0);
+  int chosen = -1;
+  std::shared_ptr<const ForwardArcPrimitive> chosen_stop;
+  for (int i : order) {
+    if (chosen >= 0 && !options_.check_all_primitives) break;
+    const ForwardArcPrimitive& prim = library_[i].trajectory;
+    ++d->candidates_evaluated;
+    PrimitiveVerdict verdict =
+        MovesBackward(prim) ? PrimitiveVerdict::kLimits
+                            : Check(prim, 0.0, prim.duration_s(), prim.SpeedBound_mps(), r_coll);
+    bool stop_failed = false;
+    std::shared_ptr<const ForwardArcPrimitive> stop;
+    if (verdict == PrimitiveVerdict::kFeasible || options_.keep_round_details) {
+      StopReport report;
+      stop = std::make_shared<const ForwardArcPrimitive>(
+          MakeStopPrimitive(prim.Evaluate(t_p), options_.library.stop, &report));
+      if (verdict == PrimitiveVerdict::kFeasible) {
+        if (!report.within_limits) {
+          verdict = PrimitiveVerdict::kLimits;
+        } else {
+          verdict = Check(*stop, 0.0, stop->duration_s(), stop->SpeedBound_mps(), r_coll);
+        }
+        stop_failed = verdict != PrimitiveVerdict::kFeasible;
+      }
+    }
+    switch (verdict) {
+      case PrimitiveVerdict::kCollision:
+        ++round->count_collision;
+        break;
+      case PrimitiveVerdict::kUnknown:
+        ++round->count_unknown;
+        break;
+      case PrimitiveVerdict::kLimits:
+        ++round->count_limits;
+        break;
+      default:
+        break;
+    }
+    if (verdict == PrimitiveVerdict::kFeasible) {
+      ++d->feasible_count;
+      if (chosen < 0) {
+        chosen = i;
+        chosen_stop = stop;
+      }
+    }
+    if (options_.keep_round_details) {
+      PrimitiveRecord& rec = round->primitives[i];
+      rec.command = library_[i].command;
+      rec.verdict = verdict;
+      rec.stop_failed = stop_failed;
+      rec.cost = cost[i];
+      rec.primitive = std::make_shared<const ForwardArcPrimitive>(prim);
+      rec.stop = stop;
+    }
+  }
+  if (options_.keep_round_details) {
+    for (int i = 0; i < n; ++i) {
+      PrimitiveRecord& rec = round->primitives[i];
+      if (!rec.primitive) {
+        rec.command = library_[i].command;
+        rec.cost = cost[i];
+        rec.primitive = std::make_shared<const ForwardArcPrimitive>(library_[i].trajectory);
+      }
+    }
+  }
+  if (chosen >= 0 && options_.guidance.enabled && !near_goal &&
+      cost[chosen] > guidance_.CostToGo(S.p_W) - options_.guidance.min_progress_m) {
+    // Nothing feasible leads on along the guidance path: stop on the verified stop, then turn.
+    round->no_progress = true;
+    chosen = -1;
+  }
+  Selection out;
+  out.chosen = chosen;
+  if (chosen >= 0) {
+    out.cost = cost[chosen];
+    out.stop = chosen_stop;
+  }
+  return out;
 }
 
 PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
@@ -171,87 +275,30 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
         std::sqrt(library.max_lateral_accel_mps2 * approach_m / 4.0),
         std::min(options_.goal_approach_min_speed_mps, library.speed_mps), library.speed_mps);
   }
-  BuildLibrary(S, library, &library_);
-  const int n = static_cast<int>(library_.size());
-  std::vector<double> cost(n);
-  for (int i = 0; i < n; ++i) cost[i] = Cost(library_[i].trajectory, near_goal);
-  // Cost order, ties by index: the same choice whether or not every primitive is checked.
-  std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
-
-  round_.primitives.resize(options_.keep_round_details ? n : 0);
-  int chosen = -1;
-  std::shared_ptr<const ForwardArcPrimitive> chosen_primitive, chosen_stop;
-  for (int i : order) {
-    if (chosen >= 0 && !options_.check_all_primitives) break;
-    const ForwardArcPrimitive& prim = library_[i].trajectory;
-    ++d.candidates_evaluated;
-    PrimitiveVerdict verdict = MovesBackward(prim)
-                                   ? PrimitiveVerdict::kLimits
-                                   : Check(prim, 0.0, prim.duration_s(), prim.SpeedBound_mps());
-    bool stop_failed = false;
-    std::shared_ptr<const ForwardArcPrimitive> stop;
-    if (verdict == PrimitiveVerdict::kFeasible || options_.keep_round_details) {
-      StopReport report;
-      stop = std::make_shared<const ForwardArcPrimitive>(
-          MakeStopPrimitive(prim.Evaluate(t_p), options_.library.stop, &report));
-      if (verdict == PrimitiveVerdict::kFeasible) {
-        if (!report.within_limits) {
-          verdict = PrimitiveVerdict::kLimits;
-        } else {
-          verdict = Check(*stop, 0.0, stop->duration_s(), stop->SpeedBound_mps());
-        }
-        stop_failed = verdict != PrimitiveVerdict::kFeasible;
-      }
-    }
-    switch (verdict) {
-      case PrimitiveVerdict::kCollision:
-        ++round_.count_collision;
-        break;
-      case PrimitiveVerdict::kUnknown:
-        ++round_.count_unknown;
-        break;
-      case PrimitiveVerdict::kLimits:
-        ++round_.count_limits;
-        break;
-      default:
-        break;
-    }
-    if (verdict == PrimitiveVerdict::kFeasible) {
-      ++d.feasible_count;
-      if (chosen < 0) {
-        chosen = i;
-        chosen_stop = stop;
-      }
-    }
-    if (options_.keep_round_details) {
-      PrimitiveRecord& rec = round_.primitives[i];
-      rec.command = library_[i].command;
-      rec.verdict = verdict;
-      rec.stop_failed = stop_failed;
-      rec.cost = cost[i];
-      rec.primitive = std::make_shared<const ForwardArcPrimitive>(prim);
-      rec.stop = stop;
-    }
-  }
-  if (options_.keep_round_details) {
-    for (int i = 0; i < n; ++i) {
-      PrimitiveRecord& rec = round_.primitives[i];
-      if (!rec.primitive) {
-        rec.command = library_[i].command;
-        rec.cost = cost[i];
-        rec.primitive = std::make_shared<const ForwardArcPrimitive>(library_[i].trajectory);
-      }
+  Selection sel = Select(S, library, options_.collision_radius_m, near_goal, &round_, &d);
+  if (sel.chosen < 0 && options_.narrow.enabled) {
+    // Narrow passage: the same library slower, checked with the smaller radius.
+    LibraryOptions slow = library;
+    slow.speed_mps = std::min(slow.speed_mps, options_.narrow.speed_mps);
+    ForwardArcRound narrow_round;
+    narrow_round.t_k_s = round_.t_k_s;
+    narrow_round.takeover = round_.takeover;
+    narrow_round.goal_in_sight = round_.goal_in_sight;
+    narrow_round.guidance_path = round_.guidance_path;
+    const int nominal_feasible = d.feasible_count;
+    d.feasible_count = 0;
+    const Selection narrow_sel =
+        Select(S, slow, options_.narrow.collision_radius_m, near_goal, &narrow_round, &d);
+    if (narrow_sel.chosen >= 0) {
+      sel = narrow_sel;
+      round_ = std::move(narrow_round);
+      round_.narrow = true;
+    } else {
+      d.feasible_count = nominal_feasible;  // round_ keeps the nominal pass's details
     }
   }
   d.queries = history_.query_count() - queries_before;
-  if (chosen >= 0 && options_.guidance.enabled && !near_goal &&
-      cost[chosen] > guidance_.CostToGo(S.p_W) - options_.guidance.min_progress_m) {
-    // Nothing feasible leads on along the guidance path: stop on the verified stop, then turn.
-    round_.no_progress = true;
-    chosen = -1;
-  }
+  const int chosen = sel.chosen;
   round_.chosen = chosen;
   d.chosen_index = chosen;
   if (chosen < 0) {
@@ -278,9 +325,9 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
     return d;
   }
   recovery_sense_ = 0.0;
-  chosen_primitive = std::make_shared<const ForwardArcPrimitive>(library_[chosen].trajectory);
-  schedule_.Commit(t_k, t_p, chosen_primitive, chosen_stop);
-  d.cost = cost[chosen];
+  schedule_.Commit(
+      t_k, t_p, std::make_shared<const ForwardArcPrimitive>(library_[chosen].trajectory), sel.stop);
+  d.cost = sel.cost;
   d.status = PlanStatus::kCommitted;
   return d;
 }

@@ -17,6 +17,10 @@
 // along the shortest path to the goal on a map of all returns seen so far (planning/guidance.h)
 // instead of the straight-line distance; it equals the straight-line distance while nothing
 // seen lies in between, and the terminal behaviour applies once the goal is in sight.
+//
+// Narrow passages (arcnav's extension): a round whose library has no feasible primitive that
+// makes progress checks it once more at narrow.speed_mps with narrow.collision_radius_m
+// (slower, so less margin is needed for tracking) before it gives up.
 
 #include <memory>
 #include <optional>
@@ -30,6 +34,26 @@
 #include "arcnav/primitives/schedule.h"
 
 namespace arcnav {
+
+/// Narrow passages (arcnav's extension, not in the paper): when no primitive of the library is
+/// feasible and makes progress at collision_radius_m, the round checks the library once more at
+/// a lower speed with a smaller radius. r_coll's margin over the vehicle's sphere covers
+/// tracking error, which grows with speed (docs/forward_arc.md); at 1 m/s the tracking error is
+/// about 1 cm, so a slow pass can keep 0.45 m from every seen point and still clear the 0.3 m
+/// sphere by 0.15 m.
+struct NarrowPassageOptions {
+  bool enabled = true;
+  double speed_mps = 1.0;            ///< the slow pass's forward speed (at most the library's)
+  double collision_radius_m = 0.45;  ///< its collision radius (at most the nominal one)
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("enabled", &enabled);
+    a->Visit("speed_mps", &speed_mps);
+    a->Visit("collision_radius_m", &collision_radius_m);
+  }
+  void Validate(const std::string& path) const;
+};
 
 struct ForwardArcOptions {
   /// The library Γ = V_z × Ω at v_x = library.speed_mps, its duration T, sample spacing and
@@ -46,13 +70,15 @@ struct ForwardArcOptions {
   /// be within r_coll of it lies in that frame's view (NanoMap's rule is the fallback).
   /// No fallback to NanoMap's rule beyond the near field (1.25 m ≈ 0.6 m / sin 29.5°, the
   /// band in front of a camera at rest that no frame taken there can hold), and up to 10
-  /// keyframes (10 s) so that a vehicle that slows down still remembers the walls beside it
-  /// (docs/forward_arc.md, "Safety in enclosed scenes").
+  /// keyframes (10 s) so that a vehicle that slows down still remembers the walls beside it;
+  /// a near-field sample is checked against every kept frame's points (docs/forward_arc.md,
+  /// "Safety in enclosed scenes").
   DepthHistoryOptions history = [] {
     DepthHistoryOptions h;
     h.view_margin_m = 0.6;
     h.view_margin_fallback = false;
     h.fallback_near_field_m = 1.25;
+    h.fallback_checks_all_frames = true;
     h.max_keyframes = 10;
     return h;
   }();
@@ -85,6 +111,8 @@ struct ForwardArcOptions {
   /// rejected (`limits`): the 7th-order blend from a hard-braking takeover state to a new arc
   /// can swing backwards by metres before it goes forward (arcnav's rule; large = off).
   double max_backward_speed_mps = 0.1;
+  /// The slow, close pass for narrow passages (above).
+  NarrowPassageOptions narrow;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -99,6 +127,7 @@ struct ForwardArcOptions {
     a->Visit("goal_approach_min_speed_mps", &goal_approach_min_speed_mps);
     a->Visit("guidance", &guidance);
     a->Visit("max_backward_speed_mps", &max_backward_speed_mps);
+    a->Visit("narrow", &narrow);
   }
   void Validate(const std::string& path = "forward_arc") const;
 };
@@ -134,6 +163,9 @@ struct ForwardArcRound {
   /// Feasible primitives existed but none lowered the guidance cost-to-go by
   /// guidance.min_progress_m: nothing was committed (the vehicle stops, then turns).
   bool no_progress = false;
+  /// The committed primitive comes from the narrow-passage pass (slow, smaller radius); the
+  /// counts and records are that pass's.
+  bool narrow = false;
   /// The guidance path at this round (when keep_round_details and guidance is enabled).
   std::vector<Eigen::Vector3d> guidance_path;
 };
@@ -159,8 +191,18 @@ class ForwardArcPlanner final : public Planner {
   const ForwardArcRound& last_round() const { return round_; }
 
  private:
+  /// The outcome of checking one library from the takeover state.
+  struct Selection {
+    int chosen = -1;  ///< index into library_, -1 if none
+    double cost = 0.0;
+    std::shared_ptr<const ForwardArcPrimitive> stop;
+  };
+  /// Builds the library at `library` from S into library_, checks it at radius r_coll in cost
+  /// order, records counts (and details) in *round and applies the progress rule.
+  Selection Select(const FlatState& S, const LibraryOptions& library, double r_coll, bool near_goal,
+                   ForwardArcRound* round, PlanDiagnostics* d);
   PrimitiveVerdict Check(const Trajectory& trajectory, double t0_s, double t1_s,
-                         double speed_bound_mps);
+                         double speed_bound_mps, double r_coll);
   double Cost(const ForwardArcPrimitive& primitive, bool near_goal) const;
   bool MovesBackward(const ForwardArcPrimitive& primitive) const;
 

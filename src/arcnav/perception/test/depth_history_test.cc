@@ -506,6 +506,46 @@ TEST(DepthHistory, ViewMarginCatchesAnObstacleBesideTheNewestView) {
   EXPECT_EQ(strict.IsFree(p, r_coll), QueryStatus::kNearObstacle);  // the older view holds it
 }
 
+// A vehicle that turned in place beside a wall: the frame that saw the wall (facing it) no
+// longer holds a point just ahead of the camera, and the newest frame (facing away) answers by
+// the near-field fallback with no wall in its image. fallback_checks_all_frames makes every
+// kept frame's points count for such a point.
+TEST(DepthHistory, FallbackCanCheckEveryKeptFrame) {
+  test::AnalyticScene scene;
+  scene.boxes.push_back({Eigen::Vector3d(-0.6, 0.5, 0.0), Eigen::Vector3d(0.3, 0.7, 3.0)});
+  const CameraIntrinsics K;
+  const Eigen::Vector3d c(0.0, 0.0, 1.5);
+  const DepthFrame facing = scene.Render(K, test::CameraPose(c, M_PI / 2, 0.0), 0);
+  const DepthFrame away = scene.Render(K, test::CameraPose(c, 0.0, 0.0), 100'000'000);
+  ASSERT_GT(facing.CountValid(), 0);
+  ASSERT_EQ(away.CountValid(), 0) << "the wall must be outside the newest view";
+  const Eigen::Vector3d p(0.4, -0.05, 1.5);  // 0.56 m from the wall, 0.4 m ahead of the camera
+  const double r_coll = 0.6;
+  DepthHistoryOptions o;
+  o.view_margin_m = 0.6;
+  o.view_margin_fallback = false;
+  o.fallback_near_field_m = 1.25;
+  DepthHistory one(o);
+  one.Insert(facing);
+  one.Insert(away);
+  EXPECT_EQ(one.Visibility(p, 1), QueryStatus::kBehind);  // behind the facing frame
+  EXPECT_EQ(one.IsFree(p, r_coll), QueryStatus::kFree);   // answered by `away` alone
+  EXPECT_EQ(one.Query(p, r_coll).frame_index, 0);
+  o.fallback_checks_all_frames = true;
+  DepthHistory all(o);
+  all.Insert(facing);
+  all.Insert(away);
+  EXPECT_EQ(all.IsFree(p, r_coll), QueryStatus::kNearObstacle);
+  const QueryResult q = all.Query(p, r_coll);
+  EXPECT_EQ(q.status, QueryStatus::kNearObstacle);
+  EXPECT_NEAR(q.nearest_distance_m, std::hypot(0.1, 0.55), 0.02);
+  // Beyond r_coll of the wall the point stays free, and a point the margin rule holds is
+  // still answered by its frame alone.
+  EXPECT_EQ(all.IsFree(Eigen::Vector3d(0.4, -0.3, 1.5), r_coll), QueryStatus::kFree);
+  const Eigen::Vector3d far(4.0, -0.2, 1.5);
+  EXPECT_EQ(all.IsFree(far, r_coll), one.IsFree(far, r_coll));
+}
+
 // Without the fallback, the view-margin rule is sound for the ball: whenever a query says
 // kFree, some frame holds the whole r_coll-ball inside its view and range, and no obstacle
 // point of that frame is within r_coll (checked against a brute-force frame-by-frame rule).

@@ -1,6 +1,7 @@
 #include "arcnav/planning/forward_arc_planner.h"
 
 #include <limits>
+#include <memory>
 #include <random>
 
 #include <gmock/gmock.h>
@@ -78,6 +79,7 @@ TEST(ForwardArcPlanner, WallAheadLeavesTheScheduleAndReportsNoFeasiblePlan) {
   ForwardArcOptions options;
   options.keep_round_details = true;
   options.recovery_yaw_rate_radps = 0.0;  // the paper's behaviour: nothing is committed
+  options.narrow.enabled = false;         // (the slow pass would creep up to 0.45 m of the wall)
   ForwardArcPlanner planner(options);
   planner.Reset(FlatState::Hover(kStart, 0.0), 0);
   planner.SetGoal({30, 0, 1.5});
@@ -92,8 +94,9 @@ TEST(ForwardArcPlanner, WallAheadLeavesTheScheduleAndReportsNoFeasiblePlan) {
 }
 
 TEST(ForwardArcPlanner, RecoveryTurnsInPlaceTowardTheGoalSide) {
+  // 1.2 m ahead: even the slow narrow-passage arcs (1 m in 2 s, 0.45 m radius) reach the wall.
   AnalyticScene wall = Ground();
-  wall.boxes.push_back({Eigen::Vector3d(2.0, -50, -1), Eigen::Vector3d(3.0, 50, 20)});
+  wall.boxes.push_back({Eigen::Vector3d(1.2, -50, -1), Eigen::Vector3d(3.0, 50, 20)});
   ForwardArcPlanner planner;  // recovery on by default
   planner.Reset(FlatState::Hover(kStart, 0.0), 0);
   planner.SetGoal({30, 10, 1.5});  // to the left: turn counter-clockwise
@@ -124,10 +127,12 @@ TEST(ForwardArcPlanner, StopsAtTheGoal) {
 // Closed loop with perfect tracking over open ground: cruise at 5 m/s, then the goal moves to
 // `ahead` m ahead and `side` m to the left — inside the 8.3 m turning radius of a 5 m/s
 // library (a_lat = 3 m/s²). Returns the seconds from the move to kGoalReached (inf: never, 40 s).
+// approach_min_speed_mps = 0 is the paper's fixed-speed library (no slow narrow pass either).
 double SecondsToReachAMovedGoal(double approach_min_speed_mps, double ahead, double side) {
   ForwardArcOptions options;
   options.library.speed_mps = 5.0;
   options.goal_approach_min_speed_mps = approach_min_speed_mps;
+  options.narrow.enabled = approach_min_speed_mps > 0.0;
   ForwardArcPlanner planner(options);
   planner.Reset(FlatState::Hover(kStart, 0.0), 0);
   planner.SetGoal({200, 0, 1.5});
@@ -205,6 +210,62 @@ TEST(ForwardArcPlanner, CheckingOnlyUntilTheFirstFeasibleChoosesTheSamePrimitive
   EXPECT_GT(committed, 6);
 }
 
+// A slot 1.04 m wide (0.52 m from its centre line to each wall): nothing clears the nominal
+// 0.6 m radius, so the paper's planner has nothing feasible; the narrow-passage pass flies it
+// at 1 m/s with the 0.45 m radius, and every committed point keeps 0.45 m from the walls.
+TEST(ForwardArcPlanner, NarrowPassageFliesASlotSlowerWithTheSmallerRadius) {
+  AnalyticScene slot = Ground();
+  slot.boxes.push_back({Eigen::Vector3d(0.6, 0.52, -1), Eigen::Vector3d(12.0, 3.0, 20)});
+  slot.boxes.push_back({Eigen::Vector3d(0.6, -3.0, -1), Eigen::Vector3d(12.0, -0.52, 20)});
+  const auto plan = [&](bool narrow) {
+    ForwardArcOptions options;
+    options.keep_round_details = true;
+    options.recovery_yaw_rate_radps = 0.0;
+    options.narrow.enabled = narrow;
+    auto planner = std::make_unique<ForwardArcPlanner>(options);
+    planner->Reset(FlatState::Hover(kStart, 0.0), 0);
+    planner->SetGoal({30, 0, 1.5});
+    planner->AddDepthFrame(Frame(slot, 0));
+    const PlanDiagnostics d = planner->Plan(0);
+    return std::make_pair(std::move(planner), d);
+  };
+  const auto [paper, d_paper] = plan(false);
+  EXPECT_EQ(d_paper.status, PlanStatus::kNoFeasiblePlan);
+  EXPECT_FALSE(paper->last_round().narrow);
+  EXPECT_GT(paper->last_round().count_collision, 0);
+
+  const auto [narrow, d] = plan(true);
+  ASSERT_EQ(d.status, PlanStatus::kCommitted);
+  const ForwardArcRound& round = narrow->last_round();
+  EXPECT_TRUE(round.narrow);
+  ASSERT_GE(round.chosen, 0);
+  EXPECT_DOUBLE_EQ(round.primitives[round.chosen].command.v_x_mps, 1.0);
+  EXPECT_GT(d.candidates_evaluated, 15);  // both passes were checked
+  EXPECT_TRUE(narrow->schedule().EndsAtRest());
+  // The committed primitive and its stop, over their whole durations: slow, and 0.45 m clear.
+  const PrimitiveRecord& rec = round.primitives[round.chosen];
+  double min_wall = std::numeric_limits<double>::infinity(), max_speed = 0.0, max_x = 0.0;
+  for (const ForwardArcPrimitive* prim : {rec.primitive.get(), rec.stop.get()}) {
+    for (double t = 0.0; t <= prim->duration_s(); t += 0.01) {
+      const FlatState r = prim->Evaluate(t);
+      if (r.p_W.x() > 0.6) min_wall = std::min(min_wall, 0.52 - std::abs(r.p_W.y()));
+      max_speed = std::max(max_speed, r.v_W.norm());
+      max_x = std::max(max_x, r.p_W.x());
+    }
+  }
+  EXPECT_GE(min_wall, 0.45);
+  EXPECT_LE(max_speed, 1.0 + 1e-6);
+  EXPECT_GT(max_x, 0.9);  // 0.3 m into the slot (1 m in 2 s from hover)
+
+  // In the open the nominal pass is used.
+  ForwardArcPlanner open;
+  open.Reset(FlatState::Hover(kStart, 0.0), 0);
+  open.SetGoal({30, 0, 1.5});
+  open.AddDepthFrame(Frame(Ground(), 0));
+  ASSERT_EQ(open.Plan(0).status, PlanStatus::kCommitted);
+  EXPECT_FALSE(open.last_round().narrow);
+}
+
 TEST(ForwardArcOptions, ValidationNamesTheKey) {
   auto error = [](const std::string& text) -> std::string {
     try {
@@ -221,6 +282,9 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
   EXPECT_THAT(error("library: {omega_count: 4}"), HasSubstr("forward_arc.library.omega_count"));
   EXPECT_THAT(error("library: {duration_s: -2}"), HasSubstr("forward_arc.library.duration_s"));
   EXPECT_THAT(error("history: {history_s: .nan}"), HasSubstr("forward_arc.history.history_s"));
+  EXPECT_THAT(error("narrow: {speed_mps: 0}"), HasSubstr("forward_arc.narrow.speed_mps"));
+  EXPECT_THAT(error("narrow: {collision_radius_m: 0.7}"),
+              HasSubstr("forward_arc.narrow.collision_radius_m"));
   EXPECT_EQ(error(""), "");
 }
 

@@ -9,6 +9,10 @@
 // surface distance between neighbouring pixel rays (d/f per pixel at depth d, and at most
 // 10 m / 212.5 px = 4.7 cm at the range limit, ≤ 3.4 cm to the nearest ray on the diagonal).
 // So δ = s/2 + 0.001 + 0.034 m.
+//
+// r_coll is the radius the point was verified with: a round whose primitive comes from the
+// narrow-passage pass checks it, and its stop, at narrow.collision_radius_m. The schedule from
+// t_k to t_k + t_p was committed by the round before.
 
 #include <cstdlib>
 #include <sstream>
@@ -27,11 +31,30 @@ struct Violation {
   double t_k_s = 0.0;
   double t_s = 0.0;
   double clearance_m = 0.0;
+  double r_coll_m = 0.0;
+};
+
+// The radius each part of the schedule was verified with, round after round.
+class VerifiedRadius {
+ public:
+  explicit VerifiedRadius(const ForwardArcOptions& o)
+      : options_(o), previous_(o.collision_radius_m) {}
+  /// After a committing round: the radius at ts (from t_k on), given the round.
+  double At(double ts, double t_k, const ForwardArcRound& round) const {
+    return ts < t_k + options_.period_s - 1e-9 ? previous_ : Of(round);
+  }
+  void Committed(const ForwardArcRound& round) { previous_ = Of(round); }
+
+ private:
+  double Of(const ForwardArcRound& round) const {
+    return round.narrow ? options_.narrow.collision_radius_m : options_.collision_radius_m;
+  }
+  const ForwardArcOptions& options_;
+  double previous_;
 };
 
 TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
   ForwardArcOptions options;
-  const double r_coll = options.collision_radius_m;
   const double delta = options.library.sample_spacing_m / 2.0 + 0.001 + 0.034;
   SceneOptions scene_options;
   scene_options.forest.density_per_m2 = 0.1;
@@ -40,12 +63,13 @@ TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
   scene_options.forest.width_m = 30.0;
   scene_options.forest.pair_spread_m = 20.0;
 
-  int rounds_checked = 0, commits = 0, successes = 0, flights = 0;
+  int rounds_checked = 0, commits = 0, narrow_commits = 0, successes = 0, flights = 0;
   std::vector<Violation> violations;
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const SceneInstance instance = MakeScene("forest", scene_options, seed);
     for (int pair : {1, 4, 7}) {
       ForwardArcPlanner planner(options);
+      VerifiedRadius radius(options);
       TrialSetup setup;
       setup.scene = &instance.scene;
       setup.start_W = instance.pairs[pair].start_W;
@@ -59,11 +83,15 @@ TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
         ASSERT_TRUE(schedule.EndsAtRest()) << "round at " << ToSeconds(t);
         if (d.status != PlanStatus::kCommitted) return;
         ++commits;
+        const ForwardArcRound& round = planner.last_round();
+        narrow_commits += round.narrow ? 1 : 0;
         const double t_k = ToSeconds(t);
         for (double ts = t_k; ts <= schedule.end_time_s() + 1e-9; ts += 0.01) {
           const double clearance = instance.scene.DistanceToSurface(schedule.Evaluate(ts).p_W);
-          if (clearance < r_coll - delta) violations.push_back({t_k, ts, clearance});
+          const double r_coll = radius.At(ts, t_k, round);
+          if (clearance < r_coll - delta) violations.push_back({t_k, ts, clearance, r_coll});
         }
+        radius.Committed(round);
       };
       const TrialResult r = RunTrial(setup, &planner, TrialOptions(), observers);
       ++flights;
@@ -74,13 +102,15 @@ TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
   for (std::size_t i = 0; i < std::min<std::size_t>(violations.size(), 10); ++i) {
     ADD_FAILURE() << "round t_k = " << violations[i].t_k_s << " s: schedule at "
                   << violations[i].t_s << " s is " << violations[i].clearance_m
-                  << " m from the scene (< r_coll - delta = " << r_coll - delta << ")";
+                  << " m from the scene (< r_coll - delta = " << violations[i].r_coll_m - delta
+                  << ")";
   }
   EXPECT_TRUE(violations.empty()) << violations.size() << " violating samples";
   EXPECT_GT(commits, 200);
   EXPECT_GE(successes, flights - 1);
-  std::printf("safety: %d flights, %d successes, %d rounds, %d commits, %zu violations\n", flights,
-              successes, rounds_checked, commits, violations.size());
+  std::printf(
+      "safety: %d flights, %d successes, %d rounds, %d commits (%d narrow), %zu violations\n",
+      flights, successes, rounds_checked, commits, narrow_commits, violations.size());
 }
 
 // The same invariant in the enclosed mesh scenes of the disaster suite (low ceilings, walls
@@ -104,9 +134,8 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
     time_cap_s = 1e9;
   }
   const ForwardArcOptions options;
-  const double r_coll = options.collision_radius_m;
   const double delta = options.library.sample_spacing_m / 2.0 + 0.001 + 0.034;
-  int commits = 0, flights = 0;
+  int commits = 0, narrow_commits = 0, flights = 0;
   std::vector<Violation> violations;
   for (const auto& [name, pair, run] : cases) {
     const SceneInstance instance = MakeScene(name, SceneOptions(), 1);
@@ -121,6 +150,7 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
     // ARCNAV_SAFETY_SET="section.key=value" overrides one option (diagnosis).
     if (const char* set = std::getenv("ARCNAV_SAFETY_SET")) ApplyOverride(&config, set);
     request.config = config;
+    VerifiedRadius radius(options);
     TrialObservers observers;
     observers.on_planner = [&](TimeNs t, const Planner& p) {
       const auto& planner = dynamic_cast<const ForwardArcPlanner&>(p);
@@ -129,12 +159,14 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
       const ForwardArcRound& round = planner.last_round();
       if (round.chosen < 0) return;
       ++commits;
+      narrow_commits += round.narrow ? 1 : 0;
       const double t_k = ToSeconds(t);
       for (double ts = t_k; ts <= schedule.end_time_s() + 1e-9; ts += 0.01) {
         const Eigen::Vector3d p_W = schedule.Evaluate(ts).p_W;
         const double clearance = instance.scene.DistanceToSurface(p_W);
+        const double r_coll = radius.At(ts, t_k, round);
         if (clearance < r_coll - delta) {
-          violations.push_back({t_k, ts, clearance});
+          violations.push_back({t_k, ts, clearance, r_coll});
           if (std::getenv("ARCNAV_SAFETY_CASES") != nullptr) {
             const DepthHistory& h = planner.history();
             const QueryResult q = h.Query(p_W, r_coll);
@@ -155,6 +187,7 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
           break;
         }
       }
+      radius.Committed(round);
     };
     const FlightOutput out = Fly(request, observers);
     ++flights;
@@ -163,12 +196,13 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
   for (std::size_t i = 0; i < std::min<std::size_t>(violations.size(), 10); ++i) {
     ADD_FAILURE() << "round t_k = " << violations[i].t_k_s << " s: schedule at "
                   << violations[i].t_s << " s is " << violations[i].clearance_m
-                  << " m from the scene (< r_coll - delta = " << r_coll - delta << ")";
+                  << " m from the scene (< r_coll - delta = " << violations[i].r_coll_m - delta
+                  << ")";
   }
   EXPECT_TRUE(violations.empty()) << violations.size() << " violating rounds";
   EXPECT_GT(commits, 100);
-  std::printf("disaster safety: %d flights, %d commits, %zu violations\n", flights, commits,
-              violations.size());
+  std::printf("disaster safety: %d flights, %d commits (%d narrow), %zu violations\n", flights,
+              commits, narrow_commits, violations.size());
 }
 
 }  // namespace
