@@ -58,4 +58,4 @@ forward_arc:
   narrow:                        # arcnav: nothing feasible makes progress -> check the library again, slower and closer
     enabled: true
     speed_mps: 1.0
-    collision_radius_m: 0.45     # vehicle sphere 0.3 m + 0.15 m (tracking error ~1 cm at 1 m/s)
+    collision_radius_m: 0.45     # vehicle sphere 0.3 m + tracking, sampling, depth (<= 0.15 m)

@@ -37,10 +37,10 @@ namespace arcnav {
 
 /// Narrow passages (arcnav's extension, not in the paper): when no primitive of the library is
 /// feasible and makes progress at collision_radius_m, the round checks the library once more at
-/// a lower speed with a smaller radius. r_coll's margin over the vehicle's sphere covers
-/// tracking error, which grows with speed (docs/forward_arc.md); at 1 m/s the tracking error is
-/// about 1 cm, so a slow pass can keep 0.45 m from every seen point and still clear the 0.3 m
-/// sphere by 0.15 m.
+/// a lower speed with a smaller radius. The nominal r_coll = 0.6 m is the 0.3 m sphere plus
+/// tracking error, sampling and depth discretization (≤ 0.15 m together) plus ~0.15 m of
+/// reserve (docs/forward_arc.md); the slow pass keeps 0.45 m from every seen point, which
+/// spends the reserve and still covers the rest.
 struct NarrowPassageOptions {
   bool enabled = true;
   double speed_mps = 1.0;            ///< the slow pass's forward speed (at most the library's)
