@@ -5,6 +5,7 @@
 #include <iomanip>
 
 #include "arcnav/common/check.h"
+#include "arcnav/scene/disaster_reachability.h"
 
 namespace arcnav::cli {
 
@@ -32,10 +33,18 @@ std::vector<std::string> WriteSceneFiles(const SceneInstance& scene, const std::
   }
   if (scene.obstacles.empty() && !scene.region.isEmpty() && !scene.pairs.empty()) {
     // Mesh scenes: which cells of the flight altitude the vehicle's sphere cannot occupy
-    // (within 0.3 m of a surface), on a 0.2 m grid, so the pictures show the walls.
+    // (within 0.3 m of a surface), on a 0.2 m grid, so the pictures show the walls: one layer
+    // of the reachability search's occupancy grid, centred on the altitude.
     constexpr double kCell = 0.2, kRadius = 0.3;
     const double z = scene.pairs.front().start_W.z();
-    const Eigen::Vector3d lo = scene.region.min(), size = scene.region.sizes();
+    Eigen::Vector3d lo = scene.region.min(), hi = scene.region.max();
+    lo.z() = z - 0.5 * kCell;
+    hi.z() = z + 0.5 * kCell;
+    ReachabilityOptions occupancy;
+    occupancy.cell_m = kCell;
+    occupancy.clearance_m = kRadius;
+    const ClearanceGrid grid(scene.scene, Eigen::AlignedBox3d(lo, hi), occupancy);
+    const Eigen::Vector3d size = hi - lo;
     const int nx = static_cast<int>(std::ceil(size.x() / kCell));
     const int ny = static_cast<int>(std::ceil(size.y() / kCell));
     const std::string path = dir + "/slice.csv";
@@ -45,7 +54,7 @@ std::vector<std::string> WriteSceneFiles(const SceneInstance& scene, const std::
     for (int j = 0; j < ny; ++j) {
       for (int i = 0; i < nx; ++i) {
         const Eigen::Vector3d p(lo.x() + (i + 0.5) * kCell, lo.y() + (j + 0.5) * kCell, z);
-        out << (i > 0 ? "," : "") << (scene.scene.DistanceToSurface(p) < kRadius ? 1 : 0);
+        out << (i > 0 ? "," : "") << (grid.IsFree(p) ? 0 : 1);
       }
       out << '\n';
     }

@@ -573,17 +573,20 @@ QueryResult DepthHistory::Query(
   if (out.frame_index < 0) return out;
   const Frame& f = *frames_[static_cast<std::size_t>(out.frame_index)];
   out.frame_stamp_ns = f.stamp_ns;
-  const double cutoff = cutoff_m(out.frame_index, p_C);
-  ARCNAV_THROW_UNLESS(!std::isnan(cutoff), "depth history: the query cutoff is NaN");
-  out.nearest_distance_m = f.NearestDistance(p_C, std::max(cutoff, 0.0));
-  if (by_fallback && options_.fallback_checks_all_frames) {
-    // Every kept frame's points count; the answering frame's cutoff bounds the search.
-    for (const auto& g : frames_) {
-      out.nearest_distance_m =
-          std::min(out.nearest_distance_m,
-                   g->NearestDistance(g->R_CW * p_W + g->p_CW,
-                                      std::min(out.nearest_distance_m, std::max(cutoff, 0.0))));
-    }
+  const double cutoff_raw = cutoff_m(out.frame_index, p_C);
+  ARCNAV_THROW_UNLESS(!std::isnan(cutoff_raw), "depth history: the query cutoff is NaN");
+  const double cutoff = std::max(cutoff_raw, 0.0);
+  if (!(by_fallback && options_.fallback_checks_all_frames)) {
+    out.nearest_distance_m = f.NearestDistance(p_C, cutoff);
+    return out;
+  }
+  // Every kept frame's points count (the answering frame's among them); the answering frame's
+  // cutoff bounds the search, and each frame searches only nearer than the best so far.
+  out.nearest_distance_m = kInf;
+  for (const auto& g : frames_) {
+    out.nearest_distance_m = std::min(
+        out.nearest_distance_m,
+        g->NearestDistance(g->R_CW * p_W + g->p_CW, std::min(out.nearest_distance_m, cutoff)));
   }
   return out;
 }

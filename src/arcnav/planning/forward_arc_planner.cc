@@ -133,9 +133,10 @@ double ForwardArcPlanner::Cost(const ForwardArcPrimitive& primitive, bool near_g
 
 ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S,
                                                        const LibraryOptions& library, double r_coll,
-                                                       bool near_goal, ForwardArcRound* round,
-                                                       PlanDiagnostics* d) {
+                                                       bool near_goal, double max_cost,
+                                                       ForwardArcRound* round) {
   const double t_p = options_.period_s;
+  Selection out;
   BuildLibrary(S, library, &library_);
   const int n = static_cast<int>(library_.size());
   std::vector<double> cost(n);
@@ -145,13 +146,16 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S,
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
 
-  round->primitives.resize(options_.keep_round_details ? n : 0);
+  round->primitives.assign(options_.keep_round_details ? n : 0, PrimitiveRecord());
+  round->count_collision = round->count_unknown = round->count_limits = 0;
+  round->no_progress = false;
+  round->collision_radius_m = r_coll;
   int chosen = -1;
   std::shared_ptr<const ForwardArcPrimitive> chosen_stop;
   for (int i : order) {
     if (chosen >= 0 && !options_.check_all_primitives) break;
     const ForwardArcPrimitive& prim = library_[i].trajectory;
-    ++d->candidates_evaluated;
+    ++out.candidates;
     PrimitiveVerdict verdict =
         MovesBackward(prim) ? PrimitiveVerdict::kLimits
                             : Check(prim, 0.0, prim.duration_s(), prim.SpeedBound_mps(), r_coll);
@@ -184,7 +188,7 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S,
         break;
     }
     if (verdict == PrimitiveVerdict::kFeasible) {
-      ++d->feasible_count;
+      ++out.feasible;
       if (chosen < 0) {
         chosen = i;
         chosen_stop = stop;
@@ -210,13 +214,11 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S,
       }
     }
   }
-  if (chosen >= 0 && options_.guidance.enabled && !near_goal &&
-      cost[chosen] > guidance_.CostToGo(S.p_W) - options_.guidance.min_progress_m) {
+  if (chosen >= 0 && cost[chosen] > max_cost) {
     // Nothing feasible leads on along the guidance path: stop on the verified stop, then turn.
     round->no_progress = true;
     chosen = -1;
   }
-  Selection out;
   out.chosen = chosen;
   if (chosen >= 0) {
     out.cost = cost[chosen];
@@ -275,28 +277,28 @@ PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
         std::sqrt(library.max_lateral_accel_mps2 * approach_m / 4.0),
         std::min(options_.goal_approach_min_speed_mps, library.speed_mps), library.speed_mps);
   }
-  Selection sel = Select(S, library, options_.collision_radius_m, near_goal, &round_, &d);
+  // The progress rule (guidance): a primitive must lower the takeover state's cost-to-go.
+  const double max_cost = options_.guidance.enabled && !near_goal
+                              ? guidance_.CostToGo(S.p_W) - options_.guidance.min_progress_m
+                              : std::numeric_limits<double>::infinity();
+  Selection sel = Select(S, library, options_.collision_radius_m, near_goal, max_cost, &round_);
+  d.candidates_evaluated = sel.candidates;
   if (sel.chosen < 0 && options_.narrow.enabled) {
-    // Narrow passage: the same library slower, checked with the smaller radius.
+    // Narrow passage: the same library slower, checked with the smaller radius. round_ keeps
+    // the nominal pass unless this one commits.
     LibraryOptions slow = library;
     slow.speed_mps = std::min(slow.speed_mps, options_.narrow.speed_mps);
-    ForwardArcRound narrow_round;
-    narrow_round.t_k_s = round_.t_k_s;
-    narrow_round.takeover = round_.takeover;
-    narrow_round.goal_in_sight = round_.goal_in_sight;
-    narrow_round.guidance_path = round_.guidance_path;
-    const int nominal_feasible = d.feasible_count;
-    d.feasible_count = 0;
+    ForwardArcRound narrow_round = round_;
     const Selection narrow_sel =
-        Select(S, slow, options_.narrow.collision_radius_m, near_goal, &narrow_round, &d);
+        Select(S, slow, options_.narrow.collision_radius_m, near_goal, max_cost, &narrow_round);
+    d.candidates_evaluated += narrow_sel.candidates;
     if (narrow_sel.chosen >= 0) {
       sel = narrow_sel;
       round_ = std::move(narrow_round);
       round_.narrow = true;
-    } else {
-      d.feasible_count = nominal_feasible;  // round_ keeps the nominal pass's details
     }
   }
+  d.feasible_count = sel.feasible;
   d.queries = history_.query_count() - queries_before;
   const int chosen = sel.chosen;
   round_.chosen = chosen;

@@ -20,7 +20,7 @@
 //
 // Narrow passages (arcnav's extension): a round whose library has no feasible primitive that
 // makes progress checks it once more at narrow.speed_mps with narrow.collision_radius_m
-// (slower, so less margin is needed for tracking) before it gives up.
+// (slower, and without the nominal radius's reserve) before it gives up.
 
 #include <memory>
 #include <optional>
@@ -166,6 +166,8 @@ struct ForwardArcRound {
   /// The committed primitive comes from the narrow-passage pass (slow, smaller radius); the
   /// counts and records are that pass's.
   bool narrow = false;
+  /// The collision radius the counts and records were checked with [m].
+  double collision_radius_m = 0.0;
   /// The guidance path at this round (when keep_round_details and guidance is enabled).
   std::vector<Eigen::Vector3d> guidance_path;
 };
@@ -196,11 +198,14 @@ class ForwardArcPlanner final : public Planner {
     int chosen = -1;  ///< index into library_, -1 if none
     double cost = 0.0;
     std::shared_ptr<const ForwardArcPrimitive> stop;
+    int candidates = 0, feasible = 0;
   };
   /// Builds the library at `library` from S into library_, checks it at radius r_coll in cost
-  /// order, records counts (and details) in *round and applies the progress rule.
+  /// order and records the pass in *round (its counts, details and radius, replacing any
+  /// earlier pass's). The cheapest feasible primitive is chosen unless its cost exceeds
+  /// max_cost (the progress rule: then none is, and round->no_progress is set).
   Selection Select(const FlatState& S, const LibraryOptions& library, double r_coll, bool near_goal,
-                   ForwardArcRound* round, PlanDiagnostics* d);
+                   double max_cost, ForwardArcRound* round);
   PrimitiveVerdict Check(const Trajectory& trajectory, double t0_s, double t1_s,
                          double speed_bound_mps, double r_coll);
   double Cost(const ForwardArcPrimitive& primitive, bool near_goal) const;

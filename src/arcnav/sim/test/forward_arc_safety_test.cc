@@ -34,22 +34,20 @@ struct Violation {
   double r_coll_m = 0.0;
 };
 
-// The radius each part of the schedule was verified with, round after round.
+// The radius each part of the schedule was verified with, round after round: the committing
+// round's from t_k + t_p on, the previous commit's before.
 class VerifiedRadius {
  public:
   explicit VerifiedRadius(const ForwardArcOptions& o)
-      : options_(o), previous_(o.collision_radius_m) {}
+      : period_s_(o.period_s), previous_(o.collision_radius_m) {}
   /// After a committing round: the radius at ts (from t_k on), given the round.
   double At(double ts, double t_k, const ForwardArcRound& round) const {
-    return ts < t_k + options_.period_s - 1e-9 ? previous_ : Of(round);
+    return ts < t_k + period_s_ - 1e-9 ? previous_ : round.collision_radius_m;
   }
-  void Committed(const ForwardArcRound& round) { previous_ = Of(round); }
+  void Committed(const ForwardArcRound& round) { previous_ = round.collision_radius_m; }
 
  private:
-  double Of(const ForwardArcRound& round) const {
-    return round.narrow ? options_.narrow.collision_radius_m : options_.collision_radius_m;
-  }
-  const ForwardArcOptions& options_;
+  double period_s_;
   double previous_;
 };
 
