@@ -166,7 +166,7 @@ void BM_ForwardArcRound(benchmark::State& state, std::string name) {
     state.ResumeTiming();
     const PlanDiagnostics d = planner.Plan(static_cast<TimeNs>(last - first) * kFrame);
     feasible = d.feasible_count;
-    narrow = planner.last_round().narrow ? 1 : 0;
+    narrow = planner.last_round().pass == "narrow" ? 1 : 0;
     benchmark::DoNotOptimize(d.cost);
   }
   state.counters["feasible"] = feasible;

@@ -19,7 +19,7 @@ void FlyFor(benchmark::State& state, bool render) {
   double total_sim = 0.0;
   for (auto _ : state) {
     ForwardArcPlanner planner;
-    TrialSetup setup;
+    SimulatorSetup setup;
     setup.scene = &scene.scene;
     setup.start_W = scene.pairs[4].start_W;
     setup.goal_W = scene.pairs[4].goal_W;
@@ -32,10 +32,9 @@ void FlyFor(benchmark::State& state, bool render) {
       setup.camera.intrinsics.cx_px = 0.0;
       setup.camera.intrinsics.cy_px = 0.0;
     }
-    TrialOptions trial;
-    trial.timeout_base_s = sim_s;
-    trial.timeout_factor = 0.0;
-    const TrialResult r = RunTrial(setup, &planner, trial);
+    setup.trial.timeout_base_s = sim_s;
+    setup.trial.timeout_factor = 0.0;
+    const TrialResult r = RunTrial(setup, &planner);
     total_sim += r.sim_time_s;
     benchmark::DoNotOptimize(r.metrics.path_length_m);
   }

@@ -2,7 +2,7 @@
 # (no "dolphin" oscillation, no z-modulating motions); see docs/florence.md and
 # src/arcnav/baselines/florence_planner.h. Defaults: DESIGN §6.
 florence:
-  speed_mps: 3.0                 # desired speed v_des, also the speed limit of every motion [m/s]
+  # speed_mps (v_des, also the speed limit of every motion) is the flight's: `arcnav fly --speed`
   period_s: 0.03333333333333333  # planning period: one round per 30 Hz depth frame [s]
   horizon_s: 1.5                 # motion horizon T [s]
   samples: 20                    # collision samples per motion
@@ -35,5 +35,4 @@ florence:
     max_frames: 30
     no_return_policy: free_to_range
     occlusion_margin_m: 0.1
-    self_radius_m: 0.3
     view_margin_m: 0.0           # 0 = NanoMap's rule (the newest frame that sees the point free)

@@ -3,7 +3,7 @@
 #   arcnav fly --config config/forward_arc.yaml --set forward_arc.collision_radius_m=0.7
 forward_arc:
   library:
-    speed_mps: 3.0               # v_x; `arcnav fly --speed` overrides it
+    # speed_mps (v_x) is the flight's: `arcnav fly --speed`, a campaign's speeds_mps
     omega_count: 15              # odd: keeps omega = 0
     max_lateral_accel_mps2: 3.0  # |omega| <= a_lat / v_x ...
     max_yaw_rate_radps: 1.5      # ... and <= this
@@ -24,7 +24,6 @@ forward_arc:
     max_frames: 30
     no_return_policy: free_to_range  # or: unknown
     occlusion_margin_m: 0.1
-    self_radius_m: 0.3
     view_margin_m: 0.6           # frames answer only for samples r_coll inside their view (0 = NanoMap)
     view_margin_fallback: false  # no NanoMap fallback beyond the near field ...
     fallback_near_field_m: 1.25  # ... r_coll / sin(half vertical FOV) in front of the camera
@@ -36,7 +35,6 @@ forward_arc:
     keyframe_max_age_s: 10.0
   goal_tolerance_m: 1.0
   check_all_primitives: true
-  keep_round_details: false
   recovery_yaw_rate_radps: 0.8   # arcnav extension: turn in place when stuck; 0 = paper
   goal_approach_min_speed_mps: 1.0  # arcnav extension: slow down near the goal so arcs can turn onto it; 0 = paper
   guidance:                      # arcnav extension: cost-to-go on a map of all returns seen (docs/forward_arc.md)
@@ -45,7 +43,6 @@ forward_arc:
     margin_m: 20.0               # map: the (x, y) box of vehicle and goal grown by this
     band_m: 0.4                  # returns within this of the flight altitude block their cell
     z_extent_m: 8.0              # altitude span kept per cell (32 slices)
-    blocked_radius_m: 0.3        # the path keeps this from blocked cells
     pixel_stride: 2
     replan_period_s: 0.5
     switch_margin_m: 2.0         # a new path must be this much shorter to replace an open one

@@ -1,7 +1,7 @@
 # RAPPIDS baseline (Bucki, Lee, Mueller, RA-L 2020) with the paper's adaptations; see
 # docs/rappids.md and src/arcnav/baselines/rappids_planner.h. Defaults: DESIGN §6.
 rappids:
-  speed_mps: 3.0                 # desired cruise speed [m/s]
+  # speed_mps (the desired cruise speed) is the flight's: `arcnav fly --speed`
   reference_speed_mps: 2.1       # open-field cruise speed of the unscaled ranges [m/s]
   depth_speed_exponent: 0.5      # depth scale k_d = (speed/reference)^exponent; durations scale by k_d*reference/speed
   depth_min_m: 1.5               # candidate depth range along the optical axis, before scaling [m]
@@ -9,9 +9,9 @@ rappids:
   duration_min_s: 2.0            # candidate duration range, before scaling [s]
   duration_max_s: 3.0
   budget_candidates: 500         # candidates per depth frame (deterministic budget)
-  seed: 1                        # std::mt19937_64 seed of the candidate stream
+  # seed (of the candidate stream, std::mt19937_64) is the flight's: `arcnav fly --seed`
   camera_rate_hz: 30.0           # replanning on every depth frame [Hz]
-  r_phys_m: 0.26                 # physical vehicle radius [m]
+  # r_phys, the physical radius, is the vehicle's: vehicle.radius_m (0.3 m)
   yaw_min_speed_mps: 0.3         # yaw tracks velocity above this horizontal speed [m/s]
   goal_tolerance_m: 0.2          # committed end this close to the goal: goal reached [m]
   goal_candidate_fraction: 0.1   # share of candidates ending at the goal when it is within reach

@@ -1,6 +1,7 @@
 # Vehicle: the paper's 2.8 kg quadrotor and its cascaded controller (DESIGN §7).
 # Every value here equals the built-in default; docs/vehicle.md gives each one's source.
 # Load with arcnav::LoadVehicleParamsFile, or LoadOptions<VehicleParams>(node, "vehicle").
+radius_m: 0.3                               # the collision sphere; planners derive their sizes
 quadrotor:
   mass_kg: 2.8                              # the paper's platform
   inertia_kgm2: [0.030, 0.030, 0.056]       # PX4 x500 (2.0 kg) scaled by mass

@@ -32,14 +32,21 @@ add_dependencies(arcnav_ros_msgs arcnav_ros_messages)
 target_include_directories(arcnav_ros_msgs INTERFACE ${ARCNAV_ROS_GEN})
 
 # --- ROS-independent logic: plain GoogleTest, no roscore ---------------------------------------
-add_library(arcnav_ros_logic src/node_logic.cc src/cores.cc)
-target_include_directories(arcnav_ros_logic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_options(arcnav_ros_logic PRIVATE ${ARCNAV_WARNINGS})
-target_link_libraries(arcnav_ros_logic PUBLIC arcnav::sim)
+# The node's logic links the planners only (no simulator, scene, Embree or Assimp: it flies a
+# real vehicle); the bridge's core links the simulator.
+add_library(arcnav_ros_node_logic src/node_logic.cc src/node_config.cc)
+target_include_directories(arcnav_ros_node_logic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(arcnav_ros_node_logic PRIVATE ${ARCNAV_WARNINGS})
+target_link_libraries(arcnav_ros_node_logic PUBLIC arcnav::planners arcnav::vehicle)
+
+add_library(arcnav_ros_sim_core src/sim_core.cc)
+target_include_directories(arcnav_ros_sim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(arcnav_ros_sim_core PRIVATE ${ARCNAV_WARNINGS})
+target_link_libraries(arcnav_ros_sim_core PUBLIC arcnav::sim)
 
 arcnav_add_test(ros_logic_test
   SOURCES test/node_logic_test.cc
-  DEPS arcnav_ros_logic arcnav::sim)
+  DEPS arcnav_ros_node_logic arcnav_ros_sim_core)
 
 # --- ROS executables ------------------------------------------------------------------------
 add_library(arcnav_ros_deps INTERFACE)
@@ -56,10 +63,13 @@ foreach(exe arcnav_node arcnav_sim_bridge arcnav_ros_check)
   # executables are C++17 (the arcnav headers they include compile as C++17).
   set_target_properties(${exe} PROPERTIES CXX_STANDARD 17)
   target_compile_options(${exe} PRIVATE ${ARCNAV_WARNINGS})
-  target_link_libraries(${exe} PRIVATE arcnav_ros_logic arcnav::sim arcnav_ros_deps)
+  target_link_libraries(${exe} PRIVATE arcnav_ros_deps)
   # A catkin-style prefix: lib/arcnav_ros/<exe> is where roslaunch looks for a node.
   set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${ARCNAV_ROS_WS}/lib/arcnav_ros)
 endforeach()
+target_link_libraries(arcnav_node PRIVATE arcnav_ros_node_logic)
+target_link_libraries(arcnav_sim_bridge PRIVATE arcnav_ros_sim_core)
+target_link_libraries(arcnav_ros_check PRIVATE arcnav_ros_node_logic)
 
 # package.xml, launch and config files in the prefix's share/arcnav_ros (copied at configure).
 file(MAKE_DIRECTORY ${ARCNAV_ROS_WS}/share/arcnav_ros)
@@ -76,6 +86,9 @@ file(WRITE ${ARCNAV_ROS_WS}/setup.sh
 
 # --- integration tests: a real roscore, the node, the bridge -----------------------------------
 if(ARCNAV_BUILD_TESTS)
+  add_test(NAME ros_node_links_no_simulator
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/check_node_links.sh
+                   $<TARGET_FILE:arcnav_node> $<TARGET_FILE:arcnav_sim_bridge>)
   foreach(scenario reach_goal odometry_loss bad_depth)
     add_test(NAME ros_integration_${scenario}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/run_integration.sh ${scenario}

@@ -9,8 +9,7 @@ camera:
   p_BC_m: [0.10, 0.0, 0.02]
   rpy_BM_rad: [0.0, 0.0, 0.0]
 forward_arc:
-  library:
-    speed_mps: 2.0
+  library:                           # the speed is the node's ~speed_mps (vehicle.launch: speed)
     vz_values_mps: [-0.5, 0.0, 0.5]  # a few z primitives on hardware (DESIGN §3)
   collision_radius_m: 0.8
   narrow:                            # the slow pass for narrow passages (docs/ros.md)

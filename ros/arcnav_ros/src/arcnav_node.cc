@@ -24,7 +24,7 @@
 
 #include "arcnav/common/check.h"
 #include "arcnav_ros/Reference.h"
-#include "arcnav_ros/cores.h"
+#include "arcnav_ros/node_config.h"
 #include "arcnav_ros/node_logic.h"
 
 namespace arcnav {
@@ -48,10 +48,11 @@ class ArcnavNode {
     std::string config_path;
     pnh_.param<std::string>("config", config_path, "");
     pnh_.param<std::string>("planner", planner_name_, "forward_arc");
-    double speed_mps = 3.0;
-    pnh_.param("speed_mps", speed_mps, 3.0);
+    std::optional<double> speed_param;
+    if (double v = 0.0; pnh_.getParam("speed_mps", v)) speed_param = v;
     int seed = 1;
     pnh_.param("seed", seed, 1);
+    if (seed < 0) throw InputError("~seed: must be >= 0, got " + std::to_string(seed));
     pnh_.param<std::string>("world_frame", world_frame_, "world");
     pnh_.param<std::string>("body_frame", body_frame_, "base_link");
     pnh_.param("use_tf", use_tf_, false);
@@ -74,8 +75,9 @@ class ArcnavNode {
     pnh_.param("min_range_m", min_range_m_, config.min_range_m);
     pnh_.param("max_range_m", max_range_m_, config.max_range_m);
 
-    planner_ = ros_logic::BuildPlanner(planner_name_, config.planner_section, speed_mps,
-                                       static_cast<std::uint64_t>(seed), publish_markers_);
+    const double speed_mps = ros_logic::NodeSpeed(config, speed_param);
+    planner_ = ros_logic::BuildPlanner(config, speed_mps, static_cast<std::uint64_t>(seed),
+                                       publish_markers_);
     period_ns_ = planner_->period_ns();
 
     double rate_hz = config.controller_rate_hz;

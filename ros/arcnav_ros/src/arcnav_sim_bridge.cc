@@ -1,12 +1,15 @@
-// arcnav_sim_bridge: arcnav's simulator behind ROS topics (docs/ros.md). Runs the simulated
-// scene, ray-cast depth camera, quadrotor and cascaded controller of the trial runner
-// (sim/trial.h) on its own clock, publishes /clock (sim time), depth (16UC1 mm or 32FC1 m),
-// camera info, odometry, a latched goal, ground truth and the outcome, and flies the vehicle
-// on arcnav_node's reference messages.
+// arcnav_sim_bridge: arcnav's simulator behind ROS topics (docs/ros.md). Runs the Simulator of
+// the trial runner (sim/simulator.h: scene, ray-cast depth camera, quadrotor, cascaded
+// controller, the same camera clock and collision rules) tick by tick, publishes /clock (sim
+// time), depth (16UC1 mm or 32FC1 m), camera info, odometry, a latched goal, ground truth and
+// the outcome, and flies the vehicle on arcnav_node's reference messages.
 //
-// Lock-step: once the node answers, each 10 ms control tick waits (up to lockstep_timeout_s of
-// wall time) for a reference stamped at the previous tick or later, so a slow machine slows the
-// flight down instead of changing it.
+// Odometry is published at every control tick (100 Hz) and at every camera frame's tick, so
+// the node poses each frame with the state at its own stamp.
+//
+// Lock-step: once the node answers, each control tick waits (up to lockstep_timeout_s of wall
+// time) for a reference stamped at the previous control tick or later, so a slow machine slows
+// the flight down instead of changing it.
 
 #include <algorithm>
 #include <chrono>
@@ -27,7 +30,7 @@
 
 #include "arcnav/common/check.h"
 #include "arcnav_ros/Reference.h"
-#include "arcnav_ros/cores.h"
+#include "arcnav_ros/sim_core.h"
 
 namespace arcnav {
 namespace {
@@ -40,15 +43,17 @@ constexpr TimeNs kEpochNs = 1'000'000'000;
 class Bridge {
  public:
   Bridge(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh) {
-    ros_logic::SimRequest request;
+    ros_logic::BridgeRequest request;
     pnh.param<std::string>("config", request.config_path, "");
-    pnh.param<std::string>("scene", request.scene, "forest");
-    pnh.param("density", request.density_per_m2, 0.05);
-    pnh.param("pair", request.pair, 0);
+    pnh.param<std::string>("scene", request.scene, request.scene);
+    request.density_given = pnh.getParam("density", request.density_per_m2);
+    pnh.param("pair", request.pair, request.pair);
+    pnh.param("run", request.run, request.run);
     int seed = 1;
     pnh.param("seed", seed, 1);
+    if (seed < 0) throw InputError("~seed: must be >= 0, got " + std::to_string(seed));
     request.seed = static_cast<std::uint64_t>(seed);
-    pnh.param("speed_mps", request.speed_mps, 3.0);
+    pnh.param("speed_mps", request.speed_mps, request.speed_mps);
     pnh.param("odometry_stop_after_s", odometry_stop_after_s_, -1.0);
     pnh.param("bad_depth_after_s", bad_depth_after_s_, -1.0);
     pnh.param("lockstep_timeout_s", lockstep_timeout_s_, 1.0);
@@ -81,9 +86,7 @@ class Bridge {
   }
 
   int Run() {
-    const TimeNs control_ns = sim_->control_period_ns();
     const FlatState hover = FlatState::Hover(sim_->start_W(), sim_->start_yaw_rad());
-    const TimeNs frame_ns = FromSeconds(1.0 / sim_->camera_rate_hz());
 
     PublishClock(0);
     // Wait (wall clock) for the node's subscriptions so that nothing is lost at the start.
@@ -101,7 +104,6 @@ class Bridge {
     PublishGoal();
     PublishStatus("flying");
 
-    TimeNs next_frame = 0;
     std::string outcome;
     const auto wall_start = std::chrono::steady_clock::now();
     bool odometry_stopped = false, bad_depth_started = false;
@@ -111,32 +113,36 @@ class Bridge {
         outcome = "timeout";
         break;
       }
-      PublishClock(t);
-      // Fault injection: counted from the node's first reference (when it took over).
-      const bool stop = odometry_stop_after_s_ >= 0 && first_reference_ns_ &&
-                        t >= *first_reference_ns_ + FromSeconds(odometry_stop_after_s_);
-      if (stop && !odometry_stopped) {
-        ROS_WARN("arcnav_sim_bridge: odometry stopped at t=%.2f s (fault injection)", ToSeconds(t));
-        PublishStatus("odometry_stopped");
-        odometry_stopped = true;
+      const bool control = sim_->ControlDue(), frame = sim_->FrameDue();
+      if (control || frame) {
+        PublishClock(t);
+        // Fault injection: counted from the node's first reference (when it took over).
+        const bool stop = odometry_stop_after_s_ >= 0 && first_reference_ns_ &&
+                          t >= *first_reference_ns_ + FromSeconds(odometry_stop_after_s_);
+        if (stop && !odometry_stopped) {
+          ROS_WARN("arcnav_sim_bridge: odometry stopped at t=%.2f s (fault injection)",
+                   ToSeconds(t));
+          PublishStatus("odometry_stopped");
+          odometry_stopped = true;
+        }
+        PublishOdometry(sim_->CurrentOdometry(), !stop);
       }
-      PublishOdometry(sim_->CurrentOdometry(), !stop);
-      // Fault injection: depth images that do not match their camera_info.
-      const bool bad_depth = bad_depth_after_s_ >= 0 && first_reference_ns_ &&
-                             t >= *first_reference_ns_ + FromSeconds(bad_depth_after_s_);
-      if (bad_depth && !bad_depth_started) {
-        ROS_WARN("arcnav_sim_bridge: depth images cropped from t=%.2f s (fault injection)",
-                 ToSeconds(t));
-        PublishStatus("bad_depth_started");
-        bad_depth_started = true;
+      if (frame) {
+        // Fault injection: depth images that do not match their camera_info.
+        const bool bad_depth = bad_depth_after_s_ >= 0 && first_reference_ns_ &&
+                               t >= *first_reference_ns_ + FromSeconds(bad_depth_after_s_);
+        if (bad_depth && !bad_depth_started) {
+          ROS_WARN("arcnav_sim_bridge: depth images cropped from t=%.2f s (fault injection)",
+                   ToSeconds(t));
+          PublishStatus("bad_depth_started");
+          bad_depth_started = true;
+        }
+        PublishDepth(sim_->RenderFrame(), t, bad_depth);
       }
-      if (t >= next_frame) {
-        PublishDepth(sim_->Render(), t, bad_depth);
-        next_frame += frame_ns;
-      }
-      WaitForReference(t - control_ns);
-      outcome = sim_->Step(reference_ ? *reference_ : hover);
-      if (real_time_factor_ > 0) {
+      if (control) WaitForReference(t - sim_->control_period_ns());
+      sim_->Step(reference_ ? *reference_ : hover);
+      outcome = sim_->outcome();
+      if (real_time_factor_ > 0 && control) {
         std::this_thread::sleep_until(wall_start + std::chrono::nanoseconds(static_cast<long long>(
                                                        ToSeconds(t) / real_time_factor_ * 1e9)));
       }
@@ -144,8 +150,9 @@ class Bridge {
     if (outcome.empty()) outcome = "interrupted";
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    ROS_INFO("arcnav_sim_bridge: %s at t=%.2f s sim (%.1f s wall), %d lock-step timeouts",
-             outcome.c_str(), ToSeconds(sim_->t_ns()), wall_s, lockstep_timeouts_);
+    ROS_INFO("arcnav_sim_bridge: %s at t=%.2f s sim (%.1f s wall), %d lock-step timeouts; %s",
+             outcome.c_str(), ToSeconds(sim_->t_ns()), wall_s, lockstep_timeouts_,
+             sim_->Summary().c_str());
     PublishStatus(outcome);
     // Keep the clock ticking for a moment so that subscribers receive the outcome.
     for (int k = 0; k < static_cast<int>(linger_s_ / 0.05) && ros::ok(); ++k) {

@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "arcnav/planning/forward_arc_planner.h"
-#include "arcnav_ros/cores.h"
+#include "arcnav_ros/node_config.h"
 
 namespace arcnav::ros_logic {
 namespace {
@@ -297,7 +297,7 @@ TEST(NodeConfig, PackageConfigsLoadAndBuildPlanners) {
       EXPECT_GT(c.controller_rate_hz, 0.0);
       EXPECT_GT(c.max_range_m, c.min_range_m);
       EXPECT_NO_THROW(c.watchdog.Validate());
-      const auto p = BuildPlanner(planner, c.planner_section, 2.0, 1, true);
+      const auto p = BuildPlanner(c, NodeSpeed(c, 2.0), 1, true);
       ASSERT_TRUE(p) << file << " " << planner;
       EXPECT_EQ(p->name(), planner);
       EXPECT_GT(p->period_ns(), 0);
@@ -318,9 +318,64 @@ TEST(NodeConfig, PackageConfigsLoadAndBuildPlanners) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("odometry_timeout"), std::string::npos) << e.what();
   }
+  // The speed is the node's ~speed_mps, or the config's when the parameter is not given; both
+  // and different is an error naming both.
+  const std::string fast = std::string(ARCNAV_TEST_TMPDIR) + "/fast.yaml";
+  std::ofstream(fast) << "forward_arc:\n  library:\n    speed_mps: 4.0\n";
+  const NodeConfig f = LoadNodeConfig(fast, "forward_arc");
+  EXPECT_DOUBLE_EQ(NodeSpeed(f, std::nullopt), 4.0);
+  EXPECT_DOUBLE_EQ(NodeSpeed(LoadNodeConfig("", "forward_arc"), std::nullopt), 3.0);
+  EXPECT_NO_THROW(BuildPlanner(f, NodeSpeed(f, std::nullopt), 1, false));
+  try {
+    BuildPlanner(f, NodeSpeed(f, 2.0), 1, false);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("forward_arc.library.speed_mps (4.0) conflicts with "
+                                         "~speed_mps (2)"),
+              std::string::npos)
+        << e.what();
+  }
+  // An unknown section is an error naming it.
+  std::ofstream(bad) << "forwardarc: {}\n";
+  try {
+    LoadNodeConfig(bad, "forward_arc");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("forwardarc: unknown configuration section"),
+              std::string::npos)
+        << e.what();
+  }
   // Extrinsics: the default mount looks along body x with the optical z axis.
   const Eigen::Isometry3d X_BC = CameraExtrinsics(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   EXPECT_LT((X_BC.linear() * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitX()).norm(), 1e-12);
+}
+
+// Markers come from the generic round view: any planner that keeps its candidates draws.
+TEST(LibraryStrips, DrawTheLastRoundOfEveryPlanner) {
+  for (const char* name : {"forward_arc", "florence"}) {
+    NodeConfig c = LoadNodeConfig("", name);
+    const auto planner = BuildPlanner(c, 3.0, 1, /*keep_details=*/true);
+    planner->Reset(FlatState::Hover({0, 0, 1.5}, 0.0), 0);
+    planner->SetGoal({30, 0, 1.5});
+    DepthFrame f;
+    f.depth_m.assign(static_cast<std::size_t>(f.intrinsics.width_px) * f.intrinsics.height_px,
+                     0.0f);
+    f.X_WC = CameraExtrinsics(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    f.X_WC.translation() = Eigen::Vector3d(0, 0, 1.5);
+    planner->AddDepthFrame(f);
+    ASSERT_EQ(planner->Plan(0).status, PlanStatus::kCommitted) << name;
+    const std::vector<LibraryStrip> strips = LibraryStrips(*planner, 10);
+    int chosen = 0;
+    for (const LibraryStrip& s : strips) {
+      chosen += s.kind == LibraryStrip::kChosen;
+      EXPECT_EQ(s.points_W.size(), 11u);
+    }
+    EXPECT_EQ(chosen, 1) << name;
+    EXPECT_GE(strips.size(), planner->last_round().candidates.size()) << name;
+    // Without details, nothing to draw.
+    const auto plain = BuildPlanner(c, 3.0, 1, /*keep_details=*/false);
+    EXPECT_TRUE(LibraryStrips(*plain, 10).empty());
+  }
 }
 
 }  // namespace

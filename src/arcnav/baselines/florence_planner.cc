@@ -1,7 +1,6 @@
 #include "arcnav/baselines/florence_planner.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -49,7 +48,20 @@ void FlorenceOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".yaw_min_speed_mps", yaw_min_speed_mps, 0.0, 10.0);
   CheckPositive(path + ".goal_tolerance_m", goal_tolerance_m);
   history.Validate(path + ".history");
+  CheckInRange("vehicle.radius_m", vehicle_radius_m, 0.01, 10.0);
+  ARCNAV_THROW_UNLESS(robot_radius_m >= vehicle_radius_m,
+                      path << ".robot_radius_m (" << robot_radius_m
+                           << ") must be at least the vehicle's radius vehicle.radius_m ("
+                           << vehicle_radius_m << ")");
 }
+
+namespace {
+FlorenceOptions WithVehicleRadius(FlorenceOptions o) {
+  o.Validate();
+  o.history.self_radius_m = o.vehicle_radius_m;
+  return o;
+}
+}  // namespace
 
 double FlorenceOptions::MaxAccel(double speed_mps) const {
   return std::min(accel_max_mps2, accel_base_mps2 + accel_gain_per_s * std::abs(speed_mps));
@@ -90,40 +102,29 @@ std::vector<Eigen::Vector3d> FlorenceCommands(const FlatState& start, const Eige
 }
 
 FlorencePlanner::FlorencePlanner(const FlorenceOptions& options)
-    : options_(options),
-      period_ns_(FromSeconds(options.period_s)),
-      history_((options.Validate(), options.history)),
+    : options_(WithVehicleRadius(options)),
+      period_ns_(FromSeconds(options_.period_s)),
+      history_(options_.history),
       committed_(FlorenceMotion::Hold(Eigen::Vector3d::Zero(), 0.0)) {
   Reset(FlatState(), 0);
 }
 
-void FlorencePlanner::Reset(const FlatState& start, TimeNs t_ns) {
-  ARCNAV_THROW_UNLESS(start.AllFinite(), "florence: non-finite start state");
+void FlorencePlanner::DoReset(const FlatState& start, TimeNs t_ns) {
   history_.Clear();
-  p_WG_.reset();
   committed_ = FlorenceMotion::Hold(start.p_W, start.yaw);
   committed_start_ns_ = t_ns;
   emergency_until_ns_ = t_ns;
   in_emergency_ = false;
   goal_reached_ = false;
-  odometry_.Reset();
   emergency_stop_count_ = 0;
   round_ = FlorenceRound();
 }
 
-void FlorencePlanner::SetGoal(const Eigen::Vector3d& p_WG) {
-  ARCNAV_THROW_UNLESS(p_WG.allFinite(), "florence: non-finite goal");
-  p_WG_ = p_WG;
-  goal_reached_ = false;
-}
+void FlorencePlanner::DoSetGoal(const Eigen::Vector3d& /*p_WG*/) { goal_reached_ = false; }
 
-void FlorencePlanner::AddDepthFrame(const DepthFrame& frame) { history_.Insert(frame); }
+void FlorencePlanner::DoAddDepthFrame(const DepthFrame& frame) { history_.Insert(frame); }
 
-void FlorencePlanner::AddOdometry(const Odometry& odometry) {
-  odometry_.Check(odometry, "florence");
-}
-
-FlatState FlorencePlanner::Reference(TimeNs t_ns) const {
+FlatState FlorencePlanner::DoReference(TimeNs t_ns) const {
   return committed_.Evaluate(ToSeconds(t_ns - committed_start_ns_));
 }
 
@@ -168,34 +169,35 @@ double FlorencePlanner::SampleProbability(const Eigen::Vector3d& p_W) const {
   return 1.0;
 }
 
-PlanDiagnostics FlorencePlanner::Plan(TimeNs t_ns) {
-  const auto wall_start = std::chrono::steady_clock::now();
+PlanDiagnostics FlorencePlanner::DoPlan(TimeNs t_ns, RoundView* view) {
   PlanDiagnostics d;
   const std::int64_t queries_before = history_.query_count();
-  auto finish = [&](PlanStatus status) {
+  auto finish = [&](PlanStatus status, const char* reason = "") {
     d.status = status;
+    d.reason = reason;
     d.queries = history_.query_count() - queries_before;
-    d.compute_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start)
-            .count();
     return d;
   };
   const FlorenceOptions& o = options_;
   round_ = FlorenceRound();
-  const FlatState S = Reference(t_ns);
+  const FlatState S = DoReference(t_ns);
   round_.start = S;
+  view->takeover = S;
   if (in_emergency_) {
-    if (t_ns < emergency_until_ns_) return finish(PlanStatus::kEmergencyStop);
+    if (t_ns < emergency_until_ns_) return finish(PlanStatus::kEmergencyStop, "braking");
     in_emergency_ = false;
   }
-  if (goal_reached_) return finish(PlanStatus::kGoalReached);
-  if (!p_WG_ || history_.empty()) return finish(PlanStatus::kWaitingForData);
-  const Eigen::Vector3d& g = *p_WG_;
+  if (goal_reached_) return finish(PlanStatus::kGoalReached, "stopped at the goal");
+  if (!goal() || history_.empty()) {
+    return finish(PlanStatus::kWaitingForData, !goal() ? "no goal yet" : "no depth frame yet");
+  }
+  const Eigen::Vector3d& g = *goal();
   if ((S.p_W - g).norm() < o.goal_tolerance_m) {
     committed_ = FlorenceMotion::Stop(S, o.accel_max_mps2, o.jerk_ramp_s, o.yaw_min_speed_mps);
     committed_start_ns_ = t_ns;
     goal_reached_ = true;
-    return finish(PlanStatus::kGoalReached);
+    view->committed = true;
+    return finish(PlanStatus::kGoalReached, "stop at the goal");
   }
 
   const FlorenceMotionParams params{o.jerk_ramp_s, o.horizon_s, o.speed_mps, o.yaw_min_speed_mps};
@@ -203,6 +205,8 @@ PlanDiagnostics FlorencePlanner::Plan(TimeNs t_ns) {
   const double dist0 = (g - S.p_W).head<2>().norm();
   std::vector<double> p(o.samples);
   round_.motions.resize(commands.size());
+  const bool details = keeps_round_details();
+  if (details) view->candidates.resize(commands.size());
   double best = -std::numeric_limits<double>::infinity();
   int chosen = -1;
   std::optional<FlorenceMotion> chosen_motion;
@@ -220,7 +224,18 @@ PlanDiagnostics FlorencePlanner::Plan(TimeNs t_ns) {
     round_.motions[m] = {commands[m], P, J};
     round_.min_probability = std::min(round_.min_probability, P);
     ++d.candidates_evaluated;
-    if (P < o.emergency_threshold) ++d.feasible_count;
+    const bool feasible = P < o.emergency_threshold;
+    if (feasible) {
+      ++d.feasible_count;
+    } else {
+      ++view->count_collision;
+    }
+    if (details) {
+      CandidateView& c = view->candidates[m];
+      c.trajectory = std::make_shared<const FlorenceMotion>(motion);
+      c.verdict = feasible ? CandidateVerdict::kFeasible : CandidateVerdict::kCollision;
+      c.cost = -J;
+    }
     if (J > best) {  // ties keep the earlier motion (the goal-seeking one first)
       best = J;
       chosen = static_cast<int>(m);
@@ -235,11 +250,14 @@ PlanDiagnostics FlorencePlanner::Plan(TimeNs t_ns) {
     in_emergency_ = true;
     round_.emergency_triggered = true;
     ++emergency_stop_count_;
-    return finish(PlanStatus::kEmergencyStop);
+    view->committed = true;
+    return finish(PlanStatus::kEmergencyStop, "every motion's collision probability is too high");
   }
   committed_ = std::move(*chosen_motion);
   committed_start_ns_ = t_ns;
   round_.chosen = chosen;
+  view->chosen = chosen;
+  view->committed = true;
   d.chosen_index = chosen;
   d.cost = -best;
   return finish(PlanStatus::kCommitted);

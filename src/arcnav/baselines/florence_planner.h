@@ -97,6 +97,9 @@ struct FlorenceOptions {
   double yaw_min_speed_mps = 0.3;  ///< yaw tracks the velocity heading above this [m/s]
   double goal_tolerance_m = 1.0;   ///< terminal stop this close to the goal [m]
   DepthHistoryOptions history;     ///< the NanoMap-style depth history (1 s, 30 frames)
+  /// The vehicle's radius [m]: vehicle.radius_m, set by the planner factory (not a key of this
+  /// section). The history's own neighbourhood is it; robot_radius_m must be at least it.
+  double vehicle_radius_m = 0.3;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -170,13 +173,7 @@ class FlorencePlanner final : public Planner {
   explicit FlorencePlanner(const FlorenceOptions& options = {});
 
   std::string name() const override { return "florence"; }
-  void Reset(const FlatState& start, TimeNs t_ns) override;
-  void SetGoal(const Eigen::Vector3d& p_WG) override;
-  void AddDepthFrame(const DepthFrame& frame) override;
-  void AddOdometry(const Odometry& odometry) override;
   TimeNs period_ns() const override { return period_ns_; }
-  PlanDiagnostics Plan(TimeNs t_ns) override;
-  FlatState Reference(TimeNs t_ns) const override;
 
   /// Collision probability of the point p_W [m, W] against the current history (step 2
   /// above); one history query, its nearest-point search cut off at r + 8σ (beyond which
@@ -190,21 +187,27 @@ class FlorencePlanner final : public Planner {
   const DepthHistory& history() const { return history_; }
   const FlorenceMotion& committed() const { return committed_; }
   TimeNs committed_start_ns() const { return committed_start_ns_; }
-  const FlorenceRound& last_round() const { return round_; }
+  /// Florence's own record of the last round (motions' probabilities and objectives); the
+  /// generic view is Planner::last_round().
+  const FlorenceRound& florence_round() const { return round_; }
   /// Emergency stops triggered since Reset.
   int emergency_stop_count() const { return emergency_stop_count_; }
 
  private:
+  void DoReset(const FlatState& start, TimeNs t_ns) override;
+  void DoSetGoal(const Eigen::Vector3d& p_WG) override;
+  void DoAddDepthFrame(const DepthFrame& frame) override;
+  PlanDiagnostics DoPlan(TimeNs t_ns, RoundView* view) override;
+  FlatState DoReference(TimeNs t_ns) const override;
+
   FlorenceOptions options_;
   TimeNs period_ns_;
   DepthHistory history_;
-  std::optional<Eigen::Vector3d> p_WG_;
   FlorenceMotion committed_;
   TimeNs committed_start_ns_ = 0;
   TimeNs emergency_until_ns_ = 0;  // an emergency stop is held while t < this
   bool in_emergency_ = false;
   bool goal_reached_ = false;
-  OdometryMonitor odometry_;
   int emergency_stop_count_ = 0;
   FlorenceRound round_;
 };

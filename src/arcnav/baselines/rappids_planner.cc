@@ -1,7 +1,6 @@
 #include "arcnav/baselines/rappids_planner.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <numeric>
 #include <vector>
@@ -26,15 +25,16 @@ void RappidsOptions::Validate(const std::string& path) const {
   }
   CheckAtLeast(path + ".budget_candidates", budget_candidates, 1);
   CheckInRange(path + ".camera_rate_hz", camera_rate_hz, 1.0, 1000.0);
-  CheckPositive(path + ".r_phys_m", r_phys_m);
+  CheckInRange("vehicle.radius_m", vehicle_radius_m, 0.01, 10.0);
   CheckNonNegative(path + ".yaw_min_speed_mps", yaw_min_speed_mps);
   CheckPositive(path + ".goal_tolerance_m", goal_tolerance_m);
   CheckInRange(path + ".goal_candidate_fraction", goal_candidate_fraction, 0.0, 1.0);
   collision.Validate(path + ".collision");
   limits.Validate(path + ".limits");
-  if (collision.r_plan_m < r_phys_m) {
-    throw InputError(path + ".collision.r_plan_m: must be >= r_phys_m");
-  }
+  ARCNAV_THROW_UNLESS(collision.r_plan_m >= vehicle_radius_m,
+                      path << ".collision.r_plan_m (" << collision.r_plan_m
+                           << ") must be at least the vehicle's radius vehicle.radius_m ("
+                           << vehicle_radius_m << ")");
   if (depth_min_m * DepthScale() < collision.min_collision_distance_m) {
     throw InputError(path + ".depth_min_m: scaled minimum depth " +
                      std::to_string(depth_min_m * DepthScale()) +
@@ -62,52 +62,40 @@ double RappidsPlanner::Uniform(double lo, double hi) {
   return lo + (hi - lo) * u;
 }
 
-void RappidsPlanner::Reset(const FlatState& start, TimeNs t_ns) {
-  ARCNAV_THROW_UNLESS(start.AllFinite(), "RappidsPlanner::Reset: non-finite start state");
+void RappidsPlanner::DoReset(const FlatState& start, TimeNs t_ns) {
   rng_.seed(options_.seed);
-  goal_W_.reset();
   frame_.reset();
   committed_ = MuellerTrajectory::Hold(start.p_W, start.yaw);
   committed_start_ns_ = t_ns;
-  odometry_.Reset();
   stats_ = {};
 }
 
-void RappidsPlanner::SetGoal(const Eigen::Vector3d& p_WG) {
-  ARCNAV_THROW_UNLESS(p_WG.allFinite(), "RappidsPlanner::SetGoal: non-finite goal");
-  goal_W_ = p_WG;
-}
+void RappidsPlanner::DoSetGoal(const Eigen::Vector3d& /*p_WG*/) {}
 
-void RappidsPlanner::AddDepthFrame(const DepthFrame& frame) {
-  frame.Validate();
-  ARCNAV_THROW_UNLESS(!frame_ || frame.stamp_ns >= frame_->stamp_ns,
-                      "RappidsPlanner::AddDepthFrame: stamp_ns "
-                          << frame.stamp_ns << " is older than the previous frame's "
-                          << frame_->stamp_ns);
-  frame_ = frame;
-}
-
-void RappidsPlanner::AddOdometry(const Odometry& odometry) { odometry_.Check(odometry, "rappids"); }
+void RappidsPlanner::DoAddDepthFrame(const DepthFrame& frame) { frame_ = frame; }
 
 TimeNs RappidsPlanner::period_ns() const { return FromSeconds(1.0 / options_.camera_rate_hz); }
 
-FlatState RappidsPlanner::Reference(TimeNs t_ns) const {
+FlatState RappidsPlanner::DoReference(TimeNs t_ns) const {
   return committed_.Evaluate(ToSeconds(t_ns - committed_start_ns_));
 }
 
-PlanDiagnostics RappidsPlanner::Plan(TimeNs t_ns) {
-  const auto wall_start = std::chrono::steady_clock::now();
+PlanDiagnostics RappidsPlanner::DoPlan(TimeNs t_ns, RoundView* view) {
   PlanDiagnostics diag;
   stats_ = {};
-  auto finish = [&](PlanStatus status) {
+  auto finish = [&](PlanStatus status, const char* reason = "") {
     diag.status = status;
-    diag.compute_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start)
-            .count();
+    diag.reason = reason;
+    view->count_collision = stats_.collision_blocked;
+    view->count_limits = stats_.input_infeasible;
+    view->verified_radius_m = options_.collision.r_plan_m;
+    view->rest_time_s = ToSeconds(committed_start_ns_) + committed_.duration_s();
     return diag;
   };
-  if (!goal_W_ || !frame_) return finish(PlanStatus::kWaitingForData);
-  const Eigen::Vector3d& g = *goal_W_;
+  if (!goal() || !frame_) {
+    return finish(PlanStatus::kWaitingForData, !goal() ? "no goal yet" : "no depth frame yet");
+  }
+  const Eigen::Vector3d& g = *goal();
   if ((committed_.Evaluate(committed_.duration_s()).p_W - g).norm() <= options_.goal_tolerance_m) {
     return finish(PlanStatus::kGoalReached);
   }
@@ -181,6 +169,16 @@ PlanDiagnostics RappidsPlanner::Plan(TimeNs t_ns) {
     diag.cost = c.cost;
     committed_ = std::move(trajectory);
     committed_start_ns_ = t_ns;
+    view->committed = true;
+    if (keeps_round_details()) {
+      // RAPPIDS stops at the first feasible candidate in cost order: only it is kept.
+      CandidateView chosen;
+      chosen.trajectory = std::make_shared<const MuellerTrajectory>(committed_);
+      chosen.verdict = CandidateVerdict::kFeasible;
+      chosen.cost = c.cost;
+      view->candidates.push_back(std::move(chosen));
+      view->chosen = 0;
+    }
     break;
   }
   diag.queries = partitioner.containment_checks();

@@ -55,10 +55,13 @@ struct RappidsOptions {
   double depth_max_m = 3.0;
   double duration_min_s = 2.0;  ///< candidate duration range, before scaling [s]
   double duration_max_s = 3.0;
-  int budget_candidates = 500;     ///< candidates drawn per frame (deterministic budget)
-  std::uint64_t seed = 1;          ///< seed of the candidate stream (std::mt19937_64)
-  double camera_rate_hz = 30.0;    ///< depth frame rate = planning rate [Hz]
-  double r_phys_m = 0.26;          ///< physical vehicle radius [m] (r_plan must be >= it)
+  int budget_candidates = 500;   ///< candidates drawn per frame (deterministic budget)
+  std::uint64_t seed = 1;        ///< seed of the candidate stream (std::mt19937_64)
+  double camera_rate_hz = 30.0;  ///< depth frame rate = planning rate [Hz]
+  /// The physical vehicle radius r_phys [m] (collision.r_plan_m must be >= it): the vehicle's
+  /// radius vehicle.radius_m, set by the planner factory (not a key of this section; the
+  /// original's default was 0.26 m).
+  double vehicle_radius_m = 0.3;
   double yaw_min_speed_mps = 0.3;  ///< horizontal speed above which yaw tracks velocity [m/s]
   double goal_tolerance_m = 0.2;   ///< committed end this close to the goal: goal reached [m]
   double goal_candidate_fraction =
@@ -78,7 +81,6 @@ struct RappidsOptions {
     a->Visit("budget_candidates", &budget_candidates);
     a->Visit("seed", &seed);
     a->Visit("camera_rate_hz", &camera_rate_hz);
-    a->Visit("r_phys_m", &r_phys_m);
     a->Visit("yaw_min_speed_mps", &yaw_min_speed_mps);
     a->Visit("goal_tolerance_m", &goal_tolerance_m);
     a->Visit("goal_candidate_fraction", &goal_candidate_fraction);
@@ -110,13 +112,7 @@ class RappidsPlanner final : public Planner {
   explicit RappidsPlanner(const RappidsOptions& options = {});
 
   std::string name() const override { return "rappids"; }
-  void Reset(const FlatState& start, TimeNs t_ns) override;
-  void SetGoal(const Eigen::Vector3d& p_WG) override;
-  void AddDepthFrame(const DepthFrame& frame) override;
-  void AddOdometry(const Odometry& odometry) override;
   TimeNs period_ns() const override;
-  PlanDiagnostics Plan(TimeNs t_ns) override;
-  FlatState Reference(TimeNs t_ns) const override;
 
   const RappidsOptions& options() const { return options_; }
   /// The committed trajectory and its start time on the clock.
@@ -125,15 +121,18 @@ class RappidsPlanner final : public Planner {
   const RappidsRoundStats& last_stats() const { return stats_; }
 
  private:
+  void DoReset(const FlatState& start, TimeNs t_ns) override;
+  void DoSetGoal(const Eigen::Vector3d& p_WG) override;
+  void DoAddDepthFrame(const DepthFrame& frame) override;
+  PlanDiagnostics DoPlan(TimeNs t_ns, RoundView* view) override;
+  FlatState DoReference(TimeNs t_ns) const override;
   double Uniform(double lo, double hi);
 
   RappidsOptions options_;
   std::mt19937_64 rng_;
-  std::optional<Eigen::Vector3d> goal_W_;
   std::optional<DepthFrame> frame_;
   MuellerTrajectory committed_;
   TimeNs committed_start_ns_ = 0;
-  OdometryMonitor odometry_;
   RappidsRoundStats stats_;
   // Reused from round to round for its table storage only (no pyramid survives a round).
   std::unique_ptr<PyramidPartitioner> partitioner_;

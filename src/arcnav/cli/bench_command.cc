@@ -41,8 +41,9 @@ nlohmann::json Bench(std::uint64_t seed) {
     frames.push_back(f);
     recording_s += Since(t);
   };
-  observers.on_round = [&](TimeNs, const PlanDiagnostics& d) {
-    if (d.status == PlanStatus::kCommitted || d.status == PlanStatus::kNoFeasiblePlan) {
+  observers.on_round = [&](const Planner& planner) {
+    const PlanDiagnostics& d = planner.last_round().diagnostics;
+    if (d.status == PlanStatus::kCommitted || FoundNothingFeasible(d.status)) {
       plan_ms.push_back(d.compute_ms);
     }
   };

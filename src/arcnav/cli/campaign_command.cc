@@ -81,6 +81,8 @@ void Run(const CampaignArgs& args) {
     request.speed_mps = t.speed_mps;
     request.planner = t.planner;
     request.seed = t.seed;
+    request.sources = {"the campaign's speeds_mps", "the campaign's densities_per_m2",
+                       "the campaign's seeds"};
     YAML::Node config = YAML::Clone(base);
     if (t.overrides.IsDefined() && !t.overrides.IsNull()) config[t.planner] = t.overrides;
     request.config = config;

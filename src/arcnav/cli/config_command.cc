@@ -16,13 +16,20 @@ void AddConfigCommand(CLI::App* app) {
     std::string config_file;
     std::vector<std::string> sets;
     std::string section;
+    CLI::Option* speed = nullptr;
+    CLI::Option* density = nullptr;
   };
   auto args = std::make_shared<Args>();
   auto* cmd = app->add_subcommand("config", "Print the resolved, validated configuration");
   cmd->add_option("--planner", args->request.planner, "Planner whose section to include")
       ->capture_default_str();
   cmd->add_option("--scene", args->request.scene, "Scene")->capture_default_str();
-  cmd->add_option("--speed", args->request.speed_mps, "Cruise speed [m/s]")->capture_default_str();
+  args->speed = cmd->add_option("--speed", args->request.speed_mps, "Cruise speed [m/s]")
+                    ->capture_default_str();
+  args->density =
+      cmd->add_option("--density", args->request.density_per_m2, "Forest density [trunks/m^2]")
+          ->capture_default_str();
+  cmd->add_option("--seed", args->request.seed, "Scene and planner seed")->capture_default_str();
   cmd->add_option("--config", args->config_file, "YAML configuration");
   cmd->add_option("--set", args->sets, "Override: section.key=value (repeatable)");
   cmd->add_option("--section", args->section, "Print only this section");
@@ -32,6 +39,7 @@ void AddConfigCommand(CLI::App* app) {
                                                   : LoadYamlFile(args->config_file);
     for (const auto& s : args->sets) ApplyOverride(&config, s);
     request.config = config;
+    request = AdoptConfiguredValues(request, args->speed->count() > 0, args->density->count() > 0);
     const ResolvedFlight r = ResolveFlight(request);
     // yaml-cpp assignment rebinds the referenced node, so never assign into r.document.
     YAML::Node only(YAML::NodeType::Map);

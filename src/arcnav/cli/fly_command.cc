@@ -12,7 +12,6 @@
 #include "arcnav/cli/snapshot.h"
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
-#include "arcnav/planning/forward_arc_planner.h"
 #include "arcnav/sim/flight.h"
 
 namespace arcnav::cli {
@@ -20,6 +19,8 @@ namespace {
 
 struct FlyArgs {
   FlightRequest request;
+  CLI::Option* speed = nullptr;
+  CLI::Option* density = nullptr;
   std::string config_file;
   std::vector<std::string> sets;
   std::string out = "out/fly";
@@ -32,9 +33,9 @@ void Run(const FlyArgs& args) {
   YAML::Node config =
       args.config_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(args.config_file);
   for (const auto& s : args.sets) ApplyOverride(&config, s);
-  const bool snapshots = args.snapshot_every > 0 && request.planner == "forward_arc";
-  if (snapshots) ApplyOverride(&config, "forward_arc.keep_round_details=true");
+  const bool snapshots = args.snapshot_every > 0;
   request.config = config;
+  request = AdoptConfiguredValues(request, args.speed->count() > 0, args.density->count() > 0);
   std::filesystem::create_directories(args.out);
   const std::string snapshot_dir = args.out + "/snapshots";
   if (snapshots) std::filesystem::create_directories(snapshot_dir);
@@ -45,26 +46,23 @@ void Run(const FlyArgs& args) {
   const bool tty = isatty(STDERR_FILENO) != 0;
   auto last_print = std::chrono::steady_clock::now();
   TrialObservers observers;
-  observers.on_round = [&](TimeNs t, const PlanDiagnostics& d) {
+  observers.on_round = [&](const Planner& planner) {
+    const RoundView& r = planner.last_round();
+    if (snapshots && !r.candidates.empty() && round++ % args.snapshot_every == 0) {
+      snapshot_paths.push_back(WriteSnapshot(snapshot_dir, round - 1, r, newest));
+    }
     if (!tty) return;
+    const PlanDiagnostics& d = r.diagnostics;
+    const double t = ToSeconds(r.t_ns);
     const auto now = std::chrono::steady_clock::now();
     if (now - last_print < std::chrono::milliseconds(250)) return;
     last_print = now;
-    std::fprintf(stderr, "\r  t = %6.1f s  %-18s feasible %2d/%2d", ToSeconds(t),
-                 ToString(d.status), d.feasible_count, d.candidates_evaluated);
+    std::fprintf(stderr, "\r  t = %6.1f s  %-18s feasible %2d/%2d", t, ToString(d.status),
+                 d.feasible_count, d.candidates_evaluated);
     std::fflush(stderr);
   };
-  if (snapshots) {
-    observers.on_frame = [&](const DepthFrame& f) { newest = f; };
-    observers.on_planner = [&](TimeNs, const Planner& planner) {
-      const auto* fa = dynamic_cast<const ForwardArcPlanner*>(&planner);
-      if (fa != nullptr && !fa->last_round().primitives.empty() &&
-          round++ % args.snapshot_every == 0) {
-        snapshot_paths.push_back(WriteSnapshot(snapshot_dir, round - 1, *fa, newest));
-      }
-    };
-  }
-  const FlightOutput out = Fly(request, observers);
+  if (snapshots) observers.on_frame = [&](const DepthFrame& f) { newest = f; };
+  const FlightOutput out = Fly(request, observers, /*keep_round_details=*/snapshots);
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
 
   const nlohmann::json result = ResultJson(request, out);
@@ -111,12 +109,14 @@ void AddFlyCommand(CLI::App* app) {
       app->add_subcommand("fly", "Fly one simulated trial and write its metrics and picture");
   cmd->add_option("--scene", args->request.scene, "Scene name (forest, empty, ...)")
       ->capture_default_str();
-  cmd->add_option("--density", args->request.density_per_m2, "Forest density [trunks/m^2]")
-      ->capture_default_str();
+  args->density =
+      cmd->add_option("--density", args->request.density_per_m2, "Forest density [trunks/m^2]")
+          ->capture_default_str();
   cmd->add_option("--pair", args->request.pair, "Start-goal pair index")->capture_default_str();
   cmd->add_option("--run", args->request.run, "Repetition (> 0 perturbs the start)")
       ->capture_default_str();
-  cmd->add_option("--speed", args->request.speed_mps, "Cruise speed [m/s]")->capture_default_str();
+  args->speed = cmd->add_option("--speed", args->request.speed_mps, "Cruise speed [m/s]")
+                    ->capture_default_str();
   cmd->add_option("--planner", args->request.planner, "forward_arc, rappids or florence")
       ->capture_default_str();
   cmd->add_option("--seed", args->request.seed, "Scene and planner seed")->capture_default_str();
@@ -127,7 +127,8 @@ void AddFlyCommand(CLI::App* app) {
   cmd->add_flag("!--no-plot", args->plot, "Skip the picture");
   cmd->add_option(
       "--snapshots", args->snapshot_every,
-      "Forward-Arc: picture every K-th planning round (library over depth and from above)");
+      "Picture every K-th planning round: its candidates (Forward-Arc: the library) over the "
+      "depth image and from above");
   cmd->callback([args] { Run(*args); });
 }
 

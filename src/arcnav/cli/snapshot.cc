@@ -23,21 +23,20 @@ void WriteSamples(std::FILE* f, const char* kind, int index, const char* verdict
 
 }  // namespace
 
-std::string WriteSnapshot(const std::string& dir, int round, const ForwardArcPlanner& planner,
+std::string WriteSnapshot(const std::string& dir, int index, const RoundView& r,
                           const DepthFrame& newest) {
   char base[64];
-  std::snprintf(base, sizeof(base), "round_%04d", round);
+  std::snprintf(base, sizeof(base), "round_%04d", index);
   const std::string path = dir + "/" + base;
-  const ForwardArcRound& r = planner.last_round();
   std::FILE* f = std::fopen((path + ".csv").c_str(), "w");
   ARCNAV_THROW_UNLESS(f != nullptr, path << ".csv: cannot write");
   std::fprintf(f, "kind,index,verdict,selected,t_s,x,y,z\n");
-  for (std::size_t i = 0; i < r.primitives.size(); ++i) {
-    const PrimitiveRecord& rec = r.primitives[i];
+  for (std::size_t i = 0; i < r.candidates.size(); ++i) {
+    const CandidateView& rec = r.candidates[i];
     const int selected = static_cast<int>(i) == r.chosen ? 1 : 0;
-    if (rec.primitive) {
+    if (rec.trajectory) {
       WriteSamples(f, "primitive", static_cast<int>(i), ToString(rec.verdict), selected,
-                   *rec.primitive);
+                   *rec.trajectory);
     }
     if (selected == 1 && rec.stop) {
       WriteSamples(f, "stop", static_cast<int>(i), ToString(rec.verdict), 1, *rec.stop);
@@ -61,20 +60,20 @@ std::string WriteSnapshot(const std::string& dir, int round, const ForwardArcPla
     X.push_back(line);
   }
   j["X_WC"] = X;
-  j["t_k_s"] = r.t_k_s;
+  j["t_k_s"] = ToSeconds(r.t_ns);
   j["takeover_p_W"] = {r.takeover.p_W.x(), r.takeover.p_W.y(), r.takeover.p_W.z()};
   j["chosen"] = r.chosen;
-  j["narrow"] = r.narrow;
+  j["status"] = ToString(r.diagnostics.status);
+  j["reason"] = r.diagnostics.reason;
+  j["pass"] = r.pass;
+  j["narrow"] = r.pass == "narrow";
   j["counts"] = {
       {"collision", r.count_collision}, {"unknown", r.count_unknown}, {"limits", r.count_limits}};
-  if (planner.options().guidance.enabled) {
+  if (r.guidance_cell_m > 0.0) {
     nlohmann::json gp = nlohmann::json::array(), gb = nlohmann::json::array();
     for (const Eigen::Vector3d& q : r.guidance_path) gp.push_back({q.x(), q.y()});
-    for (const Eigen::Vector2d& q :
-         planner.guidance().BlockedCells(r.takeover.p_W.head<2>(), 20.0)) {
-      gb.push_back({q.x(), q.y()});
-    }
-    j["guidance"] = {{"path", gp}, {"blocked", gb}, {"cell_m", planner.guidance().cell_m()}};
+    for (const Eigen::Vector2d& q : r.guidance_blocked) gb.push_back({q.x(), q.y()});
+    j["guidance"] = {{"path", gp}, {"blocked", gb}, {"cell_m", r.guidance_cell_m}};
   }
   std::ofstream(path + ".json") << j.dump(2) << "\n";
 

@@ -1,7 +1,8 @@
 #pragma once
-// Error handling at API edges (Drake's DRAKE_THROW_UNLESS). Misuse and malformed input throw
-// `arcnav::InputError` with a message naming what is wrong; expected run-time failures are
-// values (statuses), never exceptions.
+// Error handling (Drake's DRAKE_THROW_UNLESS / DRAKE_DEMAND). Misuse and malformed input at an
+// API edge throw `arcnav::InputError` with a message naming what is wrong (ARCNAV_THROW_UNLESS);
+// a broken internal invariant throws `arcnav::InvariantError` (ARCNAV_DEMAND); expected
+// run-time failures are values (statuses), never exceptions.
 
 #include <sstream>
 #include <stdexcept>
@@ -16,9 +17,18 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// An internal invariant does not hold: a bug in arcnav, not the caller's input (Drake's
+/// DRAKE_DEMAND). Never caught to hide it.
+class InvariantError : public std::logic_error {
+ public:
+  using std::logic_error::logic_error;
+};
+
 namespace internal {
 [[noreturn]] void ThrowInputError(const char* condition, const char* file, int line,
                                   const std::string& message);
+[[noreturn]] void ThrowInvariantError(const char* condition, const char* file, int line,
+                                      const std::string& message);
 }  // namespace internal
 
 }  // namespace arcnav
@@ -32,4 +42,16 @@ namespace internal {
       ::arcnav::internal::ThrowInputError(#condition, __FILE__, __LINE__, \
                                           arcnav_throw_stream_.str());    \
     }                                                                     \
+  } while (false)
+
+/// Throws arcnav::InvariantError naming the condition and the place unless `condition`: for
+/// internal invariants (a bug in arcnav), never for the caller's input.
+#define ARCNAV_DEMAND(condition, message)                                     \
+  do {                                                                        \
+    if (!(condition)) {                                                       \
+      std::ostringstream arcnav_demand_stream_;                               \
+      arcnav_demand_stream_ << message;                                       \
+      ::arcnav::internal::ThrowInvariantError(#condition, __FILE__, __LINE__, \
+                                              arcnav_demand_stream_.str());   \
+    }                                                                         \
   } while (false)

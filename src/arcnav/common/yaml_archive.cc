@@ -154,6 +154,8 @@ void ApplyOverride(YAML::Node* root, const std::string& assignment) {
     parts.push_back(part);
   }
   if (!root->IsDefined() || root->IsNull()) *root = YAML::Node(YAML::NodeType::Map);
+  ARCNAV_THROW_UNLESS(root->IsMap(),
+                      "--set '" << assignment << "': the configuration is not a map of sections");
   // yaml-cpp nodes are handles: walk down, creating maps as needed, then assign.
   std::vector<YAML::Node> chain{*root};
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
@@ -167,6 +169,103 @@ void ApplyOverride(YAML::Node* root, const std::string& assignment) {
     chain.push_back(next);
   }
   chain.back()[parts.back()] = value;
+}
+
+void CheckSections(const YAML::Node& document, const std::set<std::string>& known,
+                   const std::string& what) {
+  const std::string prefix = what.empty() ? "" : what + ": ";
+  if (!document.IsDefined() || document.IsNull()) return;
+  ARCNAV_THROW_UNLESS(document.IsMap(),
+                      (what.empty() ? "configuration" : what) << ": expected a map of sections");
+  for (const auto& kv : document) {
+    const std::string key = kv.first.as<std::string>();
+    if (known.count(key) == 0) {
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw InputError(prefix + key + ": unknown configuration section (known: " + list + ")");
+    }
+    const YAML::Node& value = kv.second;
+    ARCNAV_THROW_UNLESS(value.IsNull() || value.IsMap(),
+                        prefix << key << ": expected a map of key: value, got "
+                               << (value.IsScalar() ? "'" + value.Scalar() + "'" : "a list"));
+  }
+}
+
+YAML::Node SectionOf(const YAML::Node& document, const std::string& key) {
+  if (!document.IsDefined() || document.IsNull() || !document.IsMap()) return YAML::Node();
+  const YAML::Node& doc = document;
+  const YAML::Node child = doc[key];
+  // A missing key gives an invalid node that cannot be assigned to: return a fresh null.
+  if (!child.IsDefined()) return YAML::Node();
+  return child;
+}
+
+std::optional<YAML::Node> FindDottedKey(const YAML::Node& section, const std::string& key) {
+  YAML::Node node = section;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t dot = key.find('.', start);
+    const std::string part = key.substr(start, dot == std::string::npos ? dot : dot - start);
+    if (!node.IsDefined() || !node.IsMap()) return std::nullopt;
+    const YAML::Node child = static_cast<const YAML::Node&>(node)[part];
+    if (!child.IsDefined() || child.IsNull()) return std::nullopt;
+    if (dot == std::string::npos) return child;
+    node.reset(child);
+    start = dot + 1;
+  }
+}
+
+namespace {
+
+template <typename T>
+YAML::Node WithFlagValueImpl(const YAML::Node& section, const std::string& path,
+                             const std::string& key, T value, const std::string& text,
+                             const std::string& source) {
+  const auto full = [&](const std::string& k) { return path.empty() ? k : path + "." + k; };
+  const auto describe = [](const YAML::Node& n) {
+    return n.IsScalar() ? "'" + n.Scalar() + "'" : std::string(n.IsSequence() ? "a list" : "?");
+  };
+  ARCNAV_THROW_UNLESS(!section.IsDefined() || section.IsNull() || section.IsMap(),
+                      (path.empty() ? "configuration" : path)
+                          << ": expected a map of key: value, got " << describe(section));
+  // Every map on the way to the key must be a map (or absent).
+  for (std::size_t dot = key.find('.'); dot != std::string::npos; dot = key.find('.', dot + 1)) {
+    const auto part = FindDottedKey(section, key.substr(0, dot));
+    ARCNAV_THROW_UNLESS(!part || part->IsMap(), full(key.substr(0, dot))
+                                                    << ": expected a map of key: value, got "
+                                                    << describe(*part));
+  }
+  if (const auto set = FindDottedKey(section, key)) {
+    ARCNAV_THROW_UNLESS(set->IsScalar(), full(key)
+                                             << ": expected a number, got " << describe(*set));
+    T given{};
+    try {
+      given = set->as<T>();
+    } catch (const YAML::Exception&) {
+      throw InputError(full(key) + ": cannot read '" + set->Scalar() + "' as a number");
+    }
+    std::ostringstream shown;
+    shown << value;
+    ARCNAV_THROW_UNLESS(given == value, full(key) << " (" << set->Scalar() << ") conflicts with "
+                                                  << source << " (" << shown.str()
+                                                  << "): give it once, with " << source);
+  }
+  YAML::Node copy = section.IsDefined() && !section.IsNull() ? YAML::Clone(section)
+                                                             : YAML::Node(YAML::NodeType::Map);
+  ApplyOverride(&copy, key + "=" + text);
+  return copy;
+}
+
+}  // namespace
+
+YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, const std::string& key,
+                         double value, const std::string& source) {
+  return WithFlagValueImpl(section, path, key, value, ExactNumber(value), source);
+}
+
+YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, const std::string& key,
+                         std::uint64_t value, const std::string& source) {
+  return WithFlagValueImpl(section, path, key, value, std::to_string(value), source);
 }
 
 std::string ExactNumber(double value) {

@@ -15,6 +15,7 @@
 // `Validate()` throw `InputError` with the full key path ("forward_arc.library.omega_count").
 
 #include <concepts>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <set>
@@ -148,14 +149,20 @@ class YamlWriteArchive {
   YAML::Emitter* out_;
 };
 
-/// Reads `T` from `node` (a map, or null for all defaults), then calls `T::Validate()`.
+/// Reads `T` from `node` (a map, or null for all defaults), then validates it with the key
+/// path the user wrote: `T::Validate(path)` (or `T::Validate()` for a struct that names its
+/// own keys), so an error names "camera.rate_hz", not the struct's default prefix.
 template <typename T>
 T LoadOptions(const YAML::Node& node, const std::string& path) {
   T value{};
   YamlReadArchive archive(node, path);
   value.Serialize(&archive);
   archive.CheckAllKeysUsed();
-  value.Validate();
+  if constexpr (requires { value.Validate(path); }) {
+    value.Validate(path);
+  } else {
+    value.Validate();
+  }
   return value;
 }
 
@@ -183,6 +190,43 @@ void ApplyOverride(YAML::Node* root, const std::string& assignment);
 /// A double as YAML text that reads back to the same value (17 significant digits), for
 /// building "--set"-style assignments.
 std::string ExactNumber(double value);
+
+/// Checks a configuration document (null, or a map of sections): every section's name is one
+/// of `known` and its value a map (or null). Throws InputError naming the section ("what: key:
+/// unknown configuration section (known: ...)"); `what` names the document ("" for none).
+void CheckSections(const YAML::Node& document, const std::set<std::string>& known,
+                   const std::string& what = "");
+
+/// The child `key` of a configuration document (a map of sections), or a fresh null node when
+/// the document is null, not a map, or has no such section.
+YAML::Node SectionOf(const YAML::Node& document, const std::string& key);
+
+/// The node at the dotted `key` ("library.speed_mps") of `section`, or nullopt when a part is
+/// missing, null, or not a map.
+std::optional<YAML::Node> FindDottedKey(const YAML::Node& section, const std::string& key);
+
+/// The scalar at the dotted `key` of `section` read as T, or nullopt when it is absent or does
+/// not read as a T (left for LoadOptions to report).
+template <typename T>
+std::optional<T> ReadDottedKey(const YAML::Node& section, const std::string& key) {
+  const std::optional<YAML::Node> node = FindDottedKey(section, key);
+  if (!node || !node->IsScalar()) return std::nullopt;
+  try {
+    return node->as<T>();
+  } catch (const YAML::Exception&) {
+    return std::nullopt;
+  }
+}
+
+/// A copy of `section` (a map, or null) with the dotted `key` set to `value`, a value that
+/// belongs to the flight and comes from `source` (a flag such as "--speed", a campaign key).
+/// One quantity has one source: when the section already sets the key to a different value,
+/// that is an InputError naming both ("forward_arc.library.speed_mps (5) conflicts with
+/// --speed (3)"); an equal value is accepted. `path` is the section's own key path.
+YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, const std::string& key,
+                         double value, const std::string& source);
+YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, const std::string& key,
+                         std::uint64_t value, const std::string& source);
 
 /// Stable text of a node (sorted keys) and its 64-bit FNV-1a hash as 16 hex digits, for
 /// `config_hash` in results.

@@ -1,5 +1,5 @@
 arcnav_add_library(perception
-  SOURCES depth_frame.cc depth_history.cc
+  SOURCES depth_frame.cc depth_camera_options.cc depth_history.cc
   DEPS arcnav::common)
 
 arcnav_add_test(perception_test

@@ -74,7 +74,9 @@ struct DepthHistoryOptions {
   /// occupied that space when it took the frame, and a depth camera sees nothing nearer than
   /// its min_range_m (D455: 0.4 m). Obstacle points are still checked as usual. This replaces
   /// NanoMap's special case for the newest frame (a 0.7 m dead band, 0.5 m behind allowed).
-  /// Keep it at most the vehicle's radius. Default 0.3 m; 0 disables the rule.
+  /// Not a configuration key: it is the vehicle's radius, which lives in one place
+  /// (vehicle.radius_m), and the planner that owns the history sets it from there. Default
+  /// 0.3 m; 0 disables the rule.
   double self_radius_m = 0.3;
   /// View margin [m] (arcnav's extension of NanoMap): prefer, for each query, the newest frame
   /// that sees the point free with the point at least this far inside each side plane of its
@@ -123,7 +125,6 @@ struct DepthHistoryOptions {
                  EnumNames<NoReturnPolicy>{{NoReturnPolicy::kFreeToRange, "free_to_range"},
                                            {NoReturnPolicy::kUnknown, "unknown"}});
     a->Visit("occlusion_margin_m", &occlusion_margin_m);
-    a->Visit("self_radius_m", &self_radius_m);
     a->Visit("view_margin_m", &view_margin_m);
     a->Visit("view_margin_fallback", &view_margin_fallback);
     a->Visit("fallback_near_field_m", &fallback_near_field_m);

@@ -34,76 +34,215 @@ void ForwardArcOptions::Validate(const std::string& path) const {
                       path << ".narrow.collision_radius_m (" << narrow.collision_radius_m
                            << ") must not exceed " << path << ".collision_radius_m ("
                            << collision_radius_m << ")");
+  CheckInRange("vehicle.radius_m", vehicle_radius_m, 0.01, 10.0);
+  ARCNAV_THROW_UNLESS(collision_radius_m > vehicle_radius_m,
+                      path << ".collision_radius_m (" << collision_radius_m
+                           << ") must exceed the vehicle's radius vehicle.radius_m ("
+                           << vehicle_radius_m << ")");
+  ARCNAV_THROW_UNLESS(narrow.collision_radius_m > vehicle_radius_m,
+                      path << ".narrow.collision_radius_m (" << narrow.collision_radius_m
+                           << ") must exceed the vehicle's radius vehicle.radius_m ("
+                           << vehicle_radius_m << ")");
 }
 
-const char* ToString(PrimitiveVerdict verdict) {
-  switch (verdict) {
-    case PrimitiveVerdict::kFeasible:
-      return "feasible";
-    case PrimitiveVerdict::kCollision:
-      return "collision";
-    case PrimitiveVerdict::kUnknown:
-      return "unknown";
-    case PrimitiveVerdict::kLimits:
-      return "limits";
-    case PrimitiveVerdict::kNotChecked:
-      return "not_checked";
-  }
-  return "?";
+namespace {
+// The options with what derives from the vehicle's radius filled in.
+ForwardArcOptions WithVehicleRadius(ForwardArcOptions o) {
+  o.Validate();
+  o.history.self_radius_m = o.vehicle_radius_m;
+  o.guidance.blocked_radius_m = o.vehicle_radius_m;
+  return o;
 }
+}  // namespace
 
 ForwardArcPlanner::ForwardArcPlanner(const ForwardArcOptions& options)
-    : options_(options),
-      period_ns_(FromSeconds(options.period_s)),
-      history_((options.Validate(), options.history)),
-      guidance_(options.guidance) {
+    : options_(WithVehicleRadius(options)),
+      period_ns_(FromSeconds(options_.period_s)),
+      history_(options_.history),
+      guidance_(options_.guidance) {
   Reset(FlatState(), 0);
 }
 
-void ForwardArcPlanner::Reset(const FlatState& start, TimeNs t_ns) {
-  ARCNAV_THROW_UNLESS(start.AllFinite(), "forward_arc: non-finite start state");
+void ForwardArcPlanner::DoReset(const FlatState& start, TimeNs t_ns) {
   schedule_.Reset(start, ToSeconds(t_ns));
   history_.Clear();
   guidance_.Clear();
-  p_WG_.reset();
   p_last_ = start.p_W;
-  odometry_.Reset();
   goal_reached_ = false;
   recovery_sense_ = 0.0;
-  round_ = ForwardArcRound();
+  verified_radius_m_ = options_.collision_radius_m;
 }
 
-void ForwardArcPlanner::SetGoal(const Eigen::Vector3d& p_WG) {
-  ARCNAV_THROW_UNLESS(p_WG.allFinite(), "forward_arc: non-finite goal");
-  p_WG_ = p_WG;
+void ForwardArcPlanner::DoSetGoal(const Eigen::Vector3d& p_WG) {
   goal_reached_ = false;
   guidance_.SetGoal(p_WG, p_last_);  // with guidance disabled it only keeps the goal
 }
 
-void ForwardArcPlanner::AddDepthFrame(const DepthFrame& frame) {
-  history_.Insert(frame);  // validates the frame
+void ForwardArcPlanner::DoAddDepthFrame(const DepthFrame& frame) {
+  history_.Insert(frame);
   guidance_.Insert(frame);
 }
 
-void ForwardArcPlanner::AddOdometry(const Odometry& odometry) {
-  // The planner plans on its own reference (the paper); odometry is validated so that a
-  // broken estimator is reported, and kept for adapters.
-  odometry_.Check(odometry, "forward_arc");
-}
-
-FlatState ForwardArcPlanner::Reference(TimeNs t_ns) const {
+FlatState ForwardArcPlanner::DoReference(TimeNs t_ns) const {
   return schedule_.Evaluate(ToSeconds(t_ns));
 }
 
-PrimitiveVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double t0_s, double t1_s,
-                                          double speed_bound_mps, double r_coll) {
+// The life of a planning round (docs/forward_arc.md): every stage below is one function.
+PlanDiagnostics ForwardArcPlanner::DoPlan(TimeNs t_ns, RoundView* round) {
+  PlanDiagnostics d;
+  const std::int64_t queries_before = history_.query_count();
+  const double t_k = ToSeconds(t_ns);
+  schedule_.PruneBefore(t_k - 1.0);
+  round->verified_radius_m = verified_radius_m_;
+  if (!goal() || history_.empty()) {
+    d.status = PlanStatus::kWaitingForData;
+    d.reason = !goal() ? "no goal yet" : "no depth frame yet";
+    RecordSchedule(round);
+    return d;
+  }
+  if (goal_reached_) {
+    d.status = PlanStatus::kGoalReached;
+    d.reason = "stopped at the goal";
+    RecordSchedule(round);
+    return d;
+  }
+  // 1. Takeover: the plan takes over one period from now, where the schedule will be then.
+  const FlatState S = schedule_.Evaluate(t_k + options_.period_s);
+  round->takeover = S;
+  p_last_ = S.p_W;
+  guidance_.Update(S.p_W, t_k);
+  // 2. Terminal: within the goal tolerance, stop there.
+  if ((S.p_W - *goal()).norm() < options_.goal_tolerance_m) return CommitGoalStop(t_k, S, round);
+  // 3. Approach: is the goal within one primitive's reach and in sight (no wall seen between)?
+  const double reach = options_.library.speed_mps * options_.library.duration_s;
+  const bool goal_in_sight = (S.p_W - *goal()).norm() < reach && guidance_.Visible(S.p_W, *goal());
+  // 4. The cost model: how primitives are ranked, and the progress they must make.
+  const CostModel cost = Costs(S, goal_in_sight);
+  // 5. The passes, in order: the first with a feasible primitive that makes progress commits
+  //    it with its verified stop. The round reports the committing pass, or else the first.
+  std::optional<Selection> first;
+  const char* first_pass = "";
+  for (const Pass& pass : Passes(S, goal_in_sight)) {
+    Selection selection = Select(S, pass, cost);
+    d.candidates_evaluated += selection.candidates;
+    if (selection.primitive) {
+      const int candidates = d.candidates_evaluated;
+      d = Commit(t_k, pass, std::move(selection), round);
+      d.candidates_evaluated = candidates;
+      d.queries = history_.query_count() - queries_before;
+      return d;
+    }
+    if (!first) {
+      first = std::move(selection);
+      first_pass = pass.name;
+    }
+  }
+  round->pass = first_pass;
+  round->count_collision = first->count_collision;
+  round->count_unknown = first->count_unknown;
+  round->count_limits = first->count_limits;
+  round->candidates = std::move(first->details);
+  d.feasible_count = first->feasible;
+  d.queries = history_.query_count() - queries_before;
+  d.reason = first->no_progress ? "no feasible primitive makes progress" : "nothing feasible";
+  // 6. Recovery: at rest with nothing feasible, turn in place so that the camera sees more.
+  if (CanTurnInPlace(S)) {
+    CommitRecoveryTurn(t_k, S, round);
+    d.status = PlanStatus::kRecoveryTurn;
+    d.reason += ": turn in place";
+  } else {
+    // 7. Nothing: the committed schedule runs out into its verified stop.
+    d.status = PlanStatus::kNoFeasiblePlan;
+  }
+  RecordSchedule(round);
+  return d;
+}
+
+PlanDiagnostics ForwardArcPlanner::CommitGoalStop(double t_k, const FlatState& S,
+                                                  RoundView* round) {
+  // The stop from the takeover state is the stop the previous round verified and committed;
+  // its own stop keeps the schedule continuous up to snap.
+  const double t_p = options_.period_s;
+  auto stop =
+      std::make_shared<const ForwardArcPrimitive>(MakeStopPrimitive(S, options_.library.stop));
+  auto tail = std::make_shared<const ForwardArcPrimitive>(
+      MakeStopPrimitive(stop->Evaluate(t_p), options_.library.stop));
+  schedule_.Commit(t_k, t_p, stop, tail);
+  goal_reached_ = true;
+  round->committed = true;
+  RecordSchedule(round);
+  PlanDiagnostics d;
+  d.status = PlanStatus::kGoalReached;
+  d.reason = "stop at the goal";
+  return d;
+}
+
+std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& S,
+                                                               bool goal_in_sight) const {
+  // Approach: slow down when the goal, or (with guidance) the bend of the path where it passes
+  // out of sight, is nearer than the library's reach, so that the arcs can still turn there.
+  LibraryOptions library = options_.library;
+  const double reach = library.speed_mps * library.duration_s;
+  const double approach_m =
+      goal_in_sight ? (S.p_W - *goal()).norm()
+                    : guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad);
+  if (options_.goal_approach_min_speed_mps > 0.0 && approach_m < reach) {
+    library.speed_mps = std::clamp(
+        std::sqrt(library.max_lateral_accel_mps2 * approach_m / 4.0),
+        std::min(options_.goal_approach_min_speed_mps, library.speed_mps), library.speed_mps);
+  }
+  std::vector<Pass> passes{{"nominal", library, options_.collision_radius_m}};
+  if (options_.narrow.enabled) {
+    // Narrow passage: the same library slower, checked with the smaller radius.
+    LibraryOptions slow = library;
+    slow.speed_mps = std::min(slow.speed_mps, options_.narrow.speed_mps);
+    passes.push_back({"narrow", slow, options_.narrow.collision_radius_m});
+  }
+  return passes;
+}
+
+ForwardArcPlanner::CostModel ForwardArcPlanner::Costs(const FlatState& S,
+                                                      bool goal_in_sight) const {
+  CostModel model;
+  model.kind = goal_in_sight               ? CostModel::Kind::kClosestApproach
+               : options_.guidance.enabled ? CostModel::Kind::kCostToGo
+                                           : CostModel::Kind::kEuclidean;
+  // The progress rule (guidance): a primitive must lower the takeover state's cost-to-go.
+  model.max_cost = model.kind == CostModel::Kind::kCostToGo
+                       ? guidance_.CostToGo(S.p_W) - options_.guidance.min_progress_m
+                       : std::numeric_limits<double>::infinity();
+  return model;
+}
+
+double ForwardArcPlanner::Cost(const CostModel& model, const ForwardArcPrimitive& primitive) const {
+  const Eigen::Vector3d& g = *goal();
+  const double T = primitive.duration_s();
+  switch (model.kind) {
+    case CostModel::Kind::kEuclidean:
+      return (g - primitive.Position(T)).norm();
+    case CostModel::Kind::kCostToGo:
+      return guidance_.CostToGo(primitive.Position(T));
+    case CostModel::Kind::kClosestApproach:
+      break;
+  }
+  // Closest approach, sampled at the collision spacing.
+  const double dt = options_.library.sample_spacing_m / std::max(primitive.SpeedBound_mps(), 0.1);
+  double best = std::numeric_limits<double>::infinity();
+  for (double t = 0.0; t < T + 0.5 * dt; t += dt) {
+    best = std::min(best, (g - primitive.Position(std::min(t, T))).norm());
+  }
+  return best;
+}
+
+CandidateVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double speed_bound_mps,
+                                          double r_coll) {
   samples_.clear();
-  AppendSamplePositions(trajectory, t0_s, t1_s, speed_bound_mps, options_.library.sample_spacing_m,
-                        &samples_);
+  AppendSamplePositions(trajectory, 0.0, trajectory.duration_s(), speed_bound_mps,
+                        options_.library.sample_spacing_m, &samples_);
   const BatchResult r = history_.IsFreeBatch(samples_, r_coll);
-  if (r.first_failure < 0) return PrimitiveVerdict::kFeasible;
-  return r.status == QueryStatus::kNearObstacle ? PrimitiveVerdict::kCollision
-                                                : PrimitiveVerdict::kUnknown;
+  if (r.first_failure < 0) return CandidateVerdict::kFeasible;
+  return r.status == QueryStatus::kNearObstacle ? CandidateVerdict::kCollision
+                                                : CandidateVerdict::kUnknown;
 }
 
 bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive) const {
@@ -117,221 +256,152 @@ bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive) cons
   return false;
 }
 
-double ForwardArcPlanner::Cost(const ForwardArcPrimitive& primitive, bool near_goal) const {
-  const Eigen::Vector3d& g = *p_WG_;
-  const double T = primitive.duration_s();
-  // Disabled (or without a path), the cost-to-go is the paper's ‖g − γ(T)‖.
-  if (!near_goal) return guidance_.CostToGo(primitive.Position(T));
-  // Closest approach, sampled at the collision spacing.
-  const double dt = options_.library.sample_spacing_m / std::max(primitive.SpeedBound_mps(), 0.1);
-  double best = std::numeric_limits<double>::infinity();
-  for (double t = 0.0; t < T + 0.5 * dt; t += dt) {
-    best = std::min(best, (g - primitive.Position(std::min(t, T))).norm());
-  }
-  return best;
-}
-
-ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S,
-                                                       const LibraryOptions& library, double r_coll,
-                                                       bool near_goal, double max_cost,
-                                                       ForwardArcRound* round) {
+ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const Pass& pass,
+                                                       const CostModel& cost_model) {
   const double t_p = options_.period_s;
+  const bool details = keeps_round_details();
   Selection out;
-  BuildLibrary(S, library, &library_);
+  BuildLibrary(S, pass.library, &library_);
   const int n = static_cast<int>(library_.size());
   std::vector<double> cost(n);
-  for (int i = 0; i < n; ++i) cost[i] = Cost(library_[i].trajectory, near_goal);
+  for (int i = 0; i < n; ++i) cost[i] = Cost(cost_model, library_[i].trajectory);
   // Cost order, ties by index: the same choice whether or not every primitive is checked.
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
-
-  round->primitives.assign(options_.keep_round_details ? n : 0, PrimitiveRecord());
-  round->count_collision = round->count_unknown = round->count_limits = 0;
-  round->no_progress = false;
-  round->collision_radius_m = r_coll;
+  if (details) out.details.assign(n, CandidateView());
   int chosen = -1;
   std::shared_ptr<const ForwardArcPrimitive> chosen_stop;
   for (int i : order) {
     if (chosen >= 0 && !options_.check_all_primitives) break;
     const ForwardArcPrimitive& prim = library_[i].trajectory;
     ++out.candidates;
-    PrimitiveVerdict verdict =
-        MovesBackward(prim) ? PrimitiveVerdict::kLimits
-                            : Check(prim, 0.0, prim.duration_s(), prim.SpeedBound_mps(), r_coll);
+    CandidateVerdict verdict = MovesBackward(prim)
+                                   ? CandidateVerdict::kLimits
+                                   : Check(prim, prim.SpeedBound_mps(), pass.collision_radius_m);
     bool stop_failed = false;
     std::shared_ptr<const ForwardArcPrimitive> stop;
-    if (verdict == PrimitiveVerdict::kFeasible || options_.keep_round_details) {
+    if (verdict == CandidateVerdict::kFeasible || details) {
+      // The stop branches off one period in, where the next round takes over.
       StopReport report;
       stop = std::make_shared<const ForwardArcPrimitive>(
           MakeStopPrimitive(prim.Evaluate(t_p), options_.library.stop, &report));
-      if (verdict == PrimitiveVerdict::kFeasible) {
-        if (!report.within_limits) {
-          verdict = PrimitiveVerdict::kLimits;
-        } else {
-          verdict = Check(*stop, 0.0, stop->duration_s(), stop->SpeedBound_mps(), r_coll);
-        }
-        stop_failed = verdict != PrimitiveVerdict::kFeasible;
+      if (verdict == CandidateVerdict::kFeasible) {
+        verdict = report.within_limits
+                      ? Check(*stop, stop->SpeedBound_mps(), pass.collision_radius_m)
+                      : CandidateVerdict::kLimits;
+        stop_failed = verdict != CandidateVerdict::kFeasible;
       }
     }
     switch (verdict) {
-      case PrimitiveVerdict::kCollision:
-        ++round->count_collision;
+      case CandidateVerdict::kCollision:
+        ++out.count_collision;
         break;
-      case PrimitiveVerdict::kUnknown:
-        ++round->count_unknown;
+      case CandidateVerdict::kUnknown:
+        ++out.count_unknown;
         break;
-      case PrimitiveVerdict::kLimits:
-        ++round->count_limits;
+      case CandidateVerdict::kLimits:
+        ++out.count_limits;
         break;
       default:
         break;
     }
-    if (verdict == PrimitiveVerdict::kFeasible) {
+    if (verdict == CandidateVerdict::kFeasible) {
       ++out.feasible;
       if (chosen < 0) {
         chosen = i;
         chosen_stop = stop;
       }
     }
-    if (options_.keep_round_details) {
-      PrimitiveRecord& rec = round->primitives[i];
-      rec.command = library_[i].command;
-      rec.verdict = verdict;
-      rec.stop_failed = stop_failed;
-      rec.cost = cost[i];
-      rec.primitive = std::make_shared<const ForwardArcPrimitive>(prim);
-      rec.stop = stop;
+    if (details) {
+      CandidateView& view = out.details[i];
+      view.trajectory = std::make_shared<const ForwardArcPrimitive>(prim);
+      view.stop = stop;
+      view.verdict = verdict;
+      view.stop_failed = stop_failed;
+      view.cost = cost[i];
     }
   }
-  if (options_.keep_round_details) {
+  if (details) {
     for (int i = 0; i < n; ++i) {
-      PrimitiveRecord& rec = round->primitives[i];
-      if (!rec.primitive) {
-        rec.command = library_[i].command;
-        rec.cost = cost[i];
-        rec.primitive = std::make_shared<const ForwardArcPrimitive>(library_[i].trajectory);
+      CandidateView& view = out.details[i];
+      if (!view.trajectory) {  // not checked
+        view.trajectory = std::make_shared<const ForwardArcPrimitive>(library_[i].trajectory);
+        view.cost = cost[i];
       }
     }
   }
-  if (chosen >= 0 && cost[chosen] > max_cost) {
+  if (chosen >= 0 && cost[chosen] > cost_model.max_cost) {
     // Nothing feasible leads on along the guidance path: stop on the verified stop, then turn.
-    round->no_progress = true;
+    out.no_progress = true;
     chosen = -1;
   }
-  out.chosen = chosen;
   if (chosen >= 0) {
+    out.index = chosen;
     out.cost = cost[chosen];
-    out.stop = chosen_stop;
+    out.primitive = std::make_shared<const ForwardArcPrimitive>(library_[chosen].trajectory);
+    out.stop = std::move(chosen_stop);
   }
   return out;
 }
 
-PlanDiagnostics ForwardArcPlanner::Plan(TimeNs t_ns) {
-  PlanDiagnostics d;
-  const std::int64_t queries_before = history_.query_count();
-  const double t_k = ToSeconds(t_ns);
-  const double t_p = options_.period_s;
-  round_ = ForwardArcRound();
-  round_.t_k_s = t_k;
-  schedule_.PruneBefore(t_k - 1.0);
-  if (!p_WG_ || history_.empty()) {
-    d.status = PlanStatus::kWaitingForData;
-    return d;
-  }
-  if (goal_reached_) {
-    d.status = PlanStatus::kGoalReached;
-    return d;
-  }
-  const FlatState S = schedule_.Evaluate(t_k + t_p);
-  round_.takeover = S;
-  p_last_ = S.p_W;
-  const Eigen::Vector3d& g = *p_WG_;
-  guidance_.Update(S.p_W, t_k);
-  if (options_.keep_round_details) round_.guidance_path = guidance_.path();
-
-  if ((S.p_W - g).norm() < options_.goal_tolerance_m) {
-    // Terminal: stop here. The stop's own stop keeps the schedule continuous up to snap.
-    auto stop =
-        std::make_shared<const ForwardArcPrimitive>(MakeStopPrimitive(S, options_.library.stop));
-    auto tail = std::make_shared<const ForwardArcPrimitive>(
-        MakeStopPrimitive(stop->Evaluate(t_p), options_.library.stop));
-    schedule_.Commit(t_k, t_p, stop, tail);
-    goal_reached_ = true;
-    d.status = PlanStatus::kGoalReached;
-    return d;
-  }
-
-  const double d_goal = (S.p_W - g).norm();
-  const double reach = options_.library.speed_mps * options_.library.duration_s;
-  // Within reach, and (with guidance) with no wall seen in between.
-  const bool near_goal = d_goal < reach && guidance_.Visible(S.p_W, g);
-  round_.goal_in_sight = near_goal;
-  LibraryOptions library = options_.library;
-  // Approach: slow down when the goal, or (with guidance) the bend of the path where it passes
-  // out of sight, is nearer than the library's reach, so that the arcs can still turn there.
-  const double approach_m =
-      near_goal ? d_goal : guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad);
-  if (options_.goal_approach_min_speed_mps > 0.0 && approach_m < reach) {
-    library.speed_mps = std::clamp(
-        std::sqrt(library.max_lateral_accel_mps2 * approach_m / 4.0),
-        std::min(options_.goal_approach_min_speed_mps, library.speed_mps), library.speed_mps);
-  }
-  // The progress rule (guidance): a primitive must lower the takeover state's cost-to-go.
-  const double max_cost = options_.guidance.enabled && !near_goal
-                              ? guidance_.CostToGo(S.p_W) - options_.guidance.min_progress_m
-                              : std::numeric_limits<double>::infinity();
-  Selection sel = Select(S, library, options_.collision_radius_m, near_goal, max_cost, &round_);
-  d.candidates_evaluated = sel.candidates;
-  if (sel.chosen < 0 && options_.narrow.enabled) {
-    // Narrow passage: the same library slower, checked with the smaller radius. round_ keeps
-    // the nominal pass unless this one commits.
-    LibraryOptions slow = library;
-    slow.speed_mps = std::min(slow.speed_mps, options_.narrow.speed_mps);
-    ForwardArcRound narrow_round = round_;
-    const Selection narrow_sel =
-        Select(S, slow, options_.narrow.collision_radius_m, near_goal, max_cost, &narrow_round);
-    d.candidates_evaluated += narrow_sel.candidates;
-    if (narrow_sel.chosen >= 0) {
-      sel = narrow_sel;
-      round_ = std::move(narrow_round);
-      round_.narrow = true;
-    }
-  }
-  d.feasible_count = sel.feasible;
-  d.queries = history_.query_count() - queries_before;
-  const int chosen = sel.chosen;
-  round_.chosen = chosen;
-  d.chosen_index = chosen;
-  if (chosen < 0) {
-    d.status = PlanStatus::kNoFeasiblePlan;
-    // Recovery: at rest with nothing feasible, turn in place to look around. Zero translation,
-    // so the schedule stays on the point that was verified when the stop was committed.
-    constexpr double kRestSpeed = 0.05, kRestAccel = 0.1;
-    if (options_.recovery_yaw_rate_radps > 0.0 && S.v_W.norm() < kRestSpeed &&
-        S.a_W.norm() < kRestAccel) {
-      if (recovery_sense_ == 0.0) {
-        // Toward the goal's side, or with guidance the side where its path leads.
-        const Eigen::Vector3d to_goal = guidance_.PointAhead(2.0) - S.p_W;
-        const double cross = std::cos(S.yaw) * to_goal.y() - std::sin(S.yaw) * to_goal.x();
-        recovery_sense_ = cross >= 0.0 ? 1.0 : -1.0;
-      }
-      const ArcCommand turn{0.0, 0.0, recovery_sense_ * options_.recovery_yaw_rate_radps};
-      auto primitive = std::make_shared<const ForwardArcPrimitive>(
-          S, turn, options_.library.duration_s, options_.library.yaw_ramp_s);
-      auto stop = std::make_shared<const ForwardArcPrimitive>(
-          MakeStopPrimitive(primitive->Evaluate(t_p), options_.library.stop));
-      schedule_.Commit(t_k, t_p, primitive, stop);
-      round_.recovery_turn = true;
-    }
-    return d;
-  }
+PlanDiagnostics ForwardArcPlanner::Commit(double t_k, const Pass& pass, Selection selection,
+                                          RoundView* round) {
   recovery_sense_ = 0.0;
-  schedule_.Commit(
-      t_k, t_p, std::make_shared<const ForwardArcPrimitive>(library_[chosen].trajectory), sel.stop);
-  d.cost = sel.cost;
+  verified_radius_m_ = pass.collision_radius_m;
+  schedule_.Commit(t_k, options_.period_s, selection.primitive, selection.stop);
+  round->committed = true;
+  round->pass = pass.name;
+  round->verified_radius_m = verified_radius_m_;
+  round->count_collision = selection.count_collision;
+  round->count_unknown = selection.count_unknown;
+  round->count_limits = selection.count_limits;
+  round->candidates = std::move(selection.details);
+  round->chosen = selection.index;
+  RecordSchedule(round);
+  PlanDiagnostics d;
   d.status = PlanStatus::kCommitted;
+  if (std::string(pass.name) != "nominal") d.reason = std::string(pass.name) + " pass";
+  d.feasible_count = selection.feasible;
+  d.chosen_index = selection.index;
+  d.cost = selection.cost;
   return d;
+}
+
+bool ForwardArcPlanner::CanTurnInPlace(const FlatState& S) const {
+  // At rest (to within what the controller cannot tell apart): a turn in place then never
+  // leaves the point where the verified schedule stopped.
+  constexpr double kRestSpeedMps = 0.05, kRestAccelMps2 = 0.1;
+  return options_.recovery_yaw_rate_radps > 0.0 && S.v_W.norm() < kRestSpeedMps &&
+         S.a_W.norm() < kRestAccelMps2;
+}
+
+void ForwardArcPlanner::CommitRecoveryTurn(double t_k, const FlatState& S, RoundView* round) {
+  const double t_p = options_.period_s;
+  if (recovery_sense_ == 0.0) {
+    // Toward the goal's side, or with guidance the side where its path leads; then on in the
+    // same sense.
+    const Eigen::Vector3d to_goal = guidance_.PointAhead(2.0) - S.p_W;
+    const double cross = std::cos(S.yaw) * to_goal.y() - std::sin(S.yaw) * to_goal.x();
+    recovery_sense_ = cross >= 0.0 ? 1.0 : -1.0;
+  }
+  const ArcCommand turn{0.0, 0.0, recovery_sense_ * options_.recovery_yaw_rate_radps};
+  auto primitive = std::make_shared<const ForwardArcPrimitive>(S, turn, options_.library.duration_s,
+                                                               options_.library.yaw_ramp_s);
+  auto stop = std::make_shared<const ForwardArcPrimitive>(
+      MakeStopPrimitive(primitive->Evaluate(t_p), options_.library.stop));
+  schedule_.Commit(t_k, t_p, primitive, stop);
+  round->committed = true;
+}
+
+void ForwardArcPlanner::RecordSchedule(RoundView* round) const {
+  round->rest_time_s = schedule_.end_time_s();
+  if (!keeps_round_details()) return;
+  round->guidance_path = guidance_.path();
+  if (options_.guidance.enabled) {
+    round->guidance_blocked = guidance_.BlockedCells(round->takeover.p_W.head<2>(), 20.0);
+    round->guidance_cell_m = guidance_.cell_m();
+  }
 }
 
 }  // namespace arcnav

@@ -21,6 +21,11 @@
 // Narrow passages (arcnav's extension): a round whose library has no feasible primitive that
 // makes progress checks it once more at narrow.speed_mps with narrow.collision_radius_m
 // (slower, and without the nominal radius's reserve) before it gives up.
+//
+// One round, top to bottom, is ForwardArcPlanner::DoPlan (docs/forward_arc.md, "The life of a
+// planning round"): takeover -> terminal stop -> approach -> cost model -> passes (nominal,
+// narrow; the first with a feasible primitive that makes progress commits it and its stop) ->
+// recovery turn -> nothing.
 
 #include <memory>
 #include <optional>
@@ -87,8 +92,6 @@ struct ForwardArcOptions {
   /// Check every primitive (true: full diagnostics, the paper's behaviour) or only until the
   /// first feasible one in cost order (false: same choice, fewer queries).
   bool check_all_primitives = true;
-  /// Keep per-primitive details of the last round (for snapshots and diagnostics).
-  bool keep_round_details = false;
   /// Recovery (arcnav's extension, not in the paper): when nothing is feasible and the
   /// takeover state is at rest, turn in place at this yaw rate [rad/s] (toward the goal's side
   /// first, then on in the same sense) so the camera sees new space; 0 disables. A turn in
@@ -113,6 +116,11 @@ struct ForwardArcOptions {
   double max_backward_speed_mps = 0.1;
   /// The slow, close pass for narrow passages (above).
   NarrowPassageOptions narrow;
+  /// The vehicle's radius [m]. Not a key of this section: it is vehicle.radius_m, set by the
+  /// planner factory (planners/planner_factory.h). The planner derives the depth history's
+  /// own neighbourhood (history.self_radius_m) and the guidance map's clearance
+  /// (guidance.blocked_radius_m) from it, and both collision radii must exceed it.
+  double vehicle_radius_m = 0.3;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -122,7 +130,6 @@ struct ForwardArcOptions {
     a->Visit("history", &history);
     a->Visit("goal_tolerance_m", &goal_tolerance_m);
     a->Visit("check_all_primitives", &check_all_primitives);
-    a->Visit("keep_round_details", &keep_round_details);
     a->Visit("recovery_yaw_rate_radps", &recovery_yaw_rate_radps);
     a->Visit("goal_approach_min_speed_mps", &goal_approach_min_speed_mps);
     a->Visit("guidance", &guidance);
@@ -132,98 +139,84 @@ struct ForwardArcOptions {
   void Validate(const std::string& path = "forward_arc") const;
 };
 
-/// Why a primitive was rejected.
-enum class PrimitiveVerdict {
-  kFeasible,
-  kCollision,   ///< a sample has an obstacle point within collision_radius_m
-  kUnknown,     ///< a sample no frame of the history sees as free
-  kLimits,      ///< it swings backwards, or its stop cannot respect the deceleration / jerk limits
-  kNotChecked,  ///< skipped (check_all_primitives = false, after the first feasible)
-};
-const char* ToString(PrimitiveVerdict verdict);
-
-/// Details of one primitive in a round (kept when keep_round_details).
-struct PrimitiveRecord {
-  ArcCommand command;
-  PrimitiveVerdict verdict = PrimitiveVerdict::kNotChecked;
-  bool stop_failed = false;  ///< the failure was on its stop, not on the primitive itself
-  double cost = 0.0;
-  std::shared_ptr<const ForwardArcPrimitive> primitive;
-  std::shared_ptr<const ForwardArcPrimitive> stop;  ///< branching at t_p
-};
-
-struct ForwardArcRound {
-  double t_k_s = 0.0;
-  FlatState takeover;  ///< the schedule's state at t_k + t_p
-  std::vector<PrimitiveRecord> primitives;
-  int chosen = -1;
-  int count_collision = 0, count_unknown = 0, count_limits = 0;
-  bool recovery_turn = false;  ///< nothing feasible: a turn in place was committed
-  bool goal_in_sight = false;  ///< the goal was within reach and visible on the guidance map
-  /// Feasible primitives existed but none lowered the guidance cost-to-go by
-  /// guidance.min_progress_m: nothing was committed (the vehicle stops, then turns).
-  bool no_progress = false;
-  /// The committed primitive comes from the narrow-passage pass (slow, smaller radius); the
-  /// counts and records are that pass's.
-  bool narrow = false;
-  /// The collision radius the counts and records were checked with [m].
-  double collision_radius_m = 0.0;
-  /// The guidance path at this round (when keep_round_details and guidance is enabled).
-  std::vector<Eigen::Vector3d> guidance_path;
-};
-
 class ForwardArcPlanner final : public Planner {
  public:
+  /// Throws InputError naming the key if `options` do not validate.
   explicit ForwardArcPlanner(const ForwardArcOptions& options = {});
 
   std::string name() const override { return "forward_arc"; }
-  void Reset(const FlatState& start, TimeNs t_ns) override;
-  void SetGoal(const Eigen::Vector3d& p_WG) override;
-  void AddDepthFrame(const DepthFrame& frame) override;
-  void AddOdometry(const Odometry& odometry) override;
   TimeNs period_ns() const override { return period_ns_; }
-  PlanDiagnostics Plan(TimeNs t_ns) override;
-  FlatState Reference(TimeNs t_ns) const override;
 
   const ForwardArcOptions& options() const { return options_; }
   const Schedule& schedule() const { return schedule_; }
   const DepthHistory& history() const { return history_; }
   const Guidance& guidance() const { return guidance_; }
-  /// The last round's details (counts always; per-primitive records when keep_round_details).
-  const ForwardArcRound& last_round() const { return round_; }
 
  private:
-  /// The outcome of checking one library from the takeover state.
-  struct Selection {
-    int chosen = -1;  ///< index into library_, -1 if none
-    double cost = 0.0;
-    std::shared_ptr<const ForwardArcPrimitive> stop;
-    int candidates = 0, feasible = 0;
+  /// One check of the library: built at `library` (its speed) from the takeover state and
+  /// verified, primitive and stop, at `collision_radius_m`.
+  struct Pass {
+    const char* name;
+    LibraryOptions library;
+    double collision_radius_m;
   };
-  /// Builds the library at `library` from S into library_, checks it at radius r_coll in cost
-  /// order and records the pass in *round (its counts, details and radius, replacing any
-  /// earlier pass's). The cheapest feasible primitive is chosen unless its cost exceeds
-  /// max_cost (the progress rule: then none is, and round->no_progress is set).
-  Selection Select(const FlatState& S, const LibraryOptions& library, double r_coll, bool near_goal,
-                   double max_cost, ForwardArcRound* round);
-  PrimitiveVerdict Check(const Trajectory& trajectory, double t0_s, double t1_s,
-                         double speed_bound_mps, double r_coll);
-  double Cost(const ForwardArcPrimitive& primitive, bool near_goal) const;
+  /// How primitives are ranked this round, and the cost a primitive must stay under (the
+  /// progress rule: with guidance, it must lower the takeover state's cost-to-go).
+  struct CostModel {
+    enum class Kind {
+      kEuclidean,        ///< the paper: ‖g − γ(T)‖
+      kClosestApproach,  ///< goal in sight within reach: min_t ‖g − γ(t)‖ (fly through it)
+      kCostToGo,         ///< guidance: the cost-to-go of γ(T) on the map (planning/guidance.h)
+    };
+    Kind kind = Kind::kEuclidean;
+    double max_cost = 0.0;
+  };
+  /// The outcome of one pass: the chosen primitive and its stop (null when none), and what
+  /// the pass saw. It holds what it chose, so it stays valid whatever is built later.
+  struct Selection {
+    std::shared_ptr<const ForwardArcPrimitive> primitive, stop;
+    double cost = 0.0;
+    int index = -1;  ///< in library order
+    int candidates = 0, feasible = 0;
+    int count_collision = 0, count_unknown = 0, count_limits = 0;
+    bool no_progress = false;  ///< feasible primitives existed, none lowered the cost enough
+    std::vector<CandidateView> details;  ///< per primitive, when round details are kept
+  };
+
+  void DoReset(const FlatState& start, TimeNs t_ns) override;
+  void DoSetGoal(const Eigen::Vector3d& p_WG) override;
+  void DoAddDepthFrame(const DepthFrame& frame) override;
+  PlanDiagnostics DoPlan(TimeNs t_ns, RoundView* round) override;
+  FlatState DoReference(TimeNs t_ns) const override;
+
+  // The stages of a round, in order (DoPlan).
+  PlanDiagnostics CommitGoalStop(double t_k, const FlatState& S, RoundView* round);
+  std::vector<Pass> Passes(const FlatState& S, bool goal_in_sight) const;
+  CostModel Costs(const FlatState& S, bool goal_in_sight) const;
+  Selection Select(const FlatState& S, const Pass& pass, const CostModel& cost);
+  PlanDiagnostics Commit(double t_k, const Pass& pass, Selection selection, RoundView* round);
+  bool CanTurnInPlace(const FlatState& S) const;
+  void CommitRecoveryTurn(double t_k, const FlatState& S, RoundView* round);
+
+  // Helpers of Select.
+  double Cost(const CostModel& model, const ForwardArcPrimitive& primitive) const;
+  CandidateVerdict Check(const Trajectory& trajectory, double speed_bound_mps, double r_coll);
   bool MovesBackward(const ForwardArcPrimitive& primitive) const;
+  /// Fills the round's always-kept fields from the schedule (rest time) and the guidance map.
+  void RecordSchedule(RoundView* round) const;
 
   ForwardArcOptions options_;
   TimeNs period_ns_;
   DepthHistory history_;
   Guidance guidance_;
   Schedule schedule_;
-  std::optional<Eigen::Vector3d> p_WG_;
   Eigen::Vector3d p_last_ = Eigen::Vector3d::Zero();  ///< the last takeover (or start) position
-  OdometryMonitor odometry_;
   bool goal_reached_ = false;
   double recovery_sense_ = 0.0;  ///< +1 / −1 while recovering, 0 otherwise
-  ForwardArcRound round_;
-  std::vector<LibraryPrimitive> library_;
-  std::vector<Eigen::Vector3d> samples_;
+  /// The radius that verified the last committed primitive and stop [m] (the start: nominal).
+  double verified_radius_m_ = 0.0;
+  std::vector<LibraryPrimitive> library_;  ///< scratch of Select (rebuilt every pass)
+  std::vector<Eigen::Vector3d> samples_;   ///< scratch of Check
 };
 
 }  // namespace arcnav

@@ -44,6 +44,7 @@ struct GuidanceOptions {
   double z_extent_m = 8.0;
   /// The path keeps at least this from blocked cells [m]: the vehicle's radius, well below
   /// the collision radius, so that the map does not close a passage the depth history can fly.
+  /// Not a configuration key: the planner sets it from vehicle.radius_m.
   double blocked_radius_m = 0.3;
   /// Every pixel_stride-th pixel of every pixel_stride-th row is inserted.
   int pixel_stride = 2;
@@ -78,7 +79,6 @@ struct GuidanceOptions {
     a->Visit("margin_m", &margin_m);
     a->Visit("band_m", &band_m);
     a->Visit("z_extent_m", &z_extent_m);
-    a->Visit("blocked_radius_m", &blocked_radius_m);
     a->Visit("pixel_stride", &pixel_stride);
     a->Visit("replan_period_s", &replan_period_s);
     a->Visit("switch_margin_m", &switch_margin_m);

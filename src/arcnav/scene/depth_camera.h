@@ -30,43 +30,11 @@
 #include <Eigen/Geometry>
 
 #include "arcnav/common/time.h"
+#include "arcnav/perception/depth_camera_options.h"
 #include "arcnav/perception/depth_frame.h"
 #include "arcnav/scene/scene.h"
 
 namespace arcnav {
-
-/// Parameters of the simulated depth camera.
-///
-/// Extrinsics: X_BC = (R_BM · R_MC, p_BC_m). M is a mount frame aligned with the body (FLU)
-/// and rotated by rpy_BM_rad (roll, pitch, yaw about x, y, z of B, applied as
-/// Rz(yaw)·Ry(pitch)·Rx(roll)); R_MC is the fixed optical convention "optical z = mount x,
-/// optical x = -mount y, optical y = -mount z". The defaults (p_BC_m = 0, rpy_BM_rad = 0)
-/// put the camera at the body origin looking along body x. A positive pitch tilts the camera
-/// down (FLU: +pitch about y_B turns x_B toward -z_B).
-struct DepthCameraOptions {
-  CameraIntrinsics intrinsics;    ///< D455 at 424x240, fx = fy = 212.5, 0.4–10 m
-  double rate_hz = 30.0;          ///< frame rate the simulator renders at
-  double quantization_m = 0.001;  ///< depth step; 0 = no quantisation
-  Eigen::Vector3d p_BC_m = Eigen::Vector3d::Zero();      ///< camera origin in B
-  Eigen::Vector3d rpy_BM_rad = Eigen::Vector3d::Zero();  ///< mount rotation, see above
-
-  template <typename Archive>
-  void Serialize(Archive* a) {
-    a->Visit("intrinsics", &intrinsics);
-    a->Visit("rate_hz", &rate_hz);
-    a->Visit("quantization_m", &quantization_m);
-    a->Visit("p_BC_m", &p_BC_m);
-    a->Visit("rpy_BM_rad", &rpy_BM_rad);
-  }
-  /// Throws InputError naming the key.
-  void Validate(const std::string& path = "depth_camera") const;
-
-  /// The camera pose in the body frame.
-  Eigen::Isometry3d X_BC() const;
-};
-
-/// R_MC of the optical convention: columns are C's axes in the (FLU) mount frame.
-Eigen::Matrix3d OpticalRotation();
 
 class DepthCamera {
  public:

@@ -1,10 +1,11 @@
 arcnav_add_library(sim
   SOURCES
     metrics.cc
+    failure_mode.cc
+    simulator.cc
     trial.cc
-    planner_factory.cc
     flight.cc
-  DEPS arcnav::planning arcnav::baselines arcnav::scene arcnav::vehicle nlohmann_json::nlohmann_json)
+  DEPS arcnav::planners arcnav::scene arcnav::vehicle nlohmann_json::nlohmann_json)
 
 arcnav_add_test(sim_test
   SOURCES test/trial_test.cc test/forward_arc_safety_test.cc test/guidance_trial_test.cc

@@ -4,12 +4,14 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <set>
+#include <sstream>
 
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
-#include "arcnav/sim/planner_factory.h"
+#include "arcnav/planners/planner_factory.h"
 
 namespace arcnav {
 namespace {
@@ -19,50 +21,64 @@ constexpr double kStartPerturbationRadiusM = 0.5;
 constexpr double kStartPerturbationYawRad = 0.2;
 
 YAML::Node Section(const YAML::Node& document, const std::string& key) {
-  if (!document.IsDefined() || document.IsNull()) return YAML::Node();
-  const YAML::Node& doc = document;
-  const YAML::Node child = doc[key];
-  // A missing key gives an invalid node that cannot be assigned to: return a fresh null.
-  if (!child.IsDefined()) return YAML::Node();
-  return child;
+  return SectionOf(document, key);
+}
+
+PlannerInputs PlannerInputsOf(const FlightRequest& request, const ResolvedFlight& resolved) {
+  PlannerInputs in;
+  in.speed_mps = request.speed_mps;
+  in.speed_source = request.sources.speed;
+  in.seed = request.seed;
+  in.seed_source = request.sources.seed;
+  in.vehicle_radius_m = resolved.vehicle.radius_m;
+  return in;
 }
 
 }  // namespace
 
 void CheckConfigDocument(const YAML::Node& document) {
-  if (!document.IsDefined() || document.IsNull()) return;
-  ARCNAV_THROW_UNLESS(document.IsMap(), "configuration: expected a map of sections");
   std::set<std::string> known{"trial", "vehicle", "camera", "scene"};
   for (const auto& p : PlannerNames()) known.insert(p);
-  for (const auto& kv : document) {
-    const std::string key = kv.first.as<std::string>();
-    if (known.count(key) == 0) {
-      std::string list;
-      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-      throw InputError(key + ": unknown configuration section (known: " + list + ")");
+  CheckSections(document, known);
+}
+
+FlightRequest AdoptConfiguredValues(FlightRequest request, bool speed_given, bool density_given) {
+  if (!request.config.IsDefined() || !request.config.IsMap()) return request;
+  const YAML::Node planner = Section(request.config, request.planner);
+  if (!speed_given) {
+    try {
+      if (auto v = ReadDottedKey<double>(planner, SpeedKey(request.planner))) {
+        request.speed_mps = *v;
+      }
+    } catch (const InputError&) {  // an unknown planner: ResolveFlight reports it
     }
   }
+  if (!density_given && request.scene == "forest") {
+    if (auto v = ReadDottedKey<double>(Section(request.config, "scene"), "forest.density_per_m2")) {
+      request.density_per_m2 = *v;
+    }
+  }
+  return request;
 }
 
 ResolvedFlight ResolveFlight(const FlightRequest& request) {
   CheckConfigDocument(request.config);
-  CheckInRange("speed_mps", request.speed_mps, 0.1, 20.0);
+  CheckPlannerName(request.planner);
+  CheckInRange(request.sources.speed, request.speed_mps, 0.1, 20.0);
   ARCNAV_THROW_UNLESS(request.pair >= 0, "pair: must be >= 0, got " << request.pair);
   ARCNAV_THROW_UNLESS(request.run >= 0, "run: must be >= 0, got " << request.run);
   ResolvedFlight r;
   r.trial = LoadOptions<TrialOptions>(Section(request.config, "trial"), "trial");
   r.vehicle = LoadOptions<VehicleParams>(Section(request.config, "vehicle"), "vehicle");
   r.camera = LoadOptions<DepthCameraOptions>(Section(request.config, "camera"), "camera");
-  const YAML::Node scene_section = Section(request.config, "scene");
-  YAML::Node scene_node =
-      scene_section.IsNull() ? YAML::Node(YAML::NodeType::Map) : YAML::Clone(scene_section);
+  YAML::Node scene_node = Section(request.config, "scene");
   if (request.scene == "forest") {
-    ApplyOverride(&scene_node, "forest.density_per_m2=" + ExactNumber(request.density_per_m2));
+    scene_node = WithFlagValue(scene_node, "scene", "forest.density_per_m2", request.density_per_m2,
+                               request.sources.density);
   }
   r.scene = LoadOptions<SceneOptions>(scene_node, "scene");
-  // Validate the planner section now (the planner is built again for the flight).
-  MakePlanner(request.planner, Section(request.config, request.planner), request.speed_mps,
-              request.seed, &r.planner_options);
+  r.planner_options = ResolvePlannerSection(
+      request.planner, Section(request.config, request.planner), PlannerInputsOf(request, r));
   YAML::Node document(YAML::NodeType::Map);
   document["trial"] = SaveOptions(r.trial);
   document["vehicle"] = SaveOptions(r.vehicle);
@@ -74,15 +90,15 @@ ResolvedFlight ResolveFlight(const FlightRequest& request) {
   return r;
 }
 
-FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers) {
-  FlightOutput out;
-  out.resolved = ResolveFlight(request);
-  out.scene = MakeScene(request.scene, out.resolved.scene, request.seed);
-  ARCNAV_THROW_UNLESS(request.pair < static_cast<int>(out.scene.pairs.size()),
-                      "pair: scene '" << request.scene << "' has " << out.scene.pairs.size()
-                                      << " pairs (0.." << out.scene.pairs.size() - 1 << "), got "
+std::unique_ptr<PreparedFlight> PrepareFlight(const FlightRequest& request) {
+  auto out = std::make_unique<PreparedFlight>();
+  out->resolved = ResolveFlight(request);
+  out->scene = MakeScene(request.scene, out->resolved.scene, request.seed);
+  ARCNAV_THROW_UNLESS(request.pair < static_cast<int>(out->scene.pairs.size()),
+                      "pair: scene '" << request.scene << "' has " << out->scene.pairs.size()
+                                      << " pairs (0.." << out->scene.pairs.size() - 1 << "), got "
                                       << request.pair);
-  out.pair = out.scene.pairs[request.pair];
+  out->pair = out->scene.pairs[request.pair];
   if (request.run > 0) {
     std::seed_seq seq{
         static_cast<std::uint32_t>(request.seed), static_cast<std::uint32_t>(request.seed >> 32),
@@ -90,20 +106,46 @@ FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers) 
     std::mt19937_64 rng(seq);
     const double r = kStartPerturbationRadiusM * std::sqrt(UniformFromBits(rng()));
     const double a = 2.0 * M_PI * UniformFromBits(rng());
-    out.pair.start_W += Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
-    out.pair.start_yaw_rad += kStartPerturbationYawRad * (2.0 * UniformFromBits(rng()) - 1.0);
+    out->pair.start_W += Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
+    out->pair.start_yaw_rad += kStartPerturbationYawRad * (2.0 * UniformFromBits(rng()) - 1.0);
   }
-  std::unique_ptr<Planner> planner = MakePlanner(
-      request.planner, Section(request.config, request.planner), request.speed_mps, request.seed);
-  TrialSetup setup;
-  setup.scene = &out.scene.scene;
-  setup.camera = out.resolved.camera;
-  setup.vehicle = out.resolved.vehicle;
-  setup.start_W = out.pair.start_W;
-  setup.start_yaw_rad = out.pair.start_yaw_rad;
-  setup.goal_W = out.pair.goal_W;
+  SimulatorSetup& setup = out->setup;
+  setup.scene = &out->scene.scene;
+  setup.camera = out->resolved.camera;
+  setup.vehicle = out->resolved.vehicle;
+  setup.start_W = out->pair.start_W;
+  setup.start_yaw_rad = out->pair.start_yaw_rad;
+  setup.goal_W = out->pair.goal_W;
   setup.speed_mps = request.speed_mps;
-  out.trial = RunTrial(setup, planner.get(), out.resolved.trial, observers);
+  setup.trial = out->resolved.trial;
+  std::ostringstream d;
+  d << request.scene;
+  if (request.scene == "forest") d << " (density " << request.density_per_m2 << ")";
+  d << " seed " << request.seed << " pair " << request.pair;
+  if (request.run > 0) d << " run " << request.run;
+  d << ": (" << out->pair.start_W.x() << ", " << out->pair.start_W.y() << ") -> ("
+    << out->pair.goal_W.x() << ", " << out->pair.goal_W.y() << "), "
+    << (out->pair.goal_W - out->pair.start_W).norm() << " m";
+  out->description = d.str();
+  return out;
+}
+
+std::unique_ptr<Planner> MakeFlightPlanner(const FlightRequest& request,
+                                           const ResolvedFlight& resolved) {
+  return MakePlanner(request.planner, Section(request.config, request.planner),
+                     PlannerInputsOf(request, resolved));
+}
+
+FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers,
+                 bool keep_round_details) {
+  std::unique_ptr<PreparedFlight> flight = PrepareFlight(request);
+  std::unique_ptr<Planner> planner = MakeFlightPlanner(request, flight->resolved);
+  planner->KeepRoundDetails(keep_round_details);
+  FlightOutput out;
+  out.trial = RunTrial(flight->setup, planner.get(), observers);
+  out.resolved = std::move(flight->resolved);
+  out.pair = flight->pair;
+  out.scene = std::move(flight->scene);
   return out;
 }
 

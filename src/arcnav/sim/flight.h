@@ -1,17 +1,24 @@
 #pragma once
-// One flight from a request (scene, pair, planner, speed, seed, configuration document):
-// what `arcnav fly` and every campaign trial run.
+// One flight from a request (scene, pair, planner, speed, seed, configuration document): what
+// `arcnav fly`, every campaign trial and the ROS simulator bridge run. One request type for all
+// three.
 //
 // The configuration document is a YAML map with optional sections, each validated by its own
 // struct (unknown keys are errors naming the key):
-//   trial:       TrialOptions          (sim/trial.h)
-//   vehicle:     VehicleParams         (vehicle/controller.h)
-//   camera:      DepthCameraOptions    (scene/depth_camera.h)
+//   trial:       TrialOptions          (sim/simulator.h)
+//   vehicle:     VehicleParams         (vehicle/controller.h; radius_m is the vehicle's size)
+//   camera:      DepthCameraOptions    (perception/depth_camera_options.h)
 //   scene:       SceneOptions          (scene/scene_registry.h)
 //   forward_arc: ForwardArcOptions     (planning/forward_arc_planner.h), and one per planner
+//
+// The request's own values (speed, forest density, seed) are the flight's: they are written
+// into the keys that hold them (forward_arc.library.speed_mps, scene.forest.density_per_m2,
+// rappids.seed, ...). A document that sets one of those keys to another value is an error
+// naming the key and the flag, never silently overridden.
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 #include <nlohmann/json.hpp>
@@ -21,15 +28,23 @@
 
 namespace arcnav {
 
+/// Where a request's values came from, so that errors name what the user wrote.
+struct RequestSources {
+  std::string speed = "--speed";
+  std::string density = "--density";
+  std::string seed = "--seed";
+};
+
 struct FlightRequest {
   std::string scene = "forest";
-  double density_per_m2 = 0.075;  ///< forests only; overrides scene.forest.density_per_m2
+  double density_per_m2 = 0.075;  ///< forests only (scene.forest.density_per_m2)
   int pair = 0;
   int run = 0;  ///< repetition; run > 0 perturbs the start by the seed
   double speed_mps = 3.0;
   std::string planner = "forward_arc";
   std::uint64_t seed = 1;  ///< scene layout and planner random streams
   YAML::Node config;       ///< the configuration document (may be null)
+  RequestSources sources;
 };
 
 /// The resolved configuration of a request, validated.
@@ -43,8 +58,36 @@ struct ResolvedFlight {
   std::string config_hash;     ///< hash of `document`
 };
 
+/// For a request whose speed or forest density was not given explicitly (`*_given` false: the
+/// flag was left at its default): the value its configuration document sets, if it sets one
+/// (forward_arc.library.speed_mps and the baselines' speed_mps, scene.forest.density_per_m2).
+/// So `--set forward_arc.library.speed_mps=5` alone flies at 5 m/s; with `--speed 4` as well it
+/// is an error (ResolveFlight). The seed is not adopted: it also lays out the scene, so a
+/// planner section's seed (rappids.seed) must agree with --seed. A value that does not read as
+/// a number is left for ResolveFlight to report.
+FlightRequest AdoptConfiguredValues(FlightRequest request, bool speed_given, bool density_given);
+
 /// Validates the document and the request. Throws InputError naming the key.
 ResolvedFlight ResolveFlight(const FlightRequest& request);
+
+/// A request made ready to fly: its configuration, its scene, its (perturbed) start and goal
+/// and the simulator setup of all of them.
+struct PreparedFlight {
+  ResolvedFlight resolved;
+  SceneInstance scene;
+  StartGoalPair pair;
+  /// Points into `scene`: keep the PreparedFlight alive (and unmoved) while it is used.
+  SimulatorSetup setup;
+  /// "forest (density 0.05, seed 1) pair 0: (x, y) -> (x, y), 25 m".
+  std::string description;
+};
+
+/// Resolves, builds the scene and picks the pair. Throws InputError on a bad request.
+std::unique_ptr<PreparedFlight> PrepareFlight(const FlightRequest& request);
+
+/// The planner of a resolved flight.
+std::unique_ptr<Planner> MakeFlightPlanner(const FlightRequest& request,
+                                           const ResolvedFlight& resolved);
 
 struct FlightOutput {
   ResolvedFlight resolved;
@@ -53,8 +96,10 @@ struct FlightOutput {
   StartGoalPair pair;
 };
 
-/// Builds the scene and planner and flies.
-FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers = {});
+/// Prepares the flight and flies its planner. `keep_round_details` keeps every round's
+/// candidates in the planner's last_round() for the observers (pictures).
+FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers = {},
+                 bool keep_round_details = false);
 
 /// The result record (DESIGN §9 fields). Wall-clock fields are those named in
 /// WallClockKeys(); all others are deterministic for the same request.
@@ -64,7 +109,8 @@ const std::vector<std::string>& WallClockKeys();
 /// trajectory.csv: t_s, actual and reference position and velocity, attitude.
 void WriteTrajectoryCsv(const std::string& path, const TrialResult& result);
 
-/// The configuration's top-level sections and their known keys, for error messages.
+/// The configuration's top-level sections and their known keys, for error messages: the
+/// document must be a map, each section a known name holding a map.
 void CheckConfigDocument(const YAML::Node& document);
 
 }  // namespace arcnav

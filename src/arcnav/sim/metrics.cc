@@ -59,7 +59,7 @@ void MetricsRecorder::AddReferenceSample(double t_s, const FlatState& reference)
 
 void MetricsRecorder::AddPlanRound(const PlanDiagnostics& d) {
   planner_ms_.push_back(d.compute_ms);
-  if (d.status == PlanStatus::kNoFeasiblePlan) ++rounds_no_feasible_;
+  if (FoundNothingFeasible(d.status)) ++rounds_no_feasible_;
   if (d.status == PlanStatus::kEmergencyStop) ++emergency_stops_;
   if (d.candidates_evaluated > 0) {
     feasible_fraction_sum_ += static_cast<double>(d.feasible_count) / d.candidates_evaluated;

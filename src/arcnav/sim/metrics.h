@@ -28,7 +28,7 @@ struct TrialMetrics {
   double final_goal_distance_m = 0.0;
   double max_tracking_error_m = 0.0;  ///< max ‖p_WB − p_ref‖
   int rounds = 0;                     ///< planning rounds
-  int rounds_no_feasible = 0;         ///< rounds whose status was kNoFeasiblePlan
+  int rounds_no_feasible = 0;         ///< rounds that found nothing feasible (FoundNothingFeasible)
   int emergency_stops = 0;            ///< rounds whose status was kEmergencyStop
   int stops = 0;  ///< times the vehicle came to rest (< 0.1 m/s) away from the goal
   double mean_feasible_fraction = 0.0;  ///< mean over rounds of feasible / evaluated

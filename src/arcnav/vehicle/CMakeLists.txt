@@ -1,6 +1,4 @@
 # Vehicle: quadrotor dynamics and the cascaded controller (DESIGN §7, docs/vehicle.md).
-# quadrotor.h uses only the plain `Odometry` struct of planning/planner.h (header-only), so the
-# vehicle does not link arcnav::planning and builds before it.
 arcnav_add_library(vehicle
   SOURCES quadrotor.cc motor_mixer.cc controller.cc
   DEPS arcnav::common Eigen3::Eigen)

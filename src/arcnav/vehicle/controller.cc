@@ -49,22 +49,24 @@ void ControllerParams::Validate() const {
   CheckInRange("outer_rate_hz", outer_rate_hz, 1.0, 10000.0);
 }
 
-void VehicleParams::Validate() const {
-  ValidateWithPrefix("quadrotor.", [&] { quadrotor.Validate(); });
-  ValidateWithPrefix("controller.", [&] { controller.Validate(); });
+void VehicleParams::Validate(const std::string& path) const {
+  const std::string p = path.empty() ? "" : path + ".";
+  CheckInRange(p + "radius_m", radius_m, 0.01, 10.0);
+  ValidateWithPrefix(p + "quadrotor.", [&] { quadrotor.Validate(); });
+  ValidateWithPrefix(p + "controller.", [&] { controller.Validate(); });
   const double ratio = quadrotor.physics_rate_hz / controller.outer_rate_hz;
   ARCNAV_THROW_UNLESS(ratio >= 1.0 && std::abs(ratio - std::round(ratio)) < 1e-9,
-                      "controller.outer_rate_hz: " << controller.outer_rate_hz
-                                                   << " Hz must divide quadrotor.physics_rate_hz ("
-                                                   << quadrotor.physics_rate_hz << " Hz)");
+                      p << "controller.outer_rate_hz: " << controller.outer_rate_hz
+                        << " Hz must divide " << p << "quadrotor.physics_rate_hz ("
+                        << quadrotor.physics_rate_hz << " Hz)");
   const double max_collective_accel =
       controller.max_collective_fraction * 4.0 * quadrotor.rotor_thrust_max_N / quadrotor.mass_kg;
   ARCNAV_THROW_UNLESS(
       max_collective_accel > 1.05 * quadrotor.gravity_mps2,
-      "controller.max_collective_fraction: " << controller.max_collective_fraction
-                                             << " leaves less than 1.05 g of collective thrust");
+      p << "controller.max_collective_fraction: " << controller.max_collective_fraction
+        << " leaves less than 1.05 g of collective thrust");
   ARCNAV_THROW_UNLESS(controller.min_collective_accel_mps2 < quadrotor.gravity_mps2,
-                      "controller.min_collective_accel_mps2: must be below gravity");
+                      p << "controller.min_collective_accel_mps2: must be below gravity");
 }
 
 TimeNs VehicleParams::outer_period_ns() const {
@@ -78,7 +80,7 @@ VehicleParams LoadVehicleParamsFile(const std::string& filename) {
 
 Se3Controller::Se3Controller(const QuadrotorParams& quadrotor, const ControllerParams& params)
     : quadrotor_(quadrotor), params_(params) {
-  VehicleParams{quadrotor_, params_}.Validate();
+  VehicleParams{.quadrotor = quadrotor_, .controller = params_}.Validate("");
 }
 
 OuterCommand Se3Controller::Compute(const QuadrotorState& state, const FlatState& reference) const {

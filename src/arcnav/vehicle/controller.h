@@ -68,19 +68,26 @@ struct ControllerParams {
   void Validate() const;
 };
 
-/// The vehicle's whole configuration (config/vehicle.yaml): `quadrotor:` and `controller:`.
+/// The vehicle's whole configuration (config/vehicle.yaml): its size, `quadrotor:` and
+/// `controller:`.
 struct VehicleParams {
+  /// The vehicle's radius [m]: the sphere about the body origin that must not touch anything
+  /// (DESIGN §7, ≈ 0.3 m for the paper's platform). The one place this quantity lives: the
+  /// simulator judges collisions with it, and the planners are built with it (the depth
+  /// history's own neighbourhood, the guidance map's clearance; planners/planner_factory.h).
+  double radius_m = 0.3;
   QuadrotorParams quadrotor;
   ControllerParams controller;
 
   template <typename Archive>
   void Serialize(Archive* a) {
+    a->Visit("radius_m", &radius_m);
     a->Visit("quadrotor", &quadrotor);
     a->Visit("controller", &controller);
   }
-  /// Validates both parts (messages prefixed "quadrotor." / "controller.") and that the outer
-  /// rate divides the physics rate and the collective limit can hover.
-  void Validate() const;
+  /// Validates both parts (messages prefixed "<path>.quadrotor." / "<path>.controller.") and
+  /// that the outer rate divides the physics rate and the collective limit can hover.
+  void Validate(const std::string& path = "vehicle") const;
 
   /// Outer-loop period [ns] (an integer multiple of the physics period after Validate()).
   TimeNs outer_period_ns() const;

@@ -13,8 +13,8 @@
 #include <Eigen/Geometry>
 
 #include "arcnav/common/check.h"
+#include "arcnav/common/odometry.h"
 #include "arcnav/common/time.h"
-#include "arcnav/planning/planner.h"
 
 namespace arcnav {
 

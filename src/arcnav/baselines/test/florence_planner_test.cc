@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -145,7 +146,8 @@ OpenFlight FlyOpenField(const FlorenceOptions& o, const Eigen::Vector3d& goal, d
     const PlanDiagnostics d = planner.Plan(t);
     ++fl.rounds;
     fl.emergency += d.status == PlanStatus::kEmergencyStop;
-    fl.max_min_probability = std::max(fl.max_min_probability, planner.last_round().min_probability);
+    fl.max_min_probability =
+        std::max(fl.max_min_probability, planner.florence_round().min_probability);
     const double v = ref.v_W.norm();
     fl.max_speed = std::max(fl.max_speed, v);
     if (ToSeconds(t) > 0.5 * duration_s) {
@@ -184,7 +186,8 @@ TEST(FlorencePlanner, HeadsTowardTheGoalOnEmptyFrames) {
     const PlanDiagnostics d = planner.Plan(0);
     ASSERT_EQ(d.status, PlanStatus::kCommitted);
     const Eigen::Vector3d g_hat = (goal - Eigen::Vector3d(0, 0, 1.5)).normalized();
-    EXPECT_GT(planner.last_round().motions[d.chosen_index].a_cmd_W.normalized().dot(g_hat), 0.9);
+    EXPECT_GT(planner.florence_round().motions[d.chosen_index].a_cmd_W.normalized().dot(g_hat),
+              0.9);
     const OpenFlight fl = FlyOpenField(o, goal, 4.0);
     EXPECT_GT(fl.v_end.normalized().dot(g_hat), std::cos(5.0 * M_PI / 180.0));
   }
@@ -195,10 +198,12 @@ struct WallRound {
   PlanStatus status;
   double min_probability;
 };
-WallRound FlyIntoWall(double speed, double wall_m, FlorencePlanner* planner, TimeNs* t_out) {
+WallRound FlyIntoWall(double speed, double wall_m, std::unique_ptr<FlorencePlanner>* out,
+                      TimeNs* t_out) {
   FlorenceOptions o;
   o.speed_mps = speed;
-  *planner = FlorencePlanner(o);
+  *out = std::make_unique<FlorencePlanner>(o);
+  FlorencePlanner* planner = out->get();
   planner->Reset(FlatState::Hover({0, 0, 1.5}, 0.0), 0);
   planner->SetGoal({300, 0, 1.5});
   TimeNs t = 0;
@@ -209,18 +214,19 @@ WallRound FlyIntoWall(double speed, double wall_m, FlorencePlanner* planner, Tim
   planner->AddDepthFrame(Frame(planner->Reference(t), t, wall_m));
   const PlanDiagnostics d = planner->Plan(t);
   *t_out = t;
-  return {d.status, planner->last_round().min_probability};
+  return {d.status, planner->florence_round().min_probability};
 }
 
 TEST(FlorencePlanner, EmergencyStopExactlyWhenEveryMotionIsLikelyToCollide) {
   int stops = 0, commits = 0;
   for (double wall = 0.6; wall < 9.0; wall += 0.4) {
-    FlorencePlanner planner;
+    std::unique_ptr<FlorencePlanner> owner;
     TimeNs t = 0;
-    const WallRound r = FlyIntoWall(3.0, wall, &planner, &t);
+    const WallRound r = FlyIntoWall(3.0, wall, &owner, &t);
+    const FlorencePlanner& planner = *owner;
     if (r.min_probability >= planner.options().emergency_threshold) {
       EXPECT_EQ(r.status, PlanStatus::kEmergencyStop) << wall;
-      EXPECT_TRUE(planner.last_round().emergency_triggered);
+      EXPECT_TRUE(planner.florence_round().emergency_triggered);
       ++stops;
     } else {
       EXPECT_EQ(r.status, PlanStatus::kCommitted) << wall;
@@ -232,9 +238,10 @@ TEST(FlorencePlanner, EmergencyStopExactlyWhenEveryMotionIsLikelyToCollide) {
 }
 
 TEST(FlorencePlanner, EmergencyStopIsCommittedForItsDuration) {
-  FlorencePlanner planner;
+  std::unique_ptr<FlorencePlanner> owner;
   TimeNs t = 0;
-  const WallRound r = FlyIntoWall(3.0, 1.0, &planner, &t);
+  const WallRound r = FlyIntoWall(3.0, 1.0, &owner, &t);
+  FlorencePlanner& planner = *owner;
   ASSERT_EQ(r.status, PlanStatus::kEmergencyStop);
   EXPECT_EQ(planner.emergency_stop_count(), 1);
   const FlorenceOptions& o = planner.options();

@@ -190,7 +190,7 @@ TEST(RappidsPlanner, OptionsRoundTripAndValidate) {
   const RappidsOptions defaults;
   EXPECT_EQ(CanonicalYaml(SaveOptions(loaded)), CanonicalYaml(SaveOptions(defaults)));
   EXPECT_DOUBLE_EQ(defaults.collision.r_plan_m, 0.46);
-  EXPECT_DOUBLE_EQ(defaults.r_phys_m, 0.26);
+  EXPECT_DOUBLE_EQ(defaults.vehicle_radius_m, 0.3);  // vehicle.radius_m, set by the factory
   EXPECT_DOUBLE_EQ(defaults.limits.thrust_max_mps2, 30.0);
   EXPECT_DOUBLE_EQ(defaults.limits.body_rate_max_radps, 20.0);
   auto error_of = [](const std::string& text) -> std::string {

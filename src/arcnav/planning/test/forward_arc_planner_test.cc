@@ -24,6 +24,13 @@ DepthFrame Frame(const AnalyticScene& scene, TimeNs t, const Eigen::Vector3d& p 
   return scene.Render(CameraIntrinsics(), CameraPose(p, yaw, 0.0), t);
 }
 
+// The arc command of a round's candidate (Forward-Arc's candidates are its primitives).
+ArcCommand CommandOf(const CandidateView& c) {
+  const auto* arc = dynamic_cast<const ForwardArcPrimitive*>(c.trajectory.get());
+  EXPECT_NE(arc, nullptr);
+  return arc != nullptr ? arc->command() : ArcCommand{};
+}
+
 AnalyticScene Ground() {
   AnalyticScene s;
   s.ground_z_m = 0.0;
@@ -44,8 +51,8 @@ TEST(ForwardArcPlanner, WaitsForDataAndHoldsTheStart) {
 
 TEST(ForwardArcPlanner, OpenFieldCommitsTheStraightArcTowardTheGoal) {
   ForwardArcOptions options;
-  options.keep_round_details = true;
   ForwardArcPlanner planner(options);
+  planner.KeepRoundDetails(true);
   planner.Reset(FlatState::Hover(kStart, 0.0), 0);
   planner.SetGoal({30, 0, 1.5});
   planner.AddDepthFrame(Frame(Ground(), 0));
@@ -58,8 +65,16 @@ TEST(ForwardArcPlanner, OpenFieldCommitsTheStraightArcTowardTheGoal) {
   EXPECT_GE(d.feasible_count, 3);
   EXPECT_EQ(round.count_unknown, options.library.omega_count - d.feasible_count);
   ASSERT_EQ(round.chosen, d.chosen_index);
-  EXPECT_EQ(round.primitives[round.chosen].command.omega_radps, 0.0);
-  EXPECT_EQ(round.primitives[round.chosen].verdict, PrimitiveVerdict::kFeasible);
+  ASSERT_EQ(static_cast<int>(round.candidates.size()), options.library.omega_count);
+  EXPECT_EQ(CommandOf(round.candidates[round.chosen]).omega_radps, 0.0);
+  EXPECT_EQ(round.candidates[round.chosen].verdict, CandidateVerdict::kFeasible);
+  EXPECT_TRUE(round.committed);
+  EXPECT_EQ(round.pass, "nominal");
+  EXPECT_DOUBLE_EQ(round.verified_radius_m, options.collision_radius_m);
+  EXPECT_EQ(round.diagnostics.status, PlanStatus::kCommitted);
+  EXPECT_GE(round.diagnostics.compute_ms, 0.0);
+  ASSERT_TRUE(round.rest_time_s.has_value());
+  EXPECT_DOUBLE_EQ(*round.rest_time_s, planner.schedule().end_time_s());
   EXPECT_GT(d.queries, 15 * 10);
   EXPECT_TRUE(planner.schedule().EndsAtRest());
   // The reference holds the start for one period, flies the primitive for one period, then
@@ -77,7 +92,6 @@ TEST(ForwardArcPlanner, WallAheadLeavesTheScheduleAndReportsNoFeasiblePlan) {
   AnalyticScene wall = Ground();
   wall.boxes.push_back({Eigen::Vector3d(2.0, -50, -1), Eigen::Vector3d(3.0, 50, 20)});
   ForwardArcOptions options;
-  options.keep_round_details = true;
   options.recovery_yaw_rate_radps = 0.0;  // the paper's behaviour: nothing is committed
   options.narrow.enabled = false;         // (the slow pass would creep up to 0.45 m of the wall)
   ForwardArcPlanner planner(options);
@@ -90,6 +104,8 @@ TEST(ForwardArcPlanner, WallAheadLeavesTheScheduleAndReportsNoFeasiblePlan) {
   EXPECT_EQ(planner.last_round().count_collision + planner.last_round().count_unknown,
             options.library.omega_count);
   EXPECT_EQ(planner.schedule().commit_count(), 0);
+  EXPECT_FALSE(planner.last_round().committed);
+  EXPECT_EQ(d.reason, "nothing feasible");
   EXPECT_EQ(planner.Reference(FromSeconds(3.0)).p_W, kStart);
 }
 
@@ -102,8 +118,14 @@ TEST(ForwardArcPlanner, RecoveryTurnsInPlaceTowardTheGoalSide) {
   planner.SetGoal({30, 10, 1.5});  // to the left: turn counter-clockwise
   planner.AddDepthFrame(Frame(wall, 0));
   const PlanDiagnostics d = planner.Plan(0);
-  EXPECT_EQ(d.status, PlanStatus::kNoFeasiblePlan);
-  EXPECT_TRUE(planner.last_round().recovery_turn);
+  // A turn in place is committed, and said so: its own status, not "no feasible plan".
+  EXPECT_EQ(d.status, PlanStatus::kRecoveryTurn);
+  EXPECT_TRUE(FoundNothingFeasible(d.status));
+  EXPECT_EQ(d.feasible_count, 0);
+  EXPECT_TRUE(planner.last_round().committed);
+  EXPECT_EQ(planner.schedule().commit_count(), 1);
+  // Nothing was committed before it: the reported radius is the nominal one.
+  EXPECT_DOUBLE_EQ(planner.last_round().verified_radius_m, ForwardArcOptions().collision_radius_m);
   EXPECT_TRUE(planner.schedule().EndsAtRest());
   double max_offset = 0.0;
   for (double t = 0.0; t <= planner.schedule().end_time_s(); t += 0.01) {
@@ -120,8 +142,10 @@ TEST(ForwardArcPlanner, StopsAtTheGoal) {
   planner.SetGoal(kStart + Eigen::Vector3d(0.5, 0, 0));
   planner.AddDepthFrame(Frame(Ground(), 0));
   EXPECT_EQ(planner.Plan(0).status, PlanStatus::kGoalReached);
+  EXPECT_TRUE(planner.last_round().committed);  // the stop at the goal is a commit
   EXPECT_TRUE(planner.schedule().EndsAtRest());
   EXPECT_EQ(planner.Plan(FromSeconds(0.1)).status, PlanStatus::kGoalReached);
+  EXPECT_FALSE(planner.last_round().committed);  // and only once
 }
 
 // Closed loop with perfect tracking over open ground: cruise at 5 m/s, then the goal moves to
@@ -181,6 +205,18 @@ TEST(ForwardArcPlanner, RejectsBadInput) {
   FlatState bad = FlatState::Hover(kStart, 0.0);
   bad.v_W.y() = std::nan("");
   EXPECT_THROW(planner.Reset(bad, 0), InputError);
+  // Rounds never go back in time; an empty or mis-sized frame is rejected, naming the planner.
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.Plan(FromSeconds(1.0));
+  EXPECT_THROW(planner.Plan(FromSeconds(0.5)), InputError);
+  DepthFrame empty = Frame(Ground(), FromSeconds(2.0));
+  empty.depth_m.clear();
+  try {
+    planner.AddDepthFrame(empty);
+    ADD_FAILURE() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("forward_arc: depth frame rejected"));
+  }
 }
 
 TEST(ForwardArcPlanner, CheckingOnlyUntilTheFirstFeasibleChoosesTheSamePrimitive) {
@@ -219,10 +255,10 @@ TEST(ForwardArcPlanner, NarrowPassageFliesASlotSlowerWithTheSmallerRadius) {
   slot.boxes.push_back({Eigen::Vector3d(0.6, -3.0, -1), Eigen::Vector3d(12.0, -0.52, 20)});
   const auto plan = [&](bool narrow) {
     ForwardArcOptions options;
-    options.keep_round_details = true;
     options.recovery_yaw_rate_radps = 0.0;
     options.narrow.enabled = narrow;
     auto planner = std::make_unique<ForwardArcPlanner>(options);
+    planner->KeepRoundDetails(true);
     planner->Reset(FlatState::Hover(kStart, 0.0), 0);
     planner->SetGoal({30, 0, 1.5});
     planner->AddDepthFrame(Frame(slot, 0));
@@ -231,21 +267,23 @@ TEST(ForwardArcPlanner, NarrowPassageFliesASlotSlowerWithTheSmallerRadius) {
   };
   const auto [paper, d_paper] = plan(false);
   EXPECT_EQ(d_paper.status, PlanStatus::kNoFeasiblePlan);
-  EXPECT_FALSE(paper->last_round().narrow);
+  EXPECT_EQ(paper->last_round().pass, "nominal");
   EXPECT_GT(paper->last_round().count_collision, 0);
 
   const auto [narrow, d] = plan(true);
   ASSERT_EQ(d.status, PlanStatus::kCommitted);
-  const ForwardArcRound& round = narrow->last_round();
-  EXPECT_TRUE(round.narrow);
+  EXPECT_EQ(d.reason, "narrow pass");
+  const RoundView& round = narrow->last_round();
+  EXPECT_EQ(round.pass, "narrow");
+  EXPECT_DOUBLE_EQ(round.verified_radius_m, 0.45);
   ASSERT_GE(round.chosen, 0);
-  EXPECT_DOUBLE_EQ(round.primitives[round.chosen].command.v_x_mps, 1.0);
+  EXPECT_DOUBLE_EQ(CommandOf(round.candidates[round.chosen]).v_x_mps, 1.0);
   EXPECT_GT(d.candidates_evaluated, 15);  // both passes were checked
   EXPECT_TRUE(narrow->schedule().EndsAtRest());
   // The committed primitive and its stop, over their whole durations: slow, and 0.45 m clear.
-  const PrimitiveRecord& rec = round.primitives[round.chosen];
+  const CandidateView& rec = round.candidates[round.chosen];
   double min_wall = std::numeric_limits<double>::infinity(), max_speed = 0.0, max_x = 0.0;
-  for (const ForwardArcPrimitive* prim : {rec.primitive.get(), rec.stop.get()}) {
+  for (const Trajectory* prim : {rec.trajectory.get(), rec.stop.get()}) {
     for (double t = 0.0; t <= prim->duration_s(); t += 0.01) {
       const FlatState r = prim->Evaluate(t);
       if (r.p_W.x() > 0.6) min_wall = std::min(min_wall, 0.52 - std::abs(r.p_W.y()));
@@ -263,7 +301,7 @@ TEST(ForwardArcPlanner, NarrowPassageFliesASlotSlowerWithTheSmallerRadius) {
   open.SetGoal({30, 0, 1.5});
   open.AddDepthFrame(Frame(Ground(), 0));
   ASSERT_EQ(open.Plan(0).status, PlanStatus::kCommitted);
-  EXPECT_FALSE(open.last_round().narrow);
+  EXPECT_EQ(open.last_round().pass, "nominal");
 }
 
 TEST(ForwardArcOptions, ValidationNamesTheKey) {
@@ -285,7 +323,34 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
   EXPECT_THAT(error("narrow: {speed_mps: 0}"), HasSubstr("forward_arc.narrow.speed_mps"));
   EXPECT_THAT(error("narrow: {collision_radius_m: 0.7}"),
               HasSubstr("forward_arc.narrow.collision_radius_m"));
+  // The narrow radius must clear the vehicle (0.3 m): not a key of its own, but checked.
+  EXPECT_THAT(error("narrow: {collision_radius_m: 0.25}"),
+              HasSubstr("must exceed the vehicle's radius vehicle.radius_m"));
   EXPECT_EQ(error(""), "");
+}
+
+TEST(ForwardArcPlanner, DerivesTheVehicleSizedQuantitiesFromTheVehiclesRadius) {
+  ForwardArcOptions options;
+  options.vehicle_radius_m = 0.25;
+  const ForwardArcPlanner planner(options);
+  EXPECT_DOUBLE_EQ(planner.history().options().self_radius_m, 0.25);
+  EXPECT_DOUBLE_EQ(planner.guidance().options().blocked_radius_m, 0.25);
+  EXPECT_DOUBLE_EQ(planner.options().vehicle_radius_m, 0.25);
+}
+
+TEST(ForwardArcPlanner, RoundDetailsAreKeptOnlyWhenAsked) {
+  ForwardArcPlanner planner;
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal({30, 0, 1.5});
+  planner.AddDepthFrame(Frame(Ground(), 0));
+  planner.Plan(0);
+  EXPECT_TRUE(planner.last_round().candidates.empty());
+  EXPECT_TRUE(planner.last_round().committed);
+  planner.KeepRoundDetails(true);
+  planner.Plan(planner.period_ns());
+  EXPECT_EQ(static_cast<int>(planner.last_round().candidates.size()),
+            ForwardArcOptions().library.omega_count);
+  EXPECT_GT(planner.last_round().guidance_cell_m, 0.0);
 }
 
 TEST(ForwardArcOptions, ShippedConfigIsTheDefaults) {

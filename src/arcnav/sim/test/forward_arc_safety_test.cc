@@ -12,7 +12,10 @@
 //
 // r_coll is the radius the point was verified with: a round whose primitive comes from the
 // narrow-passage pass checks it, and its stop, at narrow.collision_radius_m. The schedule from
-// t_k to t_k + t_p was committed by the round before.
+// t_k to t_k + t_p was committed by the round before. Every commit is checked: primitives with
+// their stops, turns in place (kRecoveryTurn) and the stop at the goal, through the planner's
+// generic round view (verified_radius_m, rest_time_s), as any planner that commits stops could
+// be.
 
 #include <cstdlib>
 #include <sstream>
@@ -20,6 +23,7 @@
 #include <gtest/gtest.h>
 
 #include "arcnav/planning/forward_arc_planner.h"
+#include "arcnav/planning/planner.h"
 #include "arcnav/scene/scene_registry.h"
 #include "arcnav/sim/flight.h"
 #include "arcnav/sim/trial.h"
@@ -41,15 +45,58 @@ class VerifiedRadius {
   explicit VerifiedRadius(const ForwardArcOptions& o)
       : period_s_(o.period_s), previous_(o.collision_radius_m) {}
   /// After a committing round: the radius at ts (from t_k on), given the round.
-  double At(double ts, double t_k, const ForwardArcRound& round) const {
-    return ts < t_k + period_s_ - 1e-9 ? previous_ : round.collision_radius_m;
+  double At(double ts, const RoundView& round) const {
+    return ts < ToSeconds(round.t_ns) + period_s_ - 1e-9 ? previous_ : round.verified_radius_m;
   }
-  void Committed(const ForwardArcRound& round) { previous_ = round.collision_radius_m; }
+  void Committed(const RoundView& round) { previous_ = round.verified_radius_m; }
 
  private:
   double period_s_;
   double previous_;
 };
+
+// Commits of each kind, over all flights.
+struct Commits {
+  int primitives = 0, narrow = 0, turns = 0, goal_stops = 0;
+  int total() const { return primitives + turns + goal_stops; }
+};
+
+// Checks the round's commit against the true scene: the reference ends at rest, and every
+// point of it from t_k on keeps r_coll − δ. Appends violations; counts the commit.
+void CheckCommit(const Planner& planner, const Scene& scene, double delta, VerifiedRadius* radius,
+                 Commits* commits, std::vector<Violation>* violations) {
+  const RoundView& round = planner.last_round();
+  ASSERT_TRUE(round.rest_time_s.has_value());
+  const double t_k = ToSeconds(round.t_ns), t_end = *round.rest_time_s;
+  const FlatState end = planner.Reference(FromSeconds(t_end + 1.0));
+  ASSERT_LT(end.v_W.norm() + end.a_W.norm() + std::abs(end.yaw_rate), 1e-6)
+      << "round at " << t_k << ": the committed reference does not end at rest";
+  if (!round.committed) return;
+  switch (round.diagnostics.status) {
+    case PlanStatus::kCommitted:
+      ++commits->primitives;
+      commits->narrow += round.pass == "narrow" ? 1 : 0;
+      break;
+    case PlanStatus::kRecoveryTurn:
+      ++commits->turns;
+      break;
+    case PlanStatus::kGoalReached:
+      ++commits->goal_stops;
+      break;
+    default:
+      ADD_FAILURE() << "a commit with status " << ToString(round.diagnostics.status);
+  }
+  for (double ts = t_k; ts <= t_end + 1e-9; ts += 0.01) {
+    const Eigen::Vector3d p_W = planner.Reference(FromSeconds(ts)).p_W;
+    const double clearance = scene.DistanceToSurface(p_W);
+    const double r_coll = radius->At(ts, round);
+    if (clearance < r_coll - delta) {
+      violations->push_back({t_k, ts, clearance, r_coll});
+      break;
+    }
+  }
+  radius->Committed(round);
+}
 
 TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
   ForwardArcOptions options;
@@ -61,37 +108,26 @@ TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
   scene_options.forest.width_m = 30.0;
   scene_options.forest.pair_spread_m = 20.0;
 
-  int rounds_checked = 0, commits = 0, narrow_commits = 0, successes = 0, flights = 0;
+  int rounds_checked = 0, successes = 0, flights = 0;
+  Commits commits;
   std::vector<Violation> violations;
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const SceneInstance instance = MakeScene("forest", scene_options, seed);
     for (int pair : {1, 4, 7}) {
       ForwardArcPlanner planner(options);
       VerifiedRadius radius(options);
-      TrialSetup setup;
+      SimulatorSetup setup;
       setup.scene = &instance.scene;
       setup.start_W = instance.pairs[pair].start_W;
       setup.start_yaw_rad = instance.pairs[pair].start_yaw_rad;
       setup.goal_W = instance.pairs[pair].goal_W;
       setup.speed_mps = options.library.speed_mps;
       TrialObservers observers;
-      observers.on_round = [&](TimeNs t, const PlanDiagnostics& d) {
+      observers.on_round = [&](const Planner& p) {
         ++rounds_checked;
-        const Schedule& schedule = planner.schedule();
-        ASSERT_TRUE(schedule.EndsAtRest()) << "round at " << ToSeconds(t);
-        if (d.status != PlanStatus::kCommitted) return;
-        ++commits;
-        const ForwardArcRound& round = planner.last_round();
-        narrow_commits += round.narrow ? 1 : 0;
-        const double t_k = ToSeconds(t);
-        for (double ts = t_k; ts <= schedule.end_time_s() + 1e-9; ts += 0.01) {
-          const double clearance = instance.scene.DistanceToSurface(schedule.Evaluate(ts).p_W);
-          const double r_coll = radius.At(ts, t_k, round);
-          if (clearance < r_coll - delta) violations.push_back({t_k, ts, clearance, r_coll});
-        }
-        radius.Committed(round);
+        CheckCommit(p, instance.scene, delta, &radius, &commits, &violations);
       };
-      const TrialResult r = RunTrial(setup, &planner, TrialOptions(), observers);
+      const TrialResult r = RunTrial(setup, &planner, observers);
       ++flights;
       successes += r.metrics.outcome == TrialOutcome::kSuccess ? 1 : 0;
       EXPECT_NE(r.metrics.outcome, TrialOutcome::kCollision) << "seed " << seed << " pair " << pair;
@@ -103,12 +139,15 @@ TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
                   << " m from the scene (< r_coll - delta = " << violations[i].r_coll_m - delta
                   << ")";
   }
-  EXPECT_TRUE(violations.empty()) << violations.size() << " violating samples";
-  EXPECT_GT(commits, 200);
+  EXPECT_TRUE(violations.empty()) << violations.size() << " violating commits";
+  EXPECT_GT(commits.primitives, 200);
+  EXPECT_EQ(commits.goal_stops, successes);  // every success ends with a checked goal stop
   EXPECT_GE(successes, flights - 1);
   std::printf(
-      "safety: %d flights, %d successes, %d rounds, %d commits (%d narrow), %zu violations\n",
-      flights, successes, rounds_checked, commits, narrow_commits, violations.size());
+      "safety: %d flights, %d successes, %d rounds, %d commits (%d primitives of which %d narrow, "
+      "%d turns in place, %d goal stops), %zu violations\n",
+      flights, successes, rounds_checked, commits.total(), commits.primitives, commits.narrow,
+      commits.turns, commits.goal_stops, violations.size());
 }
 
 // The same invariant in the enclosed mesh scenes of the disaster suite (low ceilings, walls
@@ -133,7 +172,8 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
   }
   const ForwardArcOptions options;
   const double delta = options.library.sample_spacing_m / 2.0 + 0.001 + 0.034;
-  int commits = 0, narrow_commits = 0, flights = 0;
+  int flights = 0;
+  Commits commits;
   std::vector<Violation> violations;
   for (const auto& [name, pair, run] : cases) {
     const SceneInstance instance = MakeScene(name, SceneOptions(), 1);
@@ -150,42 +190,16 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
     request.config = config;
     VerifiedRadius radius(options);
     TrialObservers observers;
-    observers.on_planner = [&](TimeNs t, const Planner& p) {
-      const auto& planner = dynamic_cast<const ForwardArcPlanner&>(p);
-      const Schedule& schedule = planner.schedule();
-      ASSERT_TRUE(schedule.EndsAtRest()) << name << " round at " << ToSeconds(t);
-      const ForwardArcRound& round = planner.last_round();
-      if (round.chosen < 0) return;
-      ++commits;
-      narrow_commits += round.narrow ? 1 : 0;
-      const double t_k = ToSeconds(t);
-      for (double ts = t_k; ts <= schedule.end_time_s() + 1e-9; ts += 0.01) {
-        const Eigen::Vector3d p_W = schedule.Evaluate(ts).p_W;
-        const double clearance = instance.scene.DistanceToSurface(p_W);
-        const double r_coll = radius.At(ts, t_k, round);
-        if (clearance < r_coll - delta) {
-          violations.push_back({t_k, ts, clearance, r_coll});
-          if (std::getenv("ARCNAV_SAFETY_CASES") != nullptr) {
-            const DepthHistory& h = planner.history();
-            const QueryResult q = h.Query(p_W, r_coll);
-            std::printf(
-                "%s %d %d: t_k %.3f ts %.3f clearance %.3f p %.2f %.2f %.2f status %s "
-                "frame %d nearest %.3f\n",
-                name.c_str(), pair, run, t_k, ts, clearance, p_W.x(), p_W.y(), p_W.z(),
-                ToString(q.status), q.frame_index, q.nearest_distance_m);
-            if (q.frame_index >= 0) {
-              const Eigen::Vector3d p_C = h.X_WC(q.frame_index).inverse() * p_W;
-              std::printf(
-                  "   p_C %.2f %.2f %.2f |p_C| %.2f, frames %d, round collisions %d "
-                  "unknown %d recovery %d\n",
-                  p_C.x(), p_C.y(), p_C.z(), p_C.norm(), h.size(), round.count_collision,
-                  round.count_unknown, round.recovery_turn ? 1 : 0);
-            }
-          }
-          break;
-        }
+    observers.on_round = [&](const Planner& planner) {
+      const std::size_t before = violations.size();
+      CheckCommit(planner, instance.scene, delta, &radius, &commits, &violations);
+      if (violations.size() > before && std::getenv("ARCNAV_SAFETY_CASES") != nullptr) {
+        const Violation& v = violations.back();
+        std::printf("%s %d %d: t_k %.3f ts %.3f clearance %.3f r_coll %.2f status %s %s\n",
+                    name.c_str(), pair, run, v.t_k_s, v.t_s, v.clearance_m, v.r_coll_m,
+                    ToString(planner.last_round().diagnostics.status),
+                    planner.last_round().diagnostics.reason.c_str());
       }
-      radius.Committed(round);
     };
     const FlightOutput out = Fly(request, observers);
     ++flights;
@@ -197,10 +211,13 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
                   << " m from the scene (< r_coll - delta = " << violations[i].r_coll_m - delta
                   << ")";
   }
-  EXPECT_TRUE(violations.empty()) << violations.size() << " violating rounds";
-  EXPECT_GT(commits, 100);
-  std::printf("disaster safety: %d flights, %d commits (%d narrow), %zu violations\n", flights,
-              commits, narrow_commits, violations.size());
+  EXPECT_TRUE(violations.empty()) << violations.size() << " violating commits";
+  EXPECT_GT(commits.primitives, 100);
+  std::printf(
+      "disaster safety: %d flights, %d commits (%d primitives of which %d narrow, %d turns in "
+      "place, %d goal stops), %zu violations\n",
+      flights, commits.total(), commits.primitives, commits.narrow, commits.turns,
+      commits.goal_stops, violations.size());
 }
 
 }  // namespace

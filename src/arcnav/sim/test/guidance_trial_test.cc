@@ -34,14 +34,13 @@ TrialResult FlyPocket(bool guidance) {
   ForwardArcOptions options;
   options.guidance.enabled = guidance;
   ForwardArcPlanner planner(options);
-  TrialSetup setup;
+  SimulatorSetup setup;
   setup.scene = &scene;
   setup.start_W = Eigen::Vector3d(0, 0, 1.5);
   setup.goal_W = Eigen::Vector3d(20, 0, 1.5);
   setup.speed_mps = options.library.speed_mps;
-  TrialOptions trial;
-  trial.record_rate_hz = 10.0;
-  return RunTrial(setup, &planner, trial);
+  setup.trial.record_rate_hz = 10.0;
+  return RunTrial(setup, &planner);
 }
 
 TEST(GuidanceTrial, LeavesADeadEndPocketThatTheStraightLineCostCannot) {

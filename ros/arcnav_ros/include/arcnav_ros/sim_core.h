@@ -1,0 +1,63 @@
+#pragma once
+// arcnav's simulator for arcnav_sim_bridge: the Simulator of the trial runner (sim/simulator.h,
+// built from the same FlightRequest as `arcnav fly` and campaigns), behind a header that also
+// compiles as C++17 (ROS 1 message headers; see node_config.h). Stepped one physics tick at a
+// time, like the trial runner; the bridge gets the reference from arcnav_node over ROS instead
+// of from an in-process planner.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "arcnav/common/flat_state.h"
+#include "arcnav/common/odometry.h"
+#include "arcnav/common/time.h"
+#include "arcnav/perception/depth_frame.h"
+
+namespace arcnav::ros_logic {
+
+/// The bridge's flight: the fields of FlightRequest (sim/flight.h) it exposes as parameters.
+struct BridgeRequest {
+  std::string config_path;  ///< "" = defaults; the `ros` section is the node's and ignored
+  std::string scene = "forest";
+  double density_per_m2 = 0.075;
+  bool density_given = true;  ///< false: the config's scene.forest.density_per_m2 if it sets one
+  int pair = 0;
+  int run = 0;
+  std::uint64_t seed = 1;
+  double speed_mps = 3.0;
+};
+
+class SimCore {
+ public:
+  /// Throws InputError on a bad request or configuration (naming the key / parameter).
+  explicit SimCore(const BridgeRequest& request);
+  ~SimCore();
+
+  TimeNs t_ns() const;
+  TimeNs control_period_ns() const;
+  double time_limit_s() const;  ///< the trial's time limit for this pair
+  Eigen::Vector3d start_W() const;
+  double start_yaw_rad() const;
+  Eigen::Vector3d goal_W() const;
+  std::string description() const;
+
+  bool FrameDue() const;
+  DepthFrame RenderFrame();  ///< the camera's frame now (advances the camera clock)
+  bool ControlDue() const;
+  Odometry CurrentOdometry() const;  ///< exact state, stamped t_ns()
+  /// One physics tick (at a control tick the controller tracks `reference`).
+  void Step(const FlatState& reference);
+  /// "" while flying, else "success", "collision" or "timeout".
+  std::string outcome() const;
+  /// One line of the flight's metrics (flight time, path, speeds, clearance, failure mode).
+  std::string Summary() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace arcnav::ros_logic
