@@ -141,11 +141,12 @@ void BM_GuidanceCostToGo15(benchmark::State& state, std::string name) {
 }
 
 // One round of the planner from hover at the 30th frame's pose (a third of the way along pair
-// 0's path), the 30 frames before it in the history; Arg: fallback_checks_all_frames.
+// 0's path), the 30 frames before it in the history; Arg 1: the planner's held_view answer
+// rule, 0: NanoMap's rule.
 void BM_ForwardArcRound(benchmark::State& state, std::string name) {
   const GuidanceSetup& s = GetGuidance(name);
   ForwardArcOptions options;
-  options.history.fallback_checks_all_frames = state.range(0) != 0;
+  options.history.answer_rule = state.range(0) != 0 ? AnswerRule::kHeldView : AnswerRule::kNanoMap;
   ForwardArcPlanner planner(options);
   const std::size_t last = std::min<std::size_t>(s.frames.size() / 3 + 30, s.frames.size()) - 1;
   const std::size_t first = last >= 29 ? last - 29 : 0;

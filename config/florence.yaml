@@ -35,4 +35,4 @@ florence:
     max_frames: 30
     no_return_policy: free_to_range
     occlusion_margin_m: 0.1
-    view_margin_m: 0.0           # 0 = NanoMap's rule (the newest frame that sees the point free)
+    answer_rule: nanomap         # NanoMap's rule (the newest frame that sees the point free)

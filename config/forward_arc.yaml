@@ -24,11 +24,9 @@ forward_arc:
     max_frames: 30
     no_return_policy: free_to_range  # or: unknown
     occlusion_margin_m: 0.1
-    view_margin_m: 0.6           # frames answer only for samples r_coll inside their view (0 = NanoMap)
-    view_margin_fallback: false  # no NanoMap fallback beyond the near field ...
-    fallback_near_field_m: 1.25  # ... r_coll / sin(half vertical FOV) in front of the camera
-    fallback_needs_image: false  # true: points seen only by the self radius need a holding frame (stricter)
-    fallback_checks_all_frames: true  # near-field samples: every kept frame's points count
+    answer_rule: held_view       # a frame answers only for samples whose r_coll-ball it holds;
+                                 # near field (r_coll / sin narrowest half-angle): every kept
+                                 # frame's points count; nanomap = the paper's rule
     max_keyframes: 10            # frames kept past the 1 s window when the camera moved/turned
     keyframe_spacing_m: 0.75
     keyframe_angle_rad: 0.5

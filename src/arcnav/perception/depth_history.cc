@@ -50,9 +50,13 @@ struct DepthHistory::Frame {
 
   void Build(const DepthFrame& f);
   QueryStatus See(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
-  /// True when p_C lies at least o.view_margin_m inside each side plane of the frustum (or
-  /// within the self radius of the camera).
-  bool InsideWithMargin(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
+  /// True when the ball of radius m about p_C lies inside each side plane of the frustum and
+  /// within range (m = 0: always).
+  bool HoldsBall(const Eigen::Vector3d& p_C, double m) const;
+  /// 1 / sin θ, θ the frustum's narrowest half-angle (its side planes against the optical
+  /// axis): a ball of radius r about a point on the axis is held only beyond r / sin θ.
+  /// 0 when the principal point lies outside the image (no point of the axis is held).
+  double near_field_per_m = 0.0;
   bool AnyWithin(const Eigen::Vector3d& p_C, double r) const;
   // The exact nearest distance when below max_m, else +inf.
   double NearestDistance(const Eigen::Vector3d& p_C, double max_m = kInf) const;
@@ -79,6 +83,14 @@ void DepthHistory::Frame::Build(const DepthFrame& f) {
   by.resize(H);
   for (int u = 0; u < W; ++u) ax[u] = (u - K.cx_px) / K.fx_px;
   for (int v = 0; v < H; ++v) by[v] = (v - K.cy_px) / K.fy_px;
+  {
+    // Side planes through the optical centre and the outer pixel edges: x = a z, y = b z. The
+    // angle between the axis and the plane x = a z is atan|a|.
+    const double a0 = (-0.5 - K.cx_px) / K.fx_px, a1 = (W - 0.5 - K.cx_px) / K.fx_px;
+    const double b0 = (-0.5 - K.cy_px) / K.fy_px, b1 = (H - 0.5 - K.cy_px) / K.fy_px;
+    const double t = std::min({-a0, a1, -b0, b1});  // tan of the narrowest half-angle
+    near_field_per_m = t > 0.0 ? std::sqrt(1.0 + t * t) / t : 0.0;
+  }
 
   int nlevels = 1;
   while (((W - 1) >> (kLeafShift + nlevels - 1)) > 0 ||
@@ -169,14 +181,14 @@ QueryStatus DepthHistory::Frame::See(const Eigen::Vector3d& p_C,
                                                             : QueryStatus::kOccluded;
 }
 
-bool DepthHistory::Frame::InsideWithMargin(const Eigen::Vector3d& p_C,
-                                           const DepthHistoryOptions& o) const {
+bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m) const {
+  if (!(m > 0.0)) return true;
   // A point within the self radius is seen free, but the frame does not see the space about
-  // it (beside and behind the camera): it is not held with the margin.
+  // it (beside and behind the camera): it does not hold the ball.
   // Side planes through the optical centre and the outer pixel edges: x = a z, y = b z.
   const double a0 = (-0.5 - K.cx_px) / K.fx_px, a1 = (W - 0.5 - K.cx_px) / K.fx_px;
   const double b0 = (-0.5 - K.cy_px) / K.fy_px, b1 = (H - 0.5 - K.cy_px) / K.fy_px;
-  const double x = p_C.x(), y = p_C.y(), z = p_C.z(), m = o.view_margin_m;
+  const double x = p_C.x(), y = p_C.y(), z = p_C.z();
   // The far side of the ball must be within range too: beyond it nothing is measured.
   if (z + m > K.max_range_m) return false;
   return (x - a0 * z) >= m * std::sqrt(1.0 + a0 * a0) &&
@@ -362,8 +374,8 @@ void DepthHistoryOptions::Validate(const std::string& path) const {
   CheckNonNegative(path + ".occlusion_margin_m", occlusion_margin_m);
   CheckFinite(path + ".self_radius_m", self_radius_m);
   CheckNonNegative(path + ".self_radius_m", self_radius_m);
-  CheckInRange(path + ".view_margin_m", view_margin_m, 0.0, 5.0);
-  CheckInRange(path + ".fallback_near_field_m", fallback_near_field_m, 0.0, 100.0);
+  ARCNAV_THROW_UNLESS(answer_rule == AnswerRule::kNanoMap || answer_rule == AnswerRule::kHeldView,
+                      path << ".answer_rule: unknown value");
   ARCNAV_THROW_UNLESS(max_keyframes >= 0 && max_keyframes <= 1000,
                       path << ".max_keyframes (" << max_keyframes << ") must be in [0, 1000]");
   CheckInRange(path + ".keyframe_spacing_m", keyframe_spacing_m, 0.0, 1000.0);
@@ -485,27 +497,14 @@ QueryStatus DepthHistory::Visibility(const Eigen::Vector3d& p_W, int i) const {
   return f.See(f.R_CW * p_W + f.p_CW, options_);
 }
 
-namespace {
-// True when frame f sees p_C free through its image (in front, inside the image, in range, not
-// occluded), not only through the self-radius rule.
-template <typename F>
-bool SeenInImageImpl(const F& f, const Eigen::Vector3d& p_C, DepthHistoryOptions o) {
-  o.self_radius_m = 0.0;
-  return f.See(p_C, o) == QueryStatus::kFree;
-}
-}  // namespace
-
-bool DepthHistory::SeenInImage(const Frame& f, const Eigen::Vector3d& p_C) const {
-  return SeenInImageImpl(f, p_C, options_);
-}
-
-QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index, Eigen::Vector3d* p_C,
-                                    bool* by_fallback) const {
+QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* index,
+                                    Eigen::Vector3d* p_C, bool* near_field) const {
   ARCNAV_THROW_UNLESS(p_W.allFinite(), "depth history: query point is not finite");
   ++query_count_;
   *index = -1;
-  *by_fallback = false;
+  *near_field = false;
   if (frames_.empty()) return QueryStatus::kNoData;
+  const bool held_view = options_.answer_rule == AnswerRule::kHeldView && r > 0.0;
   QueryStatus newest_status = QueryStatus::kNoData;
   int fallback = -1;
   Eigen::Vector3d fallback_p_C;
@@ -514,7 +513,7 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index, Eige
     const Eigen::Vector3d q = f.R_CW * p_W + f.p_CW;
     const QueryStatus s = f.See(q, options_);
     if (s == QueryStatus::kFree) {
-      if (options_.view_margin_m <= 0.0 || f.InsideWithMargin(q, options_)) {
+      if (!held_view || f.HoldsBall(q, r)) {
         *index = static_cast<int>(i);
         *p_C = q;
         return s;
@@ -526,15 +525,14 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, int* index, Eige
     }
     if (i == 0) newest_status = s;
   }
-  if (fallback >= 0 && !options_.view_margin_fallback &&
-      (fallback_p_C.norm() > options_.fallback_near_field_m ||
-       (options_.fallback_needs_image && !SeenInImage(*frames_[fallback], fallback_p_C)))) {
-    return newest_status == QueryStatus::kFree ? QueryStatus::kOutsideView : newest_status;
-  }
   if (fallback >= 0) {
+    // No frame holds the ball: only the near field of the newest frame that sees p free.
+    if (fallback_p_C.norm() > r * frames_[fallback]->near_field_per_m) {
+      return newest_status == QueryStatus::kFree ? QueryStatus::kOutsideView : newest_status;
+    }
     *index = fallback;
     *p_C = fallback_p_C;
-    *by_fallback = true;
+    *near_field = true;
     return QueryStatus::kFree;
   }
   return newest_status;
@@ -556,7 +554,8 @@ void CheckRadius(double r_coll_m) {
 
 QueryResult DepthHistory::Query(const Eigen::Vector3d& p_W, double r_coll_m) const {
   CheckRadius(r_coll_m);
-  QueryResult out = Query(p_W, [](int, const Eigen::Vector3d&) { return kInf; });
+  QueryResult out =
+      QueryWithCutoff(p_W, r_coll_m, [](int, const Eigen::Vector3d&) { return kInf; });
   if (out.frame_index >= 0 && out.nearest_distance_m < r_coll_m) {
     out.status = QueryStatus::kNearObstacle;
   }
@@ -566,17 +565,23 @@ QueryResult DepthHistory::Query(const Eigen::Vector3d& p_W, double r_coll_m) con
 QueryResult DepthHistory::Query(
     const Eigen::Vector3d& p_W,
     const std::function<double(int, const Eigen::Vector3d&)>& cutoff_m) const {
+  return QueryWithCutoff(p_W, 0.0, cutoff_m);
+}
+
+QueryResult DepthHistory::QueryWithCutoff(
+    const Eigen::Vector3d& p_W, double r,
+    const std::function<double(int, const Eigen::Vector3d&)>& cutoff_m) const {
   QueryResult out;
   Eigen::Vector3d p_C;
-  bool by_fallback;
-  out.status = FirstFree(p_W, &out.frame_index, &p_C, &by_fallback);
+  bool near_field;
+  out.status = FirstFree(p_W, r, &out.frame_index, &p_C, &near_field);
   if (out.frame_index < 0) return out;
   const Frame& f = *frames_[static_cast<std::size_t>(out.frame_index)];
   out.frame_stamp_ns = f.stamp_ns;
   const double cutoff_raw = cutoff_m(out.frame_index, p_C);
   ARCNAV_THROW_UNLESS(!std::isnan(cutoff_raw), "depth history: the query cutoff is NaN");
   const double cutoff = std::max(cutoff_raw, 0.0);
-  if (!(by_fallback && options_.fallback_checks_all_frames)) {
+  if (!near_field) {
     out.nearest_distance_m = f.NearestDistance(p_C, cutoff);
     return out;
   }
@@ -595,12 +600,11 @@ QueryStatus DepthHistory::IsFree(const Eigen::Vector3d& p_W, double r_coll_m) co
   CheckRadius(r_coll_m);
   int index;
   Eigen::Vector3d p_C;
-  bool by_fallback;
-  const QueryStatus s = FirstFree(p_W, &index, &p_C, &by_fallback);
+  bool near_field;
+  const QueryStatus s = FirstFree(p_W, r_coll_m, &index, &p_C, &near_field);
   if (index < 0) return s;
-  const bool near = by_fallback && options_.fallback_checks_all_frames
-                        ? AnyFrameWithin(p_W, r_coll_m)
-                        : frames_[static_cast<std::size_t>(index)]->AnyWithin(p_C, r_coll_m);
+  const bool near = near_field ? AnyFrameWithin(p_W, r_coll_m)
+                               : frames_[static_cast<std::size_t>(index)]->AnyWithin(p_C, r_coll_m);
   return near ? QueryStatus::kNearObstacle : QueryStatus::kFree;
 }
 

@@ -15,11 +15,10 @@
 //      of its pixels with a return (CameraIntrinsics::BackProject). The nearest one (k = 1)
 //      gives nearest_distance_m; p is in collision (kNearObstacle) if that distance < r_coll.
 //   3. If no frame sees p free, the status is the newest frame's reason; kNoData when empty.
-//   Options refine step 1 (defaults off, the Forward-Arc planner turns them on): view_margin_m
-//   prefers a frame that holds the whole ball about p in its view and range, and with
-//   view_margin_fallback = false no other frame may answer beyond fallback_near_field_m,
-//   and with fallback_checks_all_frames a point answered by the fallback is in collision when
-//   any kept frame has an obstacle point within r_coll;
+//   The answer rule refines step 2 (answer_rule; NanoMap's by default, the Forward-Arc planner
+//   uses kHeldView): with kHeldView the answering frame must also hold the whole r_coll-ball
+//   about p in its view and range, and a point that no frame holds is answered only in the
+//   near field of the newest frame that sees it free, against every kept frame's points.
 //   max_keyframes keeps frames that left the window, queried after it.
 //
 // Structure per frame: a min/max-depth pyramid over 4x4-pixel tiles. Every node bounds the
@@ -47,6 +46,27 @@
 #include "arcnav/perception/depth_frame.h"
 
 namespace arcnav {
+
+/// Which frame answers a query for the ball of radius r about p (r: the collision radius the
+/// query checks with).
+enum class AnswerRule {
+  /// NanoMap's (the paper, Florence): the newest frame that sees p free; p is in collision when
+  /// that frame has an obstacle point within r.
+  kNanoMap,
+  /// arcnav's: the newest frame that sees p free AND holds the whole r-ball inside each side
+  /// plane of its frustum and within its range (the view margin is the query's own radius), so
+  /// an obstacle within r beside a frame's view is never missed (a low ceiling above the
+  /// ±29.5° vertical field of view, a wall beside the camera). A point that no frame holds is
+  /// answered only within the near field of the newest frame that sees it free, at most
+  /// r / sin θ from that camera (θ: the frustum's narrowest half-angle, from that frame's own
+  /// intrinsics; 1.22 m for r = 0.6 m on a D455 at 424x240): the band in front of a camera at
+  /// rest that no frame taken there can hold, without which a vehicle could not take off. Such
+  /// a point is in collision when ANY kept frame, window or keyframe, has an obstacle point
+  /// within r (the scenes are static: every return seen is a surface), so a wall that left the
+  /// view while the vehicle turned in place beside it is still found. Elsewhere a point no
+  /// frame holds is not seen free (kOutsideView). With r = 0 both rules are NanoMap's.
+  kHeldView,
+};
 
 /// What a pixel without a return (depth 0: nothing within range, or a dropout) means.
 enum class NoReturnPolicy {
@@ -78,34 +98,9 @@ struct DepthHistoryOptions {
   /// (vehicle.radius_m), and the planner that owns the history sets it from there. Default
   /// 0.3 m; 0 disables the rule.
   double self_radius_m = 0.3;
-  /// View margin [m] (arcnav's extension of NanoMap): prefer, for each query, the newest frame
-  /// that sees the point free with the point at least this far inside each side plane of its
-  /// frustum, so that every surface within this distance of the point lies in that frame's
-  /// field of view and the obstacle check cannot miss one beside the view. Only when no frame
-  /// contains the point with this margin does the query fall back to NanoMap's rule (the newest
-  /// frame that sees the point free). Set it to the collision radius; 0 = NanoMap exactly.
-  double view_margin_m = 0.0;
-  /// With view_margin_m > 0: whether a query that no frame contains with the margin falls back
-  /// to NanoMap's rule (true, the default). With false the fallback is allowed only for points
-  /// within fallback_near_field_m of the answering frame's camera (the band in front of a
-  /// camera at rest where no frame taken there can hold the ball: r / sin(half vertical FOV));
-  /// elsewhere such a point is not seen free (status kOutsideView). false is the sound choice
-  /// for collision checking away from the vehicle: an obstacle beside the view (a low ceiling
-  /// above a ±29.5° vertical field of view, a wall beside the camera) is never missed there.
-  bool view_margin_fallback = true;
-  double fallback_near_field_m = 0.0;
-  /// With view_margin_fallback = false: whether a point that the fallback frame sees free only
-  /// by the self-radius rule (behind or beside the camera, not in its image) may still use the
-  /// near-field fallback (false, the default) or must be held by some frame (true: stricter;
-  /// closes the near-field creep beside a wall, docs/forward_arc.md; can leave a vehicle that
-  /// stopped where no kept frame holds its position unable to move).
-  bool fallback_needs_image = false;
-  /// With view_margin_m > 0: whether a point answered by the fallback (no frame holds its
-  /// r_coll-ball) is checked against the obstacle points of every kept frame, window and
-  /// keyframes, instead of only the answering frame's (true: a wall that left the view while
-  /// the vehicle turned in place beside it is still found; false, the default: NanoMap's
-  /// one-frame check). The scenes are static, so every return seen is a surface.
-  bool fallback_checks_all_frames = false;
+  /// Which frame answers a query (AnswerRule). Default NanoMap's; the Forward-Arc planner
+  /// uses held_view.
+  AnswerRule answer_rule = AnswerRule::kNanoMap;
   /// Keyframes (arcnav's extension): frames leaving the history_s window are kept, up to
   /// max_keyframes and for keyframe_max_age_s, when their camera is at least
   /// keyframe_spacing_m from, or keyframe_angle_rad rotated from, the newest keyframe. A
@@ -125,11 +120,9 @@ struct DepthHistoryOptions {
                  EnumNames<NoReturnPolicy>{{NoReturnPolicy::kFreeToRange, "free_to_range"},
                                            {NoReturnPolicy::kUnknown, "unknown"}});
     a->Visit("occlusion_margin_m", &occlusion_margin_m);
-    a->Visit("view_margin_m", &view_margin_m);
-    a->Visit("view_margin_fallback", &view_margin_fallback);
-    a->Visit("fallback_near_field_m", &fallback_near_field_m);
-    a->Visit("fallback_needs_image", &fallback_needs_image);
-    a->Visit("fallback_checks_all_frames", &fallback_checks_all_frames);
+    a->VisitEnum("answer_rule", &answer_rule,
+                 EnumNames<AnswerRule>{{AnswerRule::kNanoMap, "nanomap"},
+                                       {AnswerRule::kHeldView, "held_view"}});
     a->Visit("max_keyframes", &max_keyframes);
     a->Visit("keyframe_spacing_m", &keyframe_spacing_m);
     a->Visit("keyframe_angle_rad", &keyframe_angle_rad);
@@ -208,22 +201,25 @@ class DepthHistory {
   /// kBeyondRange or kBehind. Does not look at obstacle points and is not counted.
   QueryStatus Visibility(const Eigen::Vector3d& p_W, int i) const;
 
-  /// Full query with the exact nearest obstacle distance (branch and bound, ~1-5 µs).
-  /// kNearObstacle if that distance < r_coll_m (default 0: never). Throws InputError on a
-  /// non-finite p_W or a negative / non-finite r_coll_m.
+  /// Full query with the exact nearest obstacle distance (branch and bound, ~1-5 µs), for the
+  /// ball of radius r_coll_m (the answer rule's radius; default 0: NanoMap's rule, never
+  /// kNearObstacle). kNearObstacle if that distance < r_coll_m. With kHeldView and an answer
+  /// from the near field the distance is the smallest over every kept frame. Throws InputError
+  /// on a non-finite p_W or a negative / non-finite r_coll_m.
   QueryResult Query(const Eigen::Vector3d& p_W, double r_coll_m = 0.0) const;
 
-  /// Query whose nearest-point search stops at a distance the caller chooses once the
-  /// answering frame is known: `cutoff_m(frame_index, p_C)` (p_C: the point in that frame's
-  /// camera) returns a distance [m]; nearest_distance_m is then exact when it is below that
-  /// distance and +inf otherwise (status as Query with r_coll_m = 0). For callers that need the
-  /// distance only nearby, e.g. a probability that vanishes beyond a few σ: the bound prunes
-  /// the branch and bound from the start. `cutoff_m` is not called when no frame answers.
+  /// Query with NanoMap's rule (radius 0) whose nearest-point search stops at a distance the
+  /// caller chooses once the answering frame is known: `cutoff_m(frame_index, p_C)` (p_C: the point
+  /// in that frame's camera) returns a distance [m]; nearest_distance_m is then exact when it is
+  /// below that distance and +inf otherwise (status as Query with r_coll_m = 0). For callers that
+  /// need the distance only nearby, e.g. a probability that vanishes beyond a few σ: the bound
+  /// prunes the branch and bound from the start. `cutoff_m` is not called when no frame answers.
   QueryResult Query(const Eigen::Vector3d& p_W,
                     const std::function<double(int, const Eigen::Vector3d&)>& cutoff_m) const;
 
   /// The collision fast path: the status of Query(p_W, r_coll_m) without computing the
-  /// distance (a search that stops at the first obstacle point within r_coll_m). Exact.
+  /// distance (a search that stops at the first obstacle point within r_coll_m). Exact. The
+  /// answer rule's ball is the query's: r_coll_m is the view margin and sets the near field.
   QueryStatus IsFree(const Eigen::Vector3d& p_W, double r_coll_m) const;
 
   /// IsFree over the samples of a trajectory in order; stops at the first sample that is not
@@ -243,14 +239,15 @@ class DepthHistory {
  private:
   struct Frame;
   const Frame& frame(int i) const;
-  /// The frame that answers for p_W (index -1 if none); *by_fallback tells whether it answers
-  /// by the fallback rule (it does not hold the r_coll-ball with view_margin_m).
-  QueryStatus FirstFree(const Eigen::Vector3d& p_W, int* index, Eigen::Vector3d* p_C,
-                        bool* by_fallback) const;
-  /// With fallback_checks_all_frames: whether any kept frame has an obstacle point within r of
-  /// p_W.
+  /// The frame that answers for the r-ball about p_W under the answer rule (index -1 if none);
+  /// *near_field tells whether it answers by the near-field rule (no frame holds the ball).
+  QueryStatus FirstFree(const Eigen::Vector3d& p_W, double r, int* index, Eigen::Vector3d* p_C,
+                        bool* near_field) const;
+  /// Whether any kept frame has an obstacle point within r of p_W (near-field answers).
   bool AnyFrameWithin(const Eigen::Vector3d& p_W, double r) const;
-  bool SeenInImage(const Frame& f, const Eigen::Vector3d& p_C) const;
+  QueryResult QueryWithCutoff(
+      const Eigen::Vector3d& p_W, double r,
+      const std::function<double(int, const Eigen::Vector3d&)>& cutoff_m) const;
 
   DepthHistoryOptions options_;
   TimeNs window_ns_ = 0;

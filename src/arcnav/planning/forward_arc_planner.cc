@@ -281,17 +281,14 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
                                    : Check(prim, prim.SpeedBound_mps(), pass.collision_radius_m);
     bool stop_failed = false;
     std::shared_ptr<const ForwardArcPrimitive> stop;
-    if (verdict == CandidateVerdict::kFeasible || details) {
+    if (verdict == CandidateVerdict::kFeasible) {
       // The stop branches off one period in, where the next round takes over.
       StopReport report;
       stop = std::make_shared<const ForwardArcPrimitive>(
           MakeStopPrimitive(prim.Evaluate(t_p), options_.library.stop, &report));
-      if (verdict == CandidateVerdict::kFeasible) {
-        verdict = report.within_limits
-                      ? Check(*stop, stop->SpeedBound_mps(), pass.collision_radius_m)
-                      : CandidateVerdict::kLimits;
-        stop_failed = verdict != CandidateVerdict::kFeasible;
-      }
+      verdict = report.within_limits ? Check(*stop, stop->SpeedBound_mps(), pass.collision_radius_m)
+                                     : CandidateVerdict::kLimits;
+      stop_failed = verdict != CandidateVerdict::kFeasible;
     }
     switch (verdict) {
       case CandidateVerdict::kCollision:

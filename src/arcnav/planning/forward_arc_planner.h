@@ -70,20 +70,16 @@ struct ForwardArcOptions {
   /// [m]. The simulated vehicle's sphere is 0.3 m; the rest is margin for tracking error,
   /// sampling and depth quantization (docs/forward_arc.md derives it).
   double collision_radius_m = 0.6;
-  /// The depth history (1 s of frames, policies). The planner's default view margin equals
-  /// the collision radius, so a frame answers for a sample only when every surface that could
-  /// be within r_coll of it lies in that frame's view (NanoMap's rule is the fallback).
-  /// No fallback to NanoMap's rule beyond the near field (1.25 m ≈ 0.6 m / sin 29.5°, the
-  /// band in front of a camera at rest that no frame taken there can hold), and up to 10
-  /// keyframes (10 s) so that a vehicle that slows down still remembers the walls beside it;
-  /// a near-field sample is checked against every kept frame's points (docs/forward_arc.md,
-  /// "Safety in enclosed scenes").
+  /// The depth history (1 s of frames, policies). The planner's answer rule is held_view: a
+  /// frame answers for a sample only when the whole ball of the pass's collision radius about
+  /// it lies in that frame's view and range, so every surface that could be within r_coll is in
+  /// view; a sample no frame holds is answered only in the near field of the camera (r_coll /
+  /// sin of the narrowest half-angle: 1.22 m for 0.6 m at 424x240), against every kept frame's
+  /// points. Up to 10 keyframes (10 s), so that a vehicle that slows down still remembers the
+  /// walls beside it (docs/forward_arc.md, "Safety in enclosed scenes").
   DepthHistoryOptions history = [] {
     DepthHistoryOptions h;
-    h.view_margin_m = 0.6;
-    h.view_margin_fallback = false;
-    h.fallback_near_field_m = 1.25;
-    h.fallback_checks_all_frames = true;
+    h.answer_rule = AnswerRule::kHeldView;
     h.max_keyframes = 10;
     return h;
   }();

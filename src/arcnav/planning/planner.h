@@ -87,7 +87,8 @@ const char* ToString(CandidateVerdict verdict);
 struct CandidateView {
   /// The candidate in its own local time, from the takeover state (t = 0 at takeover).
   std::shared_ptr<const Trajectory> trajectory;
-  /// Its stopping branch, if the planner has one (local time from where it branches off).
+  /// Its stopping branch, if the planner has one and it was built (Forward-Arc: for every
+  /// primitive that was itself free; local time from where it branches off).
   std::shared_ptr<const Trajectory> stop;
   CandidateVerdict verdict = CandidateVerdict::kNotChecked;
   bool stop_failed = false;  ///< the rejection was on the stop, not on the candidate itself

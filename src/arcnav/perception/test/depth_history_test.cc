@@ -64,26 +64,78 @@ double RefNearest(const DepthFrame& f, const Eigen::Vector3d& p_W) {
   return best;
 }
 
+// The frustum's four side planes as inward unit normals, from the rays through the outer
+// corners of the image (an independent construction from the history's x = a z, y = b z).
+std::vector<Eigen::Vector3d> RefSidePlanes(const CameraIntrinsics& K) {
+  const double l = -0.5, r = K.width_px - 0.5, t = -0.5, b = K.height_px - 0.5;
+  const auto ray = [&](double u, double v) {
+    return Eigen::Vector3d((u - K.cx_px) / K.fx_px, (v - K.cy_px) / K.fy_px, 1.0);
+  };
+  const Eigen::Vector3d tl = ray(l, t), tr = ray(r, t), bl = ray(l, b), br = ray(r, b);
+  std::vector<Eigen::Vector3d> n{tl.cross(bl), br.cross(tr), tr.cross(tl), bl.cross(br)};
+  const Eigen::Vector3d centre = ray(0.5 * (l + r), 0.5 * (t + b));  // inside the frustum
+  for (Eigen::Vector3d& v : n) {
+    v.normalize();
+    if (v.dot(centre) < 0.0) v = -v;
+  }
+  return n;
+}
+
+// The ball of radius r about p_W lies inside the frame's frustum and range.
+bool RefHolds(const DepthFrame& f, const Eigen::Vector3d& p_W, double r) {
+  const Eigen::Vector3d p_C = f.X_WC.inverse() * p_W;
+  if (p_C.z() + r > f.intrinsics.max_range_m) return false;
+  for (const Eigen::Vector3d& n : RefSidePlanes(f.intrinsics)) {
+    if (n.dot(p_C) < r) return false;
+  }
+  return true;
+}
+
+// r / sin θ, θ the smallest angle between the optical axis and a side plane; 0 when the axis
+// is not strictly inside the frustum (a principal point on or beyond the image's edge).
+double RefNearField(const CameraIntrinsics& K, double r) {
+  double sin_min = 1.0;
+  for (const Eigen::Vector3d& n : RefSidePlanes(K)) {
+    sin_min = std::min(sin_min, n.dot(Eigen::Vector3d::UnitZ()));
+  }
+  return sin_min > 1e-12 ? r / sin_min : 0.0;
+}
+
 struct RefResult {
   QueryStatus status = QueryStatus::kNoData;
   double distance = 0.0;
   int index = -1;
 };
 
-// frames: newest first.
+// frames: newest first. The answer rules of depth_history.h, coded independently.
 RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthHistoryOptions& o,
                    const Eigen::Vector3d& p_W, double r) {
   RefResult out;
+  const bool held_view = o.answer_rule == AnswerRule::kHeldView && r > 0.0;
+  int first_free = -1;
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const QueryStatus s = RefSee(frames[i], o, p_W);
-    if (s == QueryStatus::kFree) {
-      out.index = static_cast<int>(i);
-      out.distance = RefNearest(frames[i], p_W);
-      out.status = out.distance < r ? QueryStatus::kNearObstacle : QueryStatus::kFree;
-      return out;
-    }
     if (i == 0) out.status = s;
+    if (s != QueryStatus::kFree) continue;
+    if (first_free < 0) first_free = static_cast<int>(i);
+    if (held_view && !RefHolds(frames[i], p_W, r)) continue;
+    out.index = static_cast<int>(i);
+    out.distance = RefNearest(frames[i], p_W);
+    out.status = out.distance < r ? QueryStatus::kNearObstacle : QueryStatus::kFree;
+    return out;
   }
+  if (first_free < 0) return out;
+  // held_view, and no frame holds the ball: the near field of the newest frame seeing p free,
+  // against every frame's points.
+  const DepthFrame& f = frames[first_free];
+  if ((f.X_WC.inverse() * p_W).norm() > RefNearField(f.intrinsics, r)) {
+    out.status = out.status == QueryStatus::kFree ? QueryStatus::kOutsideView : out.status;
+    return out;
+  }
+  out.index = first_free;
+  out.distance = kInf;
+  for (const DepthFrame& g : frames) out.distance = std::min(out.distance, RefNearest(g, p_W));
+  out.status = out.distance < r ? QueryStatus::kNearObstacle : QueryStatus::kFree;
   return out;
 }
 
@@ -156,6 +208,7 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
   o.self_radius_m = std::uniform_real_distribution<double>(0.0, 0.5)(rng);
   o.no_return_policy = rng() % 2 ? NoReturnPolicy::kFreeToRange : NoReturnPolicy::kUnknown;
   o.max_frames = 1 + static_cast<int>(rng() % 8);
+  o.answer_rule = rng() % 2 ? AnswerRule::kHeldView : AnswerRule::kNanoMap;
   const AnalyticScene scene = RandomScene(rng);
   const std::vector<DepthFrame> all = RandomFrames(scene, K, frames_count, rng);
   DepthHistory history(o);
@@ -184,23 +237,31 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
       } else {
         ASSERT_NEAR(got.nearest_distance_m, want.distance, kTolM);
       }
-      for (int i = 0; i < want.index; ++i) ASSERT_NE(history.Visibility(p, i), QueryStatus::kFree);
+      if (o.answer_rule == AnswerRule::kNanoMap) {
+        for (int i = 0; i < want.index; ++i) {
+          ASSERT_NE(history.Visibility(p, i), QueryStatus::kFree);
+        }
+      }
       ASSERT_EQ(history.Visibility(p, want.index), QueryStatus::kFree);
     }
-    // The cut-off search: exact below the cutoff (here r, drawn per point), +inf beyond it;
-    // the callback sees the answering frame and the point in its camera.
+    // The cut-off search (NanoMap's rule, whatever the answer rule): exact below the cutoff
+    // (here r, drawn per point), +inf beyond it; the callback sees the answering frame and the
+    // point in its camera.
+    DepthHistoryOptions nanomap = o;
+    nanomap.answer_rule = AnswerRule::kNanoMap;
+    const RefResult want0 = RefQuery(ref, nanomap, p, 0.0);
     int cutoff_calls = 0;
     const QueryResult cut = history.Query(p, [&](int i, const Eigen::Vector3d& p_C) {
       ++cutoff_calls;
-      EXPECT_EQ(i, want.index);
+      EXPECT_EQ(i, want0.index);
       EXPECT_LT((history.X_WC(i) * p_C - p).norm(), 1e-9);
       return r;
     });
-    ASSERT_EQ(cut.frame_index, want.index);
-    ASSERT_EQ(cutoff_calls, want.index >= 0 ? 1 : 0);
-    if (want.index >= 0 && want.distance < r - kTolM) {
-      ASSERT_NEAR(cut.nearest_distance_m, want.distance, kTolM);
-    } else if (want.index >= 0 && want.distance > r + kTolM) {
+    ASSERT_EQ(cut.frame_index, want0.index);
+    ASSERT_EQ(cutoff_calls, want0.index >= 0 ? 1 : 0);
+    if (want0.index >= 0 && want0.distance < r - kTolM) {
+      ASSERT_NEAR(cut.nearest_distance_m, want0.distance, kTolM);
+    } else if (want0.index >= 0 && want0.distance > r + kTolM) {
       ASSERT_TRUE(std::isinf(cut.nearest_distance_m));
     }
     const QueryStatus fast = history.IsFree(p, r);
@@ -462,9 +523,9 @@ TEST(DepthHistory, BatchStopsAtFirstFailureAndCounts) {
 }
 
 // NanoMap's rule answers from the newest frame that sees a point free, even when the obstacle
-// within r_coll lies just beside that frame's view. The view margin makes an older frame that
+// within r_coll lies just beside that frame's view. The held-view rule makes an older frame that
 // holds the whole r_coll-ball answer instead (DESIGN §5: do better than the original).
-TEST(DepthHistory, ViewMarginCatchesAnObstacleBesideTheNewestView) {
+TEST(DepthHistory, HeldViewCatchesAnObstacleBesideTheNewestView) {
   test::AnalyticScene scene;
   scene.spheres.push_back({Eigen::Vector3d(4.0, -1.3, 1.5), 0.2});
   const CameraIntrinsics K;
@@ -474,43 +535,87 @@ TEST(DepthHistory, ViewMarginCatchesAnObstacleBesideTheNewestView) {
   ASSERT_GT(older.CountValid(), 0);
   const Eigen::Vector3d p(4.0, -0.6, 1.5);  // 0.5 m from the sphere's surface
   const double r_coll = 0.6;
-  for (double margin : {0.0, 0.6}) {
+  for (AnswerRule rule : {AnswerRule::kNanoMap, AnswerRule::kHeldView}) {
     DepthHistoryOptions o;
-    o.view_margin_m = margin;
+    o.answer_rule = rule;
     DepthHistory h(o);
     h.Insert(older);
     h.Insert(newest);
     const QueryResult q = h.Query(p, r_coll);
-    if (margin == 0.0) {
+    if (rule == AnswerRule::kNanoMap) {
       EXPECT_EQ(q.frame_index, 0);
       EXPECT_EQ(h.IsFree(p, r_coll), QueryStatus::kFree);  // NanoMap misses it
     } else {
       EXPECT_EQ(q.frame_index, 1);
       EXPECT_NEAR(q.nearest_distance_m, 0.5, 0.03);
       EXPECT_EQ(h.IsFree(p, r_coll), QueryStatus::kNearObstacle);
+      // The ball is the query's: a radius the newest frame holds there is answered by it.
+      EXPECT_EQ(h.Query(p, 0.1).frame_index, 0);
+      // And radius 0 is NanoMap's rule.
+      EXPECT_EQ(h.Query(p).frame_index, 0);
     }
   }
-  // With only the newest frame there is nothing better: the NanoMap rule is the fallback.
+  // Held view with only the newest frame: a point 2 m ahead and 0.7 m above the camera is in
+  // its view, but its 0.6 m ball reaches above the ±29.5° vertical view, and it is beyond the
+  // 1.22 m near field: not seen free. A frame from farther back holds it.
   DepthHistoryOptions o;
-  o.view_margin_m = 0.6;
-  DepthHistory h(o);
-  h.Insert(newest);
-  EXPECT_EQ(h.Query(p, r_coll).frame_index, 0);
-  // Without the fallback a point whose r_coll-ball no frame holds is not seen free at all.
-  o.view_margin_fallback = false;
+  o.answer_rule = AnswerRule::kHeldView;
   DepthHistory strict(o);
   strict.Insert(newest);
-  EXPECT_EQ(strict.Query(p, r_coll).frame_index, -1);
-  EXPECT_EQ(strict.IsFree(p, r_coll), QueryStatus::kOutsideView);
+  const Eigen::Vector3d beside(5.0, 0.0, 2.2);
+  ASSERT_EQ(strict.Visibility(beside, 0), QueryStatus::kFree);
+  EXPECT_EQ(strict.Query(beside, r_coll).frame_index, -1);
+  EXPECT_EQ(strict.IsFree(beside, r_coll), QueryStatus::kOutsideView);
   strict.Insert(scene.Render(K, test::CameraPose({0, 0, 1.5}, 0.0, 0.0), 200'000'000));
-  EXPECT_EQ(strict.IsFree(p, r_coll), QueryStatus::kNearObstacle);  // the older view holds it
+  EXPECT_EQ(strict.IsFree(beside, r_coll), QueryStatus::kFree);  // the farther view holds it
+  EXPECT_EQ(strict.IsFree(p, r_coll), QueryStatus::kNearObstacle);
+}
+
+// The near field is r / sin θ, θ the narrowest half-angle of the answering frame's own
+// frustum: a point no frame holds is answered within it and not beyond, for every radius and
+// camera (424x240 at fx = 212.5: θ = 29.35°, 1.22 m at r = 0.6 m).
+TEST(DepthHistory, TheNearFieldFollowsTheRadiusAndTheIntrinsics) {
+  const test::AnalyticScene empty;  // no returns: every point in view is seen free
+  DepthHistoryOptions o;
+  o.answer_rule = AnswerRule::kHeldView;
+  o.self_radius_m = 0.0;
+  for (const CameraIntrinsics& K : {CameraIntrinsics{}, SmallCamera(64, 64)}) {
+    const Eigen::Isometry3d X_WC = test::CameraPose({0, 0, 1.5}, 0.0, 0.0);
+    const DepthFrame frame = empty.Render(K, X_WC, 0);
+    const Eigen::Vector3d c = X_WC.translation();
+    const Eigen::Vector3d axis = X_WC.linear().col(2), right = X_WC.linear().col(0);
+    const double a1 = (K.width_px - 0.5 - K.cx_px) / K.fx_px;  // right side plane x = a1 z
+    for (double r : {0.3, 0.45, 0.6, 0.8}) {
+      SCOPED_TRACE(::testing::Message() << K.width_px << "x" << K.height_px << ", r " << r);
+      DepthHistory h(o);
+      h.Insert(frame);
+      const double near = RefNearField(K, r);
+      // On the axis just inside the near field the frame does not hold the ball: answered by
+      // the near-field rule. Just beyond it the frame holds the ball itself.
+      const Eigen::Vector3d in = c + 0.99 * near * axis, out = c + 1.01 * near * axis;
+      EXPECT_FALSE(RefHolds(frame, in, r));
+      EXPECT_EQ(h.IsFree(in, r), QueryStatus::kFree);
+      EXPECT_TRUE(RefHolds(frame, out, r));
+      EXPECT_EQ(h.IsFree(out, r), QueryStatus::kFree);
+      // In view beyond the near field, half a radius from the right side plane: not held, and
+      // so not seen free.
+      const double z = 1.2 * near;
+      const Eigen::Vector3d edge =
+          c + z * axis + (a1 * z - 0.5 * r * std::sqrt(1 + a1 * a1)) * right;
+      ASSERT_EQ(h.Visibility(edge, 0), QueryStatus::kFree);
+      EXPECT_FALSE(RefHolds(frame, edge, r));
+      EXPECT_EQ(h.IsFree(edge, r), QueryStatus::kOutsideView);
+    }
+  }
+  EXPECT_NEAR(RefNearField(CameraIntrinsics{}, 0.6), 1.224, 0.001);
+  EXPECT_NEAR(RefNearField(CameraIntrinsics{}, 0.45), 0.918, 0.001);
 }
 
 // A vehicle that turned in place beside a wall: the frame that saw the wall (facing it) no
 // longer holds a point just ahead of the camera, and the newest frame (facing away) answers by
-// the near-field fallback with no wall in its image. fallback_checks_all_frames makes every
-// kept frame's points count for such a point.
-TEST(DepthHistory, FallbackCanCheckEveryKeptFrame) {
+// the near-field rule with no wall in its image. The held-view rule checks such a point
+// against every kept frame's points; NanoMap's checks the answering frame's alone.
+TEST(DepthHistory, TheNearFieldIsCheckedAgainstEveryKeptFrame) {
   test::AnalyticScene scene;
   scene.boxes.push_back({Eigen::Vector3d(-0.6, 0.5, 0.0), Eigen::Vector3d(0.3, 0.7, 3.0)});
   const CameraIntrinsics K;
@@ -522,16 +627,13 @@ TEST(DepthHistory, FallbackCanCheckEveryKeptFrame) {
   const Eigen::Vector3d p(0.4, -0.05, 1.5);  // 0.56 m from the wall, 0.4 m ahead of the camera
   const double r_coll = 0.6;
   DepthHistoryOptions o;
-  o.view_margin_m = 0.6;
-  o.view_margin_fallback = false;
-  o.fallback_near_field_m = 1.25;
-  DepthHistory one(o);
+  DepthHistory one(o);  // NanoMap's rule
   one.Insert(facing);
   one.Insert(away);
   EXPECT_EQ(one.Visibility(p, 1), QueryStatus::kBehind);  // behind the facing frame
   EXPECT_EQ(one.IsFree(p, r_coll), QueryStatus::kFree);   // answered by `away` alone
   EXPECT_EQ(one.Query(p, r_coll).frame_index, 0);
-  o.fallback_checks_all_frames = true;
+  o.answer_rule = AnswerRule::kHeldView;
   DepthHistory all(o);
   all.Insert(facing);
   all.Insert(away);
@@ -539,17 +641,17 @@ TEST(DepthHistory, FallbackCanCheckEveryKeptFrame) {
   const QueryResult q = all.Query(p, r_coll);
   EXPECT_EQ(q.status, QueryStatus::kNearObstacle);
   EXPECT_NEAR(q.nearest_distance_m, std::hypot(0.1, 0.55), 0.02);
-  // Beyond r_coll of the wall the point stays free, and a point the margin rule holds is
+  // Beyond r_coll of the wall the point stays free, and a point the held-view rule holds is
   // still answered by its frame alone.
   EXPECT_EQ(all.IsFree(Eigen::Vector3d(0.4, -0.3, 1.5), r_coll), QueryStatus::kFree);
   const Eigen::Vector3d far(4.0, -0.2, 1.5);
   EXPECT_EQ(all.IsFree(far, r_coll), one.IsFree(far, r_coll));
 }
 
-// Without the fallback, the view-margin rule is sound for the ball: whenever a query says
-// kFree, some frame holds the whole r_coll-ball inside its view and range, and no obstacle
-// point of that frame is within r_coll (checked against a brute-force frame-by-frame rule).
-TEST(DepthHistory, StrictViewMarginAnswersOnlyForBallsInsideAView) {
+// Beyond the near field the held-view rule is sound for the ball: whenever a query says kFree,
+// some frame holds the whole r_coll-ball inside its view and range, and no obstacle point of
+// that frame is within r_coll (checked against a brute-force frame-by-frame rule).
+TEST(DepthHistory, HeldViewAnswersOnlyForBallsInsideAViewBeyondTheNearField) {
   test::AnalyticScene scene;
   std::mt19937_64 rng(20261214);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
@@ -560,8 +662,7 @@ TEST(DepthHistory, StrictViewMarginAnswersOnlyForBallsInsideAView) {
   }
   const CameraIntrinsics K;
   DepthHistoryOptions o;
-  o.view_margin_m = 0.6;
-  o.view_margin_fallback = false;
+  o.answer_rule = AnswerRule::kHeldView;
   DepthHistory h(o);
   std::vector<DepthFrame> frames;
   for (int i = 0; i < 6; ++i) {
@@ -575,9 +676,10 @@ TEST(DepthHistory, StrictViewMarginAnswersOnlyForBallsInsideAView) {
     const Eigen::Vector3d p(1.0 + 5.0 * (U(rng) + 1.0), 3.0 * U(rng), 1.5 + 1.2 * U(rng));
     const QueryResult r = h.Query(p, r_coll);
     if (r.status != QueryStatus::kFree) continue;
-    ++free_count;
     const DepthFrame& f = frames[frames.size() - 1 - r.frame_index];
     const Eigen::Vector3d p_C = f.X_WC.inverse() * p;
+    if (p_C.norm() <= RefNearField(K, r_coll)) continue;  // the near field: every frame counts
+    ++free_count;
     ASSERT_GT(p_C.z(), 0.0);
     // The ball lies inside the view and range: points on its surface all project into the image.
     for (int k = 0; k < 64; ++k) {
