@@ -470,6 +470,15 @@ std::size_t Scene::triangle_count() const {
   return n;
 }
 
+std::vector<TriangleMesh> Scene::meshes_W() const {
+  std::vector<TriangleMesh> out;
+  for (std::size_t i = 0; i < mesh_geoms_.size(); ++i) {
+    if (box_of_mesh_geom_[i] >= 0) continue;
+    out.push_back({mesh_geoms_[i]->vertices_W, mesh_geoms_[i]->triangles});
+  }
+  return out;
+}
+
 void* Scene::embree_scene() const {
   CheckCommitted("embree_scene");
   return embree_->scene;

@@ -107,6 +107,8 @@ class Scene {
   const std::vector<Box>& boxes() const { return boxes_; }
   int mesh_count() const { return static_cast<int>(mesh_geoms_.size()); }
   std::size_t triangle_count() const;
+  /// The meshes added with AddMesh, in W, in the order they were added (boxes excluded).
+  std::vector<TriangleMesh> meshes_W() const;
 
   /// The committed Embree scene (an RTCScene) of all geometry: cylinders as exact user
   /// geometry, boxes and meshes as triangles. Throws before Commit().
