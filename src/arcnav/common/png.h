@@ -1,8 +1,9 @@
 #pragma once
 // Minimal PNG files through libpng: 16-bit grayscale (depth images in millimetres, the
-// RealSense 16UC1 convention) and 8-bit RGB (previews). Errors throw InputError naming the
-// file.
+// RealSense 16UC1 convention), 8-bit RGB (previews) and 8-bit palette images in memory
+// (the replay page's depth thumbnails). Errors throw InputError naming the file.
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -16,6 +17,11 @@ void WritePngGray16(const std::string& path, int width, int height,
 /// Writes an 8-bit RGB PNG, row-major interleaved `rgb` of width x height x 3 bytes.
 void WritePngRgb8(const std::string& path, int width, int height,
                   const std::vector<std::uint8_t>& rgb);
+
+/// An 8-bit palette PNG in memory: row-major `indices` of width x height into `palette` (RGB,
+/// 1 to 256 entries). Throws InputError on a size mismatch or an index beyond the palette.
+std::string EncodePngPalette8(int width, int height, const std::vector<std::uint8_t>& indices,
+                              const std::vector<std::array<std::uint8_t, 3>>& palette);
 
 /// A 16-bit grayscale image read back.
 struct Gray16Image {
