@@ -8,6 +8,7 @@
 
 #include "arcnav/cli/commands.h"
 #include "arcnav/cli/python_plot.h"
+#include "arcnav/cli/replay.h"
 #include "arcnav/cli/scene_files.h"
 #include "arcnav/cli/snapshot.h"
 #include "arcnav/common/check.h"
@@ -24,6 +25,7 @@ struct FlyArgs {
   std::vector<std::string> sets;
   std::string out = "out/fly";
   bool plot = true;
+  bool replay = true;
   int snapshot_every = 0;
 };
 
@@ -34,6 +36,7 @@ void Run(const FlyArgs& args) {
   for (const auto& s : args.sets) ApplyOverride(&config, s);
   const bool snapshots = args.snapshot_every > 0 && request.planner == "forward_arc";
   if (snapshots) ApplyOverride(&config, "forward_arc.keep_round_details=true");
+  if (args.replay) RequestRoundDetails(request.planner, &config);
   request.config = config;
   std::filesystem::create_directories(args.out);
   const std::string snapshot_dir = args.out + "/snapshots";
@@ -64,6 +67,8 @@ void Run(const FlyArgs& args) {
       }
     };
   }
+  ReplayRecorder replay;
+  if (args.replay) replay.Attach(&observers);
   const FlightOutput out = Fly(request, observers);
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
 
@@ -93,6 +98,10 @@ void Run(const FlyArgs& args) {
         snap.insert(snap.end(), {"--obstacles", args.out + "/obstacles.csv"});
       RunPythonScript("plot_snapshot.py", snap);
     }
+  }
+  if (args.replay) {
+    const ReplayWriteResult r = WriteReplay(args.out + "/replay.html", request, out, replay);
+    std::fprintf(r.written ? stdout : stderr, "%s\n", r.message.c_str());
   }
   const TrialMetrics& m = out.trial.metrics;
   std::printf(
@@ -125,6 +134,7 @@ void AddFlyCommand(CLI::App* app) {
   cmd->add_option("--set", args->sets, "Override: section.key=value (repeatable)");
   cmd->add_option("--out", args->out, "Output directory")->capture_default_str();
   cmd->add_flag("!--no-plot", args->plot, "Skip the picture");
+  cmd->add_flag("!--no-replay", args->replay, "Skip replay.html, the 3-D replay page");
   cmd->add_option(
       "--snapshots", args->snapshot_every,
       "Forward-Arc: picture every K-th planning round (library over depth and from above)");
