@@ -5,7 +5,7 @@ ASAN_DIR    ?= build-asan
 OUT_DIR     ?= out
 CMAKE_FLAGS ?=
 
-.PHONY: setup build run test test-sanitize test-ros bench ci clean
+.PHONY: setup build run test test-replay test-sanitize test-ros bench ci clean
 
 setup:
 	bash scripts/setup.sh
@@ -23,6 +23,13 @@ run: build
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+# The replay page in headless Chromium alone (also part of `make test`, as ctest
+# replay_page_test). SCREENSHOTS=docs rewrites the screenshots docs/replay.md shows.
+test-replay: build
+	node web/test/replay_page_test.mjs --arcnav $(BUILD_DIR)/arcnav \
+	  --bundle $(BUILD_DIR)/web/replay.js --work $(BUILD_DIR)/web/replay_page_test_tmp \
+	  $(if $(SCREENSHOTS),--screenshots $(SCREENSHOTS))
 
 # The test suite once more under AddressSanitizer + UndefinedBehaviorSanitizer.
 test-sanitize: setup

@@ -1,0 +1,26 @@
+# Builds the replay page's bundle, or says why not (cmake -P; see web/CMakeLists.txt).
+#   -DNODE=<node or NOTFOUND> -DWEB_DIR=<web/> -DOUT=<.../replay.js>
+set(missing "${OUT}.missing")
+set(esbuild "${WEB_DIR}/node_modules/esbuild/package.json")
+set(three "${WEB_DIR}/node_modules/three/package.json")
+set(reason "")
+if(NOT NODE OR NODE MATCHES "NOTFOUND")
+  set(reason "Node.js was not found when configuring")
+elseif(NOT EXISTS "${esbuild}" OR NOT EXISTS "${three}")
+  set(reason "${WEB_DIR}/node_modules has no esbuild or three (npm ci in web/ did not run)")
+endif()
+if(reason STREQUAL "")
+  execute_process(COMMAND "${NODE}" "${WEB_DIR}/build.mjs" "${OUT}.tmp"
+                  RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_VARIABLE out)
+  if(rc EQUAL 0)
+    file(RENAME "${OUT}.tmp" "${OUT}")
+    file(REMOVE "${missing}")
+    return()
+  endif()
+  string(STRIP "${err}" err)
+  set(reason "esbuild failed: ${err}")
+endif()
+file(REMOVE "${OUT}" "${OUT}.tmp")
+file(WRITE "${missing}" "${reason}\n")
+message(WARNING "replay page not bundled: ${reason}. arcnav fly will skip replay.html; "
+                "run scripts/setup.sh (Node.js, npm ci in web/) and rebuild.")
