@@ -83,6 +83,7 @@ def read_trials(directory):
             raise InputProblem("%s:%d: unknown outcome '%s' (expected one of %s)" %
                                (path, lineno, rec["outcome"], ", ".join(KNOWN_OUTCOMES)))
         rec["_where"] = "%s:%d" % (path, lineno)
+        rec["_dir"] = directory
         records.append(rec)
     if not records:
         raise InputProblem("%s: no trials (empty file)" % path)
@@ -111,8 +112,8 @@ def load(directories):
 
 
 def strip(r):
-    return {k: v for k, v in r.items() if k not in ("_where", "wall_time_s", "realtime_factor",
-                                                    "render_ms_mean") and
+    return {k: v for k, v in r.items() if k not in ("_where", "_dir", "replay", "wall_time_s",
+                                                    "realtime_factor", "render_ms_mean") and
             not k.startswith("planner_ms")}
 
 
@@ -689,7 +690,23 @@ figcaption{font-size:0.9em;color:#444}pre{background:#f7f7f7;padding:0.8em;overf
 code{background:#f2f2f2;padding:0 3px}"""
 
 
-def write_outputs(out_dir, figs, tables, config, sources, cell, raw_stats):
+def replay_links(trials, out_dir):
+    """The trials whose replay page (`arcnav campaign --replays`, docs/replay.md) exists:
+    [{"trial_id", "outcome", "flight_time_s", "href"}], href relative to out_dir."""
+    links = []
+    for t in trials:
+        rel = t.get("replay")
+        if not isinstance(rel, str):
+            continue
+        path = os.path.join(t["_dir"], rel)
+        if os.path.isfile(path):
+            links.append({"trial_id": t["trial_id"], "outcome": t["outcome"],
+                          "flight_time_s": t.get("flight_time_s"),
+                          "href": os.path.relpath(path, out_dir)})
+    return sorted(links, key=lambda r: r["trial_id"])
+
+
+def write_outputs(out_dir, figs, tables, config, sources, cell, raw_stats, replays):
     md = ["# Campaign report", "",
           "%d trials from %s." % (config["trials"], ", ".join("`%s`" % s["dir"]
                                                               for s in sources)), ""]
@@ -704,6 +721,7 @@ def write_outputs(out_dir, figs, tables, config, sources, cell, raw_stats):
         f.write("\n".join(md))
 
     summary = {"configuration": config, "trajectory_cell": cell, "stats": raw_stats,
+               "replays": replays,
                "figures": [{"name": stem, "png": stem + ".png", "svg": stem + ".svg",
                             "caption": cap} for stem, cap in figs.entries],
                "tables": [{"title": t, "columns": c, "rows": r} for t, c, r in tables]}
@@ -724,6 +742,18 @@ def write_outputs(out_dir, figs, tables, config, sources, cell, raw_stats):
         h.append("<figure id='%s'><a href='%s.svg'><img src='%s.png' alt='%s'></a>"
                  "<figcaption>%s (<a href='%s.svg'>SVG</a>)</figcaption></figure>" %
                  (stem, stem, stem, stem, html.escape(cap), stem))
+    if replays:
+        h += ["<h2>Replays</h2>",
+              "<p>%d trials have a 3-D replay page (open in a browser, offline).</p>" %
+              len(replays), "<table><thead><tr><th>trial</th><th>outcome</th>"
+              "<th>flight time (s)</th><th>replay</th></tr></thead><tbody>"]
+        for r in replays:
+            ft = r["flight_time_s"]
+            h.append("<tr><td>%s</td><td>%s</td><td>%s</td><td><a href='%s'>replay</a></td></tr>"
+                     % (html.escape(r["trial_id"]), html.escape(r["outcome"]),
+                        "%.1f" % ft if isinstance(ft, (int, float)) else "",
+                        html.escape(r["href"], quote=True)))
+        h.append("</tbody></table>")
     h.append("<h2>Configuration</h2>")
     rows = [["trials (after dedupe)", str(config["trials"])],
             ["duplicate lines dropped", str(config["duplicates_dropped"])]]
@@ -776,7 +806,8 @@ def report(a):
             trajectory_overlays_disaster(figs, disaster, planners)
     tables = build_tables(trials, planners)
     config = configuration(trials, sources, duplicates)
-    write_outputs(a.out, figs, tables, config, sources, cell, raw_stats(trials, planners))
+    write_outputs(a.out, figs, tables, config, sources, cell, raw_stats(trials, planners),
+                  replay_links(trials, a.out))
     print("report: %d trials (%d planners, %d scenes) -> %s/index.html (%d figures)" % (
         len(trials), len(planners), len(config["scenes"]), a.out, len(figs.entries)))
 
@@ -820,7 +851,16 @@ def check(out_dir):
             if problem:
                 print("report: check: %s: %s" % (path, problem), file=sys.stderr)
                 bad += 1
-    print("report: check: %d figures, %d problems" % (len(summary["figures"]), bad))
+    for r in summary.get("replays", []):
+        path = os.path.join(out_dir, r["href"])
+        problem = None if os.path.isfile(path) else "missing"
+        if problem is None and ("'%s'" % html.escape(r["href"], quote=True)) not in index:
+            problem = "not linked from index.html"
+        if problem:
+            print("report: check: replay %s: %s" % (path, problem), file=sys.stderr)
+            bad += 1
+    print("report: check: %d figures, %d replays, %d problems" % (
+        len(summary["figures"]), len(summary.get("replays", [])), bad))
     return 1 if bad else 0
 
 

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "arcnav/cli/commands.h"
+#include "arcnav/cli/replay.h"
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
 #include "arcnav/experiments/campaign.h"
@@ -21,6 +22,7 @@ struct CampaignArgs {
   std::string shard = "0/1";
   std::string config_file;
   std::vector<std::string> sets;
+  bool replays = false;
 };
 
 // The revision of the source tree this binary runs from, or "unknown".
@@ -56,6 +58,7 @@ void Run(const CampaignArgs& args) {
     base["trial"] = spec.source["overrides"]["trial"];
   }
   const std::string git_rev = GitRevision();
+  const CampaignReplays replays(args.replays, args.out);
   CampaignRunOptions options;
   options.jobs = args.jobs;
   options.shard = ParseShard(args.shard);
@@ -83,9 +86,14 @@ void Run(const CampaignArgs& args) {
     request.seed = t.seed;
     YAML::Node config = YAML::Clone(base);
     if (t.overrides.IsDefined() && !t.overrides.IsNull()) config[t.planner] = t.overrides;
+    if (replays.enabled()) RequestRoundDetails(t.planner, &config);
     request.config = config;
-    const FlightOutput out = Fly(request);
+    ReplayRecorder recorder;
+    TrialObservers observers;
+    if (replays.enabled()) recorder.Attach(&observers);
+    const FlightOutput out = Fly(request, observers);
     nlohmann::json record = ResultJson(request, out);
+    replays.Write(t.trial_id, request, out, recorder, &record);
     record["git_rev"] = git_rev;
     // A light trajectory for the report's overlays: 2 Hz samples of x, y.
     nlohmann::json path = nlohmann::json::array();
@@ -114,6 +122,8 @@ void AddCampaignCommand(CLI::App* app) {
   cmd->add_option("--shard", args->shard, "Run shard i of N (0-based): i/N")->capture_default_str();
   cmd->add_option("--config", args->config_file, "YAML configuration applied to every trial");
   cmd->add_option("--set", args->sets, "Override: section.key=value (repeatable)");
+  cmd->add_flag("--replays", args->replays,
+                "Write each trial's replay page to DIR/replays/ (arcnav report links them)");
   cmd->callback([args] { Run(*args); });
 }
 

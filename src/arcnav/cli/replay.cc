@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -12,7 +13,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <array>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -562,6 +562,39 @@ ReplayWriteResult WriteReplay(const std::string& path, const FlightRequest& requ
     r.message = std::string("replay skipped: ") + e.what();
   }
   return r;
+}
+
+CampaignReplays::CampaignReplays(bool enabled, const std::string& campaign_dir)
+    : dir_(campaign_dir + "/replays") {
+  if (!enabled) return;
+  std::string why;
+  if (FindReplayBundle(&why).empty()) {
+    std::fprintf(stderr, "campaign: replays skipped: %s\n", why.c_str());
+    return;
+  }
+  std::filesystem::create_directories(dir_);
+  enabled_ = true;
+}
+
+std::string CampaignReplays::FileName(const std::string& trial_id) {
+  std::string name;
+  for (char c : trial_id) {
+    name += std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' ? c : '_';
+  }
+  return name + ".html";
+}
+
+void CampaignReplays::Write(const std::string& trial_id, const FlightRequest& request,
+                            const FlightOutput& output, const ReplayRecorder& recorder,
+                            nlohmann::json* record) const {
+  if (!enabled_) return;
+  const std::string name = FileName(trial_id);
+  const ReplayWriteResult r = WriteReplay(dir_ + "/" + name, request, output, recorder);
+  if (r.written) {
+    (*record)["replay"] = "replays/" + name;
+  } else {
+    std::fprintf(stderr, "campaign: %s: %s\n", trial_id.c_str(), r.message.c_str());
+  }
 }
 
 }  // namespace arcnav::cli

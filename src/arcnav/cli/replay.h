@@ -22,6 +22,7 @@
 
 #include <yaml-cpp/yaml.h>
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
 #include "arcnav/planning/planner.h"
 #include "arcnav/sim/flight.h"
@@ -145,5 +146,26 @@ struct ReplayWriteResult {
 /// failure to write is reported in the result, so a flight never fails for its replay.
 ReplayWriteResult WriteReplay(const std::string& path, const FlightRequest& request,
                               const FlightOutput& output, const ReplayRecorder& recorder);
+
+/// Replays of a campaign's trials (`arcnav campaign --replays`): DIR/replays/<trial>.html,
+/// named in the trial's record as "replay" (relative to DIR). When the page script is missing
+/// the campaign runs without them and says so once.
+class CampaignReplays {
+ public:
+  /// Creates DIR/replays when `enabled` and the page script is found; prints why not otherwise.
+  CampaignReplays(bool enabled, const std::string& campaign_dir);
+  bool enabled() const { return enabled_; }
+  /// Writes the trial's page (when enabled) and records its path in *record. Thread-safe; a
+  /// page that cannot be written is reported on stderr and left out of the record.
+  void Write(const std::string& trial_id, const FlightRequest& request, const FlightOutput& output,
+             const ReplayRecorder& recorder, nlohmann::json* record) const;
+  /// The page's file name for a trial id ('/' and other characters unfit for a file name
+  /// become '_').
+  static std::string FileName(const std::string& trial_id);
+
+ private:
+  bool enabled_ = false;
+  std::string dir_;
+};
 
 }  // namespace arcnav::cli

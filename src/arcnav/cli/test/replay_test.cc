@@ -394,5 +394,73 @@ TEST(FlyReplayTest, WrittenBesideTheFlightOrSkippedWithTheReason) {
   EXPECT_FALSE(fs::exists(dir / "c" / "replay.html"));
 }
 
+TEST(CampaignReplaysTest, FileNamesAreSafe) {
+  EXPECT_EQ(CampaignReplays::FileName("forward_arc/forest/0.075/3/1/0/0"),
+            "forward_arc_forest_0.075_3_1_0_0.html");
+  EXPECT_EQ(CampaignReplays::FileName("rappids/mesh:/a b/c.obj/0/3/1/0/0"),
+            "rappids_mesh__a_b_c.obj_0_3_1_0_0.html");
+}
+
+TEST(CampaignReplaysTest, WrittenPerTrialAndLinkedByTheReport) {
+  if (std::system("/usr/bin/python3 -c 'import matplotlib, numpy' >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "/usr/bin/python3 with matplotlib and numpy is needed for the report";
+  }
+  const fs::path dir = fs::path(ARCNAV_TEST_TMPDIR) / "campaign";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "bundle.js") << "window.arcnavTestBundle = 2;";
+  std::ofstream(dir / "spec.yaml")
+      << "name: replays\n"
+         "planners: [forward_arc, rappids]\n"
+         "scenes:\n"
+         "  - {name: forest, densities_per_m2: [0.05], seeds: [1], pairs: [0]}\n"
+         "speeds_mps: [3]\n"
+         "runs: 1\n"
+         "overrides: {trial: {timeout_base_s: 3.0, timeout_factor: 0.0}}\n";
+  const std::string arcnav = std::string("'") + ARCNAV_BINARY + "'";
+  const std::string env = "ARCNAV_REPLAY_BUNDLE='" + (dir / "bundle.js").string() + "' ";
+  const std::string campaign = (dir / "c").string();
+  ASSERT_EQ(RunShell(env + arcnav + " campaign '" + (dir / "spec.yaml").string() + "' --out '" +
+                     campaign + "' --jobs 2 --replays >/dev/null 2>&1"),
+            0);
+  std::vector<json> records;
+  {
+    std::ifstream in(campaign + "/trials.jsonl");
+    for (std::string l; std::getline(in, l);) records.push_back(json::parse(l));
+  }
+  ASSERT_EQ(records.size(), 2u);
+  for (const json& r : records) {
+    const std::string rel = r.at("replay");
+    EXPECT_EQ(rel, "replays/" + CampaignReplays::FileName(r["trial_id"]));
+    const Page page = Parse(ReadText(campaign + "/" + rel));
+    EXPECT_EQ(page.script, "window.arcnavTestBundle = 2;");
+    EXPECT_EQ(page.meta["result"]["outcome"], r["outcome"]);
+    EXPECT_EQ(page.meta["result"]["planner"], r["planner"]);
+  }
+  const std::string report = (dir / "r").string();
+  ASSERT_EQ(RunShell(arcnav + " report '" + campaign + "' --out '" + report +
+                     "' --no-obstacles >/dev/null 2>&1"),
+            0);
+  const std::string index = ReadText(report + "/index.html");
+  const json summary = json::parse(ReadText(report + "/summary.json"));
+  ASSERT_EQ(summary["replays"].size(), 2u);
+  for (const json& link : summary["replays"]) {
+    const std::string href = link["href"];
+    EXPECT_EQ(href.rfind("../c/replays/", 0), 0u) << href;
+    EXPECT_TRUE(fs::is_regular_file(fs::path(report) / href)) << href;
+    EXPECT_NE(index.find("href='" + href + "'"), std::string::npos) << href;
+  }
+  EXPECT_EQ(RunShell("/usr/bin/python3 '" + std::string(ARCNAV_SOURCE_DIR) +
+                     "/python/report.py' --check '" + report + "' >/dev/null 2>&1"),
+            0);
+  // Without --replays: no pages, no links.
+  const std::string plain = (dir / "p").string();
+  ASSERT_EQ(RunShell(env + arcnav + " campaign '" + (dir / "spec.yaml").string() + "' --out '" +
+                     plain + "' >/dev/null 2>&1"),
+            0);
+  EXPECT_FALSE(fs::exists(plain + "/replays"));
+  EXPECT_EQ(ReadText(plain + "/trials.jsonl").find("\"replay\""), std::string::npos);
+}
+
 }  // namespace
 }  // namespace arcnav::cli
