@@ -338,6 +338,6 @@ export class Ui {
     }
     const range = `${fmt(cam.min_range_m, 1)}–${fmt(cam.max_range_m, 0)} m`;
     this.depthCaption.textContent =
-      `depth at ${fmt(d.t, 2)} s (${range}: ` + 'red near, blue far, none black)';
+      `depth at ${fmt(d.t, 2)} s (${range}: ` + 'red near, blue far, black no return)';
   }
 }

@@ -152,12 +152,12 @@ export class Viewer {
     this.frustum.applyMatrix4(X_BC);
     this.vehicle.add(this.frustum);
 
-    this.candidateMaterial = new LineMaterial({
-      linewidth: 2.0,
-      vertexColors: true,
-      worldUnits: false,
-    });
-    this.candidates = null;
+    // The committed primitive and its stop drawn thicker than the rest of the library.
+    this.candidateMaterials = {
+      thin: new LineMaterial({ linewidth: 2.0, vertexColors: true, worldUnits: false }),
+      thick: new LineMaterial({ linewidth: 4.0, vertexColors: true, worldUnits: false }),
+    };
+    this.candidates = [];
     this.shownRound = -2;
 
     this.sample = new Sample();
@@ -265,7 +265,11 @@ export class Viewer {
         gapSize: 0.2,
         worldUnits: false,
       });
+      // No depth writes: the round's candidates, drawn after, stay visible where the flight
+      // followed them.
+      m.depthWrite = false;
       const l = new Line2(g, m);
+      l.renderOrder = 1;
       if (dashed) l.computeLineDistances();
       return l;
     };
@@ -437,31 +441,37 @@ export class Viewer {
     if (k === this.shownRound) return;
     this.shownRound = k;
     const root = this.candidatesGroup();
-    if (this.candidates) {
-      root.remove(this.candidates);
-      this.candidates.geometry.dispose();
-      this.candidates = null;
+    for (const c of this.candidates) {
+      root.remove(c);
+      c.geometry.dispose();
     }
+    this.candidates = [];
     if (k < 0) return;
-    const list = this.replay.candidates(k);
-    // Draw order: infeasible under feasible under chosen and stop.
+    // Draw order: infeasible under feasible under the stop and the chosen one.
     const order = { unchecked: 0, infeasible: 1, path: 2, feasible: 3, stop: 4, chosen: 5 };
-    list.sort((a, b) => order[a.kind] - order[b.kind]);
-    const pos = [];
-    const col = [];
-    for (const c of list) {
-      const rgb = new THREE.Color(KIND_COLORS[c.kind]);
-      for (let i = 0; i + 1 < c.points.length / 3; ++i) {
-        pos.push(...c.points.subarray(3 * i, 3 * i + 6));
-        col.push(rgb.r, rgb.g, rgb.b, rgb.r, rgb.g, rgb.b);
+    const list = this.replay.candidates(k).sort((a, b) => order[a.kind] - order[b.kind]);
+    for (const weight of ['thin', 'thick']) {
+      const pos = [];
+      const col = [];
+      for (const c of list) {
+        const thick = c.kind === 'chosen' || c.kind === 'stop';
+        if (thick !== (weight === 'thick')) continue;
+        const rgb = new THREE.Color(KIND_COLORS[c.kind]);
+        for (let i = 0; i + 1 < c.points.length / 3; ++i) {
+          pos.push(...c.points.subarray(3 * i, 3 * i + 6));
+          col.push(rgb.r, rgb.g, rgb.b, rgb.r, rgb.g, rgb.b);
+        }
       }
+      if (pos.length === 0) continue;
+      const g = new LineSegmentsGeometry();
+      g.setPositions(pos);
+      g.setColors(col);
+      const lines = new LineSegments2(g, this.candidateMaterials[weight]);
+      // Over the trajectories (which write no depth), under nothing else.
+      lines.renderOrder = weight === 'thick' ? 3 : 2;
+      this.candidates.push(lines);
+      root.add(lines);
     }
-    if (pos.length === 0) return;
-    const g = new LineSegmentsGeometry();
-    g.setPositions(pos);
-    g.setColors(col);
-    this.candidates = new LineSegments2(g, this.candidateMaterial);
-    root.add(this.candidates);
   }
 
   /** Places the vehicle at time t, shows the round in force then, moves a following camera. */

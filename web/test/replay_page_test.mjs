@@ -133,7 +133,7 @@ function flownAt(csv, t) {
 
 async function testPage(browser, a, name, html, shots) {
   console.log(`${name}: ${html} (${(fs.statSync(html).size / 1e6).toFixed(2)} MB)`);
-  const context = await browser.newContext({ viewport: { width: 1100, height: 620 } });
+  const context = await browser.newContext({ viewport: { width: 960, height: 540 } });
   const page = await context.newPage();
   const errors = [];
   const requests = [];
