@@ -207,7 +207,8 @@ class Payload {
 std::string Gzip(const std::string& in) {
   z_stream z{};
   // windowBits 15 + 16: a gzip wrapper (mtime 0, so the same input gives the same bytes).
-  ARCNAV_THROW_UNLESS(deflateInit2(&z, 9, Z_DEFLATED, 15 + 16, 9, Z_DEFAULT_STRATEGY) == Z_OK,
+  // Level 6: level 9 takes 6x as long for 0.6 % less.
+  ARCNAV_THROW_UNLESS(deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) == Z_OK,
                       "replay: zlib deflateInit2 failed");
   std::string out(deflateBound(&z, in.size()), '\0');
   z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
