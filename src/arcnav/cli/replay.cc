@@ -92,9 +92,11 @@ ReplayRound RoundFromPlanner(const Planner& planner, const ReplayOptions& option
   if (r.guidance_path.size() >= 2) {
     round.candidates.push_back({CandidateKind::kPath, Thin(r.guidance_path, options.path_points)});
   }
-  if (r.narrow) round.note = "narrow pass";
-  if (r.recovery_turn) round.note = "recovery turn";
-  if (r.no_progress) round.note = "no progress";
+  for (const auto& [flag, note] :
+       {std::pair{r.narrow, "narrow pass"}, std::pair{r.no_progress, "no progress"},
+        std::pair{r.recovery_turn, "recovery turn"}}) {
+    if (flag) round.note += (round.note.empty() ? "" : ", ") + std::string(note);
+  }
   return round;
 }
 
