@@ -16,8 +16,8 @@ await build({
   bundle: true,
   format: 'iife',
   minify: true,
-  // Browsers of 2023 on (DecompressionStream, WebGL 2): Chromium 80+, Firefox 113+, Safari 16.4+.
-  target: ['chrome80', 'firefox113', 'safari16.4'],
+  // Browsers with DecompressionStream and replaceChildren: Chromium 86+, Firefox 113+, Safari 16.4+.
+  target: ['chrome86', 'firefox113', 'safari16.4'],
   legalComments: 'eof',
   logLevel: 'warning',
 });

@@ -15,7 +15,7 @@ window.arcnavReplay = api;
 function webglAvailable() {
   try {
     const c = document.createElement('canvas');
-    return !!(c.getContext('webgl2') || c.getContext('webgl'));
+    return !!c.getContext('webgl2'); // three.js renders with WebGL 2 only
   } catch (e) {
     return false;
   }
@@ -23,7 +23,7 @@ function webglAvailable() {
 
 async function start() {
   const replay = await loadReplay(document);
-  if (!webglAvailable()) throw new Error('this browser has no WebGL');
+  if (!webglAvailable()) throw new Error('this browser has no WebGL 2');
   const ui = new Ui(document, replay);
   const viewer = new Viewer(ui.view, replay);
   await viewer.loadScene();

@@ -266,7 +266,7 @@ export class Ui {
       const round = r.round(k);
       this.rows.round.textContent = `${k + 1} of ${r.rounds} at ${fmt(round.t, 2)} s`;
       this.rows.status.textContent =
-        round.status.replaceAll('_', ' ') + (round.note ? ` (${round.note})` : '');
+        round.status.replace(/_/g, ' ') + (round.note ? ` (${round.note})` : '');
       this.rows.feasible.textContent = `${round.feasible} of ${round.evaluated}`;
       this.showDepth(round);
     } else {
