@@ -16,7 +16,7 @@ await build({
   bundle: true,
   format: 'iife',
   minify: true,
-  // Browsers with DecompressionStream and replaceChildren: Chromium 86+, Firefox 113+, Safari 16.4+.
+  // DecompressionStream and replaceChildren: Chromium 86+, Firefox 113+, Safari 16.4+.
   target: ['chrome86', 'firefox113', 'safari16.4'],
   legalComments: 'eof',
   logLevel: 'warning',

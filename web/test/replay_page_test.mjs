@@ -240,6 +240,11 @@ async function testPage(browser, a, name, html, shots) {
     `${name}: the chase camera shows another view (${sc.colours} colours)`,
   );
 
+  const closest = await page.locator('.arcnav-label-warn').textContent();
+  check(
+    /^closest -?\d+\.\d\d m at \d+\.\d s$/.test(closest),
+    `${name}: the closest approach is marked ("${closest}")`,
+  );
   check(
     errors.length === 0,
     `${name}: no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`,
@@ -253,6 +258,48 @@ async function testPage(browser, a, name, html, shots) {
     fs.copyFileSync(after, path.join(shots, `replay_${name}.png`));
     fs.copyFileSync(chase, path.join(shots, `replay_${name}_chase.png`));
   }
+  await context.close();
+}
+
+// A flight that ends in a collision: the page marks it, and the end of the timeline puts the
+// vehicle on the mark.
+async function testCollision(browser, name, html) {
+  console.log(`${name}: ${html} (${(fs.statSync(html).size / 1e6).toFixed(2)} MB)`);
+  const context = await browser.newContext({ viewport: { width: 960, height: 540 } });
+  const page = await context.newPage();
+  const errors = [];
+  page.on('console', (m) => {
+    if (m.type() === 'error') errors.push(`console.error: ${m.text()}`);
+  });
+  page.on('pageerror', (e) => errors.push(`uncaught: ${e.message}`));
+  await page.goto(pathToFileURL(html).href);
+  await page.waitForFunction(
+    () => window.arcnavReplay && (window.arcnavReplay.ready || window.arcnavReplay.error),
+    null,
+    { timeout: 120000 },
+  );
+  const state = await page.evaluate(() => ({
+    error: window.arcnavReplay.error,
+    duration: window.arcnavReplay.duration,
+    collision: JSON.parse(document.getElementById('arcnav-replay-meta').textContent).collision,
+  }));
+  check(state.error === null && state.collision !== null, `${name}: ready, with a collision`);
+  if (state.error === null && state.collision !== null) {
+    const mark = await page.locator('.arcnav-label-bad').textContent();
+    check(
+      mark === `collision at ${state.collision.t_s.toFixed(2)} s`,
+      `${name}: the collision is marked ("${mark}")`,
+    );
+    await page.keyboard.press('End');
+    const p = await page.evaluate(() => window.arcnavReplay.vehicle());
+    const c = state.collision.p_W;
+    const off = Math.hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+    check(off < 0.01, `${name}: End puts the vehicle on the mark (${(100 * off).toFixed(1)} cm)`);
+  }
+  check(
+    errors.length === 0,
+    `${name}: no console errors${errors.length ? ': ' + errors.join(' | ') : ''}`,
+  );
   await context.close();
 }
 
@@ -288,6 +335,12 @@ async function main() {
     ],
     ['cave1', fly(a, 'cave1', ['--scene', 'cave1', '--speed', '3', '--seed', '1', '--pair', '0'])],
   ];
+  // A 1.2 m sphere through a dense forest: it hits a trunk within seconds.
+  const crash = fly(
+    a,
+    'collision',
+    ['--scene', 'forest', '--density', '0.1'].concat(['--set', 'trial.vehicle_radius_m=1.2']),
+  );
   const { chromium } = await loadPlaywright();
   const browser = await chromium.launch({
     executablePath: a.chromium,
@@ -306,6 +359,7 @@ async function main() {
   });
   try {
     for (const [name, html] of pages) await testPage(browser, a, name, html, a.screenshots);
+    await testCollision(browser, 'collision', crash);
   } finally {
     await browser.close();
   }
