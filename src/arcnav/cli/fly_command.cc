@@ -8,6 +8,7 @@
 
 #include "arcnav/cli/commands.h"
 #include "arcnav/cli/python_plot.h"
+#include "arcnav/cli/replay.h"
 #include "arcnav/cli/scene_files.h"
 #include "arcnav/cli/snapshot.h"
 #include "arcnav/common/check.h"
@@ -25,6 +26,7 @@ struct FlyArgs {
   std::vector<std::string> sets;
   std::string out = "out/fly";
   bool plot = true;
+  bool replay = true;
   int snapshot_every = 0;
 };
 
@@ -62,7 +64,9 @@ void Run(const FlyArgs& args) {
     std::fflush(stderr);
   };
   if (snapshots) observers.on_frame = [&](const DepthFrame& f) { newest = f; };
-  const FlightOutput out = Fly(request, observers, /*keep_round_details=*/snapshots);
+  ReplayRecorder replay;
+  if (args.replay) replay.Attach(&observers);
+  const FlightOutput out = Fly(request, observers, /*keep_round_details=*/snapshots || args.replay);
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
 
   const nlohmann::json result = ResultJson(request, out);
@@ -91,6 +95,10 @@ void Run(const FlyArgs& args) {
         snap.insert(snap.end(), {"--obstacles", args.out + "/obstacles.csv"});
       RunPythonScript("plot_snapshot.py", snap);
     }
+  }
+  if (args.replay) {
+    const ReplayWriteResult r = WriteReplay(args.out + "/replay.html", request, out, replay);
+    std::fprintf(r.written ? stdout : stderr, "%s\n", r.message.c_str());
   }
   const TrialMetrics& m = out.trial.metrics;
   std::printf(
@@ -125,6 +133,7 @@ void AddFlyCommand(CLI::App* app) {
   cmd->add_option("--set", args->sets, "Override: section.key=value (repeatable)");
   cmd->add_option("--out", args->out, "Output directory")->capture_default_str();
   cmd->add_flag("!--no-plot", args->plot, "Skip the picture");
+  cmd->add_flag("!--no-replay", args->replay, "Skip replay.html, the 3-D replay page");
   cmd->add_option(
       "--snapshots", args->snapshot_every,
       "Picture every K-th planning round: its candidates (Forward-Arc: the library) over the "
