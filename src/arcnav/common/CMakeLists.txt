@@ -3,5 +3,5 @@ arcnav_add_library(common
   DEPS Eigen3::Eigen yaml-cpp PNG::PNG)
 
 arcnav_add_test(common_test
-  SOURCES test/yaml_archive_test.cc
+  SOURCES test/yaml_archive_test.cc test/time_test.cc
   DEPS arcnav::common)
