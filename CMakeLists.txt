@@ -17,9 +17,11 @@ option(ARCNAV_WITH_ROS "Build the ROS 1 node, bridge and their tests (ros/arcnav
 option(ARCNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 if(ARCNAV_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # float-cast-overflow is not part of GCC's "undefined": a double out of an int's range cast
+  # to int is undefined behaviour all the same (a far goal once reached one).
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined,float-cast-overflow)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
 include(GNUInstallDirs)

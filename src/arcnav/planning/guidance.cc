@@ -108,12 +108,14 @@ void Guidance::LayOut(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi) {
   const double c = options_.cell_m;
   // Origins on multiples of the cell size, so that cells of an old and a new layout coincide.
   const Eigen::Vector2d origin = (lo / c).array().floor() * c;
-  const Eigen::Vector2i n = ((hi - origin) / c).array().ceil().cast<int>().max(1);
-  if (static_cast<std::int64_t>(n.x()) * n.y() > kMaxCells) {
+  // Counted in double before the cast: a far goal (1e13 m) would overflow int (UB).
+  const Eigen::Array2d n_d = ((hi - origin) / c).array().ceil().max(1.0);
+  if (!(n_d.x() * n_d.y() <= static_cast<double>(kMaxCells))) {
     nx_ = ny_ = 0;  // too large: no map, the Euclidean cost
     slices_.clear();
     return;
   }
+  const Eigen::Vector2i n = n_d.cast<int>().matrix();
   std::vector<std::uint32_t> slices(static_cast<std::size_t>(n.x()) * n.y(), 0);
   std::vector<std::uint8_t> stalled(slices.size(), 0);
   for (int cell = 0; cell < nx_ * ny_; ++cell) {

@@ -160,6 +160,27 @@ TEST(Guidance, SameInputsGiveTheSamePath) {
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]);
 }
 
+TEST(Guidance, AGoalTooFarForAMapFallsBackToTheStraightLine) {
+  // A goal 1e13 m away once reached an int cast of the cell count (undefined behaviour; the
+  // sanitizer build checks float-cast-overflow). Beyond kMaxCells there is no map: nothing
+  // seen is kept and the cost is Euclidean, while a goal 100 m away gets its map.
+  for (const double x_m : {1e13, -1e13, 1e300}) {
+    Guidance guidance;
+    const Eigen::Vector3d far(x_m, 0.0, 1.5);
+    guidance.SetGoal(far, kStart);
+    guidance.Insert(WallFrame(kStart, 4.0, 3.0));
+    guidance.Update(kStart, 0.0);
+    EXPECT_FALSE(guidance.has_path()) << x_m;
+    EXPECT_TRUE(guidance.BlockedCells(kStart.head<2>(), 10.0).empty()) << x_m;
+    EXPECT_DOUBLE_EQ(guidance.CostToGo(kStart), (far - kStart).norm()) << x_m;
+  }
+  Guidance near;
+  near.SetGoal(Eigen::Vector3d(100.0, 0.0, 1.5), kStart);
+  near.Insert(WallFrame(kStart, 4.0, 3.0));
+  near.Update(kStart, 0.0);
+  EXPECT_FALSE(near.BlockedCells(kStart.head<2>(), 10.0).empty());
+}
+
 TEST(Guidance, BadInputIsNamed) {
   Guidance guidance;
   const double nan = std::nan("");
