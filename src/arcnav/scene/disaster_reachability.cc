@@ -64,12 +64,21 @@ bool ClearanceGrid::IsFree(const Eigen::Vector3d& p_W) const {
 
 std::optional<std::vector<Eigen::Vector3d>> ClearanceGrid::FindPath(
     const Eigen::Vector3d& start_W, const Eigen::Vector3d& goal_W) const {
+  Search search = SearchPath(start_W, goal_W);
+  if (search.status != SearchStatus::kFound) return std::nullopt;
+  return std::move(search.path);
+}
+
+ClearanceGrid::Search ClearanceGrid::SearchPath(const Eigen::Vector3d& start_W,
+                                                const Eigen::Vector3d& goal_W) const {
+  Search result;
   const std::int64_t s = CellOf(start_W), g = CellOf(goal_W);
-  if (s < 0 || g < 0 || !Free(s) || !Free(g)) return std::nullopt;
   // The end points themselves need the clearance too (the cells' centres may differ).
-  if (scene_->DistanceToSurface(start_W) < options_.clearance_m ||
+  if (s < 0 || g < 0 || !Free(s) || !Free(g) ||
+      scene_->DistanceToSurface(start_W) < options_.clearance_m ||
       scene_->DistanceToSurface(goal_W) < options_.clearance_m) {
-    return std::nullopt;
+    result.status = SearchStatus::kEndBlocked;
+    return result;
   }
   struct Node {
     double g;
@@ -93,13 +102,16 @@ std::optional<std::vector<Eigen::Vector3d>> ClearanceGrid::FindPath(
     nc.closed = true;
     ++expansions;
     if (c == g) {
-      std::vector<Eigen::Vector3d> path{goal_W};
+      std::vector<Eigen::Vector3d>& path = result.path;
+      path.push_back(goal_W);
       for (std::int64_t q = nodes[g].parent; q != -1 && q != s; q = nodes[q].parent) {
         path.push_back(Centre(q));
       }
       path.push_back(start_W);
       std::reverse(path.begin(), path.end());
-      return path;
+      result.status = SearchStatus::kFound;
+      result.expansions = expansions;
+      return result;
     }
     const double gc = nc.g;
     const std::int64_t i = c % nx_, j = (c / nx_) % ny_,
@@ -125,7 +137,10 @@ std::optional<std::vector<Eigen::Vector3d>> ClearanceGrid::FindPath(
       }
     }
   }
-  return std::nullopt;
+  // An empty queue means the start's whole component was expanded.
+  result.status = open.empty() ? SearchStatus::kNoPath : SearchStatus::kGaveUp;
+  result.expansions = expansions;
+  return result;
 }
 
 double PolylineLength(const std::vector<Eigen::Vector3d>& path) {

@@ -59,6 +59,23 @@ class ClearanceGrid {
   std::optional<std::vector<Eigen::Vector3d>> FindPath(const Eigen::Vector3d& start_W,
                                                        const Eigen::Vector3d& goal_W) const;
 
+  /// How a search ended. kNoPath and kGaveUp differ where it matters for an input check: the
+  /// first proves that no chain of free cells joins the two ends, the second only that
+  /// max_expansions ran out first.
+  enum class SearchStatus {
+    kFound,       ///< `path` joins the two ends
+    kEndBlocked,  ///< an end lies outside the region, in a blocked cell or within clearance_m
+    kNoPath,      ///< every free cell connected to the start was expanded; none is the goal's
+    kGaveUp,      ///< max_expansions reached before either
+  };
+  struct Search {
+    SearchStatus status = SearchStatus::kGaveUp;
+    std::vector<Eigen::Vector3d> path;  ///< as FindPath's, when kFound
+    int expansions = 0;
+  };
+  /// FindPath with the reason when there is no path.
+  Search SearchPath(const Eigen::Vector3d& start_W, const Eigen::Vector3d& goal_W) const;
+
   /// Number of cells whose occupancy has been evaluated so far.
   std::int64_t evaluated_cells() const { return evaluated_; }
   const Eigen::AlignedBox3d& region() const { return region_; }

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <limits>
 #include <random>
+#include <set>
 
 #include <yaml-cpp/yaml.h>
 
@@ -721,23 +722,31 @@ Eigen::AlignedBox3d DisasterSearchRegion(const SceneInstance& instance) {
 
 bool IsMeshSceneName(const std::string& name) { return name.rfind("mesh:", 0) == 0; }
 
-SceneInstance MakeMeshFileScene(const std::string& spec) {
-  const std::string path = IsMeshSceneName(spec) ? spec.substr(5) : spec;
-  ARCNAV_THROW_UNLESS(!path.empty(), "mesh scene: empty path (use mesh:PATH)");
-  const std::string pairs_path = path + ".pairs.yaml";
-  ARCNAV_THROW_UNLESS(std::filesystem::exists(pairs_path),
-                      "mesh scene '" << path << "': missing pairs file " << pairs_path);
+MeshPairsFile LoadMeshPairsFile(const std::string& pairs_path) {
+  ARCNAV_THROW_UNLESS(std::filesystem::exists(pairs_path), "missing pairs file " << pairs_path);
   YAML::Node root;
   try {
     root = YAML::LoadFile(pairs_path);
   } catch (const YAML::Exception& e) {
     throw InputError(pairs_path + ": " + e.what());
   }
-  SceneInstance s;
-  s.name = "mesh:" + path;
-  bool ground = false;
+  // Unknown keys are errors, as everywhere else: a misspelt "yaw" would otherwise be ignored.
+  auto check_keys = [&](const YAML::Node& node, const std::string& where,
+                        const std::set<std::string>& known) {
+    ARCNAV_THROW_UNLESS(node.IsMap(), pairs_path << ": " << where << " must be a map");
+    for (const auto& kv : node) {
+      const std::string key = kv.first.as<std::string>();
+      if (known.count(key) != 0) continue;
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw InputError(pairs_path + ": " + (where == "the file" ? "" : where + ".") + key +
+                       ": unknown key (known keys: " + list + ")");
+    }
+  };
+  MeshPairsFile file;
+  check_keys(root, "the file", {"ground_plane", "pairs"});
   try {
-    if (root["ground_plane"]) ground = root["ground_plane"].as<bool>();
+    if (root["ground_plane"]) file.ground_plane = root["ground_plane"].as<bool>();
     const YAML::Node list = root["pairs"];
     ARCNAV_THROW_UNLESS(list && list.IsSequence() && list.size() > 0,
                         pairs_path << ": 'pairs' must be a non-empty list");
@@ -750,6 +759,7 @@ SceneInstance MakeMeshFileScene(const std::string& spec) {
       return v;
     };
     for (std::size_t i = 0; i < list.size(); ++i) {
+      check_keys(list[i], "pairs[" + std::to_string(i) + "]", {"start", "goal", "yaw_rad"});
       StartGoalPair p;
       p.start_W = vec(list[i]["start"], "start", i);
       p.goal_W = vec(list[i]["goal"], "goal", i);
@@ -758,13 +768,26 @@ SceneInstance MakeMeshFileScene(const std::string& spec) {
           list[i]["yaw_rad"] ? list[i]["yaw_rad"].as<double>() : std::atan2(d.y(), d.x());
       ARCNAV_THROW_UNLESS(std::isfinite(p.start_yaw_rad),
                           pairs_path << ": pairs[" << i << "].yaw_rad is not finite");
-      s.pairs.push_back(p);
+      file.pairs.push_back(p);
     }
   } catch (const YAML::Exception& e) {
     throw InputError(pairs_path + ": " + e.what());
   }
+  return file;
+}
+
+SceneInstance MakeMeshFileScene(const std::string& spec) {
+  const std::string path = IsMeshSceneName(spec) ? spec.substr(5) : spec;
+  ARCNAV_THROW_UNLESS(!path.empty(), "mesh scene: empty path (use mesh:PATH)");
+  const std::string pairs_path = path + ".pairs.yaml";
+  ARCNAV_THROW_UNLESS(std::filesystem::exists(pairs_path),
+                      "mesh scene '" << path << "': missing pairs file " << pairs_path);
+  const MeshPairsFile file = LoadMeshPairsFile(pairs_path);
+  SceneInstance s;
+  s.name = "mesh:" + path;
+  s.pairs = file.pairs;
   const TriangleMesh mesh = LoadMesh(path);
-  s.scene.SetGroundPlane(ground);
+  s.scene.SetGroundPlane(file.ground_plane);
   s.scene.AddMesh(mesh);
   s.scene.Commit();
   s.region = s.scene.Bounds();

@@ -77,8 +77,17 @@ ReachabilityOptions DisasterReachability();
 ///   pairs:
 ///     - {start: [x, y, z], goal: [x, y, z]}            # yaw faces the goal
 ///     - {start: [x, y, z], goal: [x, y, z], yaw_rad: 1.57}
-/// Throws InputError naming the file and the entry for missing or malformed fields.
+/// Throws InputError naming the file and the entry for unknown keys and missing or malformed
+/// fields.
 SceneInstance MakeMeshFileScene(const std::string& path);
+
+/// The contents of a mesh scene's pairs file (above). Throws InputError naming the file and
+/// the entry for a missing file, unknown keys, missing or malformed fields.
+struct MeshPairsFile {
+  bool ground_plane = false;
+  std::vector<StartGoalPair> pairs;
+};
+MeshPairsFile LoadMeshPairsFile(const std::string& pairs_path);
 
 /// True for names of the form "mesh:PATH".
 bool IsMeshSceneName(const std::string& name);

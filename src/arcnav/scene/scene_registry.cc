@@ -1,5 +1,6 @@
 #include "arcnav/scene/scene_registry.h"
 
+#include <filesystem>
 #include <map>
 #include <mutex>
 
@@ -73,6 +74,32 @@ SceneInstance MakeScene(const std::string& name, const SceneOptions& options, st
     factory = it->second;
   }
   return factory(options, seed);
+}
+
+int ScenePairCount(const std::string& name, const SceneOptions& options) {
+  if (IsMeshSceneName(name)) {
+    const std::string path = name.substr(5);
+    ARCNAV_THROW_UNLESS(!path.empty(), "mesh scene: empty path (use mesh:PATH)");
+    ARCNAV_THROW_UNLESS(std::filesystem::exists(path), "mesh scene '" << path << "': no such file");
+    return static_cast<int>(LoadMeshPairsFile(path + ".pairs.yaml").pairs.size());
+  }
+  {
+    Registry& r = GetRegistry();
+    std::lock_guard<std::mutex> lock(r.mutex);
+    if (r.factories.count(name) == 0) {
+      std::string known;
+      for (const auto& [n, f] : r.factories) known += (known.empty() ? "" : ", ") + n;
+      throw InputError("scene '" + name + "' is unknown (known: " + known + ")");
+    }
+  }
+  if (name == "forest" || name == "empty") {
+    options.forest.Validate("scene.forest");
+    return static_cast<int>(MakeStartGoalPairs(options.forest).size());
+  }
+  for (const DisasterSceneInfo& info : DisasterScenes()) {
+    if (info.name == name) return info.pair_count;
+  }
+  return -1;
 }
 
 void RegisterScene(const std::string& name, SceneFactory factory) {

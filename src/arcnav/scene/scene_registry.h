@@ -43,6 +43,13 @@ using SceneFactory = std::function<SceneInstance(const SceneOptions&, std::uint6
 /// ones) or invalid options. Deterministic in (name, options, seed).
 SceneInstance MakeScene(const std::string& name, const SceneOptions& options, std::uint64_t seed);
 
+/// How many start–goal pairs `MakeScene(name, options, seed)` gives, without building the
+/// scene (for checking a campaign before it runs): the forest layout's count for "forest" and
+/// "empty", the suite's for the disaster scenes, the pairs file's for mesh:PATH; -1 for a
+/// scene registered with RegisterScene, which does not say. Throws InputError as MakeScene
+/// does for an unknown name (or a missing or malformed pairs file).
+int ScenePairCount(const std::string& name, const SceneOptions& options);
+
 /// Adds (or replaces) a named scene. Thread-safe.
 void RegisterScene(const std::string& name, SceneFactory factory);
 

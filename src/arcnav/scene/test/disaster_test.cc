@@ -102,6 +102,44 @@ TEST(ClearanceGrid, FindsPathThroughGapOnlyWhenWideEnough) {
   }
 }
 
+TEST(ClearanceGrid, SearchSaysWhetherThereIsNoPathOrItGaveUp) {
+  // A closed 4 m cube (boxes as walls) with the start inside and the goal outside.
+  Scene s;
+  auto wall = [&](const Vector3d& centre, const Vector3d& half) {
+    Box b;
+    b.X_WO.translation() = centre;
+    b.half_extents_m = half;
+    s.AddBox(b);
+  };
+  wall(Vector3d(0, 0, 0), Vector3d(2.2, 2.2, 0.2));
+  wall(Vector3d(0, 0, 4), Vector3d(2.2, 2.2, 0.2));
+  wall(Vector3d(-2, 0, 2), Vector3d(0.2, 2.2, 2.2));
+  wall(Vector3d(2, 0, 2), Vector3d(0.2, 2.2, 2.2));
+  wall(Vector3d(0, -2, 2), Vector3d(2.2, 0.2, 2.2));
+  wall(Vector3d(0, 2, 2), Vector3d(2.2, 0.2, 2.2));
+  s.Commit();
+  const Eigen::AlignedBox3d region(Vector3d(-6, -6, -3), Vector3d(6, 6, 7));
+  const Vector3d inside(0, 0, 2), outside(4, 0, 2), outside2(-4, 3, 5);
+  const ClearanceGrid grid(s, region);
+  using Status = ClearanceGrid::SearchStatus;
+  EXPECT_EQ(grid.SearchPath(inside, outside).status, Status::kNoPath);
+  EXPECT_EQ(grid.SearchPath(outside, inside).status, Status::kNoPath);
+  const ClearanceGrid::Search around = grid.SearchPath(outside, outside2);
+  ASSERT_EQ(around.status, Status::kFound);
+  EXPECT_EQ(around.path.front(), outside);
+  EXPECT_EQ(around.path.back(), outside2);
+  EXPECT_GT(around.expansions, 0);
+  EXPECT_TRUE(grid.FindPath(outside, outside2).has_value());
+  EXPECT_EQ(grid.SearchPath(Vector3d(2, 0, 2), outside).status, Status::kEndBlocked);   // in a wall
+  EXPECT_EQ(grid.SearchPath(Vector3d(40, 0, 2), outside).status, Status::kEndBlocked);  // off grid
+  // The same search with a budget smaller than the outside's free volume cannot decide.
+  ReachabilityOptions tight;
+  tight.max_expansions = 50;
+  const ClearanceGrid small(s, region, tight);
+  EXPECT_EQ(small.SearchPath(outside, inside).status, Status::kGaveUp);
+  EXPECT_FALSE(small.FindPath(outside, inside).has_value());
+}
+
 TEST(DisasterSuite, NamesAndPairCountsMatchThePaper) {
   const std::map<std::string, int> expected{{"cave1", 6},      {"cave2", 8},  {"industry1", 6},
                                             {"industry2", 20}, {"mine", 2},   {"sewer1", 6},
@@ -260,6 +298,46 @@ TEST(MeshFileScene, LoadsMeshAndPairsAndRejectsMalformedFiles) {
   }
   EXPECT_THROW(MakeScene("mesh:" + (dir / "nothing.obj").string(), SceneOptions{}, 1), InputError);
   EXPECT_THROW(MakeDisasterScene("cave9", 1), InputError);
+  // Unknown keys are errors naming the file and the entry (a misspelt yaw was ignored).
+  const std::vector<std::pair<std::string, std::string>> unknown = {
+      {"pairs:\n  - {start: [2, 5, 2], goal: [18, 5, 2], yaw: 1.0}\n", "pairs[0].yaw: unknown key"},
+      {"ground: true\npairs:\n  - {start: [2, 5, 2], goal: [18, 5, 2]}\n", "ground: unknown key"},
+      {"pairs:\n  - [2, 5, 2]\n", "pairs[0] must be a map"},
+  };
+  for (const auto& [text, expect] : unknown) {
+    std::ofstream(obj + ".pairs.yaml") << text;
+    try {
+      MakeScene("mesh:" + obj, SceneOptions{}, 1);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("room.obj.pairs.yaml"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(ScenePairCount, CountsWithoutBuildingTheScene) {
+  SceneOptions options;
+  EXPECT_EQ(ScenePairCount("forest", options), options.forest.pair_count);
+  EXPECT_EQ(ScenePairCount("empty", options), options.forest.pair_count);
+  options.forest.pair_count = 4;
+  EXPECT_EQ(ScenePairCount("forest", options), 4);
+  for (const DisasterSceneInfo& info : DisasterScenes()) {
+    EXPECT_EQ(ScenePairCount(info.name, options), info.pair_count) << info.name;
+  }
+  EXPECT_EQ(ScenePairCount("mine", options),
+            static_cast<int>(MakeDisasterScene("mine", 1).pairs.size()));
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(ARCNAV_TEST_TMPDIR) / "pair_count";
+  fs::create_directories(dir);
+  const std::string obj = (dir / "m.obj").string();
+  std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::ofstream(obj + ".pairs.yaml")
+      << "pairs:\n  - {start: [2, 5, 2], goal: [8, 5, 2]}\n  - {start: [2, 5, 3], goal: [8, 5, "
+         "3]}\n  - {start: [2, 5, 4], goal: [8, 5, 4]}\n";
+  EXPECT_EQ(ScenePairCount("mesh:" + obj, options), 3);
+  EXPECT_THROW(ScenePairCount("cave9", options), InputError);
+  EXPECT_THROW(ScenePairCount("mesh:" + (dir / "none.obj").string(), options), InputError);
 }
 
 }  // namespace
