@@ -14,6 +14,8 @@ void ReachabilityOptions::Validate(const std::string& path) const {
   ARCNAV_THROW_UNLESS(clearance_m >= 0.0 && std::isfinite(clearance_m),
                       path << ".clearance_m must be >= 0");
   ARCNAV_THROW_UNLESS(max_expansions > 0, path << ".max_expansions must be > 0");
+  ARCNAV_THROW_UNLESS(heuristic_weight >= 1.0 && std::isfinite(heuristic_weight),
+                      path << ".heuristic_weight must be >= 1 and finite");
 }
 
 ClearanceGrid::ClearanceGrid(const Scene& scene, const Eigen::AlignedBox3d& region,
@@ -89,7 +91,8 @@ ClearanceGrid::Search ClearanceGrid::SearchPath(const Eigen::Vector3d& start_W,
   using Entry = std::pair<double, std::int64_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const Eigen::Vector3d p_goal = Centre(g);
-  auto h = [&](std::int64_t c) { return (Centre(c) - p_goal).norm(); };
+  const double w = options_.heuristic_weight;
+  auto h = [&](std::int64_t c) { return w * (Centre(c) - p_goal).norm(); };
   nodes[s] = {0.0, -1, false};
   open.push({h(s), s});
   const double cell = options_.cell_m;

@@ -31,12 +31,17 @@ struct ReachabilityOptions {
   double cell_m = 0.25;            ///< grid spacing
   double clearance_m = 0.55;       ///< required distance to geometry at cell centres
   int max_expansions = 3'000'000;  ///< A* gives up (no path) after this many expansions
+  /// f = g + heuristic_weight · h. 1 is A* (shortest paths); larger values head for the goal
+  /// first and expand far fewer cells where only reachability matters. Either way an
+  /// exhausted search proves there is no path (SearchStatus::kNoPath).
+  double heuristic_weight = 1.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("cell_m", &cell_m);
     a->Visit("clearance_m", &clearance_m);
     a->Visit("max_expansions", &max_expansions);
+    a->Visit("heuristic_weight", &heuristic_weight);
   }
   /// Throws InputError naming the key.
   void Validate(const std::string& path = "reachability") const;

@@ -132,6 +132,16 @@ TEST(ClearanceGrid, SearchSaysWhetherThereIsNoPathOrItGaveUp) {
   EXPECT_TRUE(grid.FindPath(outside, outside2).has_value());
   EXPECT_EQ(grid.SearchPath(Vector3d(2, 0, 2), outside).status, Status::kEndBlocked);   // in a wall
   EXPECT_EQ(grid.SearchPath(Vector3d(40, 0, 2), outside).status, Status::kEndBlocked);  // off grid
+  // Heading for the goal first (weight 10) expands fewer cells and decides the same.
+  ReachabilityOptions greedy;
+  greedy.heuristic_weight = 10.0;
+  const ClearanceGrid fast(s, region, greedy);
+  EXPECT_EQ(fast.SearchPath(inside, outside).status, Status::kNoPath);
+  const ClearanceGrid::Search quick = fast.SearchPath(outside, outside2);
+  ASSERT_EQ(quick.status, Status::kFound);
+  EXPECT_LT(quick.expansions, around.expansions);
+  greedy.heuristic_weight = 0.5;
+  EXPECT_THROW(ClearanceGrid(s, region, greedy), InputError);
   // The same search with a budget smaller than the outside's free volume cannot decide.
   ReachabilityOptions tight;
   tight.max_expansions = 50;
