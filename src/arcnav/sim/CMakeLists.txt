@@ -4,8 +4,10 @@ arcnav_add_library(sim
     trial.cc
     planner_factory.cc
     flight.cc
+    pair_check.cc
   DEPS arcnav::planning arcnav::baselines arcnav::scene arcnav::vehicle nlohmann_json::nlohmann_json)
 
 arcnav_add_test(sim_test
   SOURCES test/trial_test.cc test/forward_arc_safety_test.cc test/guidance_trial_test.cc
+    test/pair_check_test.cc
   DEPS arcnav::sim)

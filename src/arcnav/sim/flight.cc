@@ -9,6 +9,7 @@
 
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
+#include "arcnav/sim/pair_check.h"
 #include "arcnav/sim/planner_factory.h"
 
 namespace arcnav {
@@ -51,6 +52,7 @@ ResolvedFlight ResolveFlight(const FlightRequest& request) {
   ARCNAV_THROW_UNLESS(request.run >= 0, "run: must be >= 0, got " << request.run);
   ResolvedFlight r;
   r.trial = LoadOptions<TrialOptions>(Section(request.config, "trial"), "trial");
+  CheckTrialTimeOptions(r.trial);
   r.vehicle = LoadOptions<VehicleParams>(Section(request.config, "vehicle"), "vehicle");
   r.camera = LoadOptions<DepthCameraOptions>(Section(request.config, "camera"), "camera");
   const YAML::Node scene_section = Section(request.config, "scene");
@@ -93,6 +95,10 @@ FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers) 
     out.pair.start_W += Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
     out.pair.start_yaw_rad += kStartPerturbationYawRad * (2.0 * UniformFromBits(rng()) - 1.0);
   }
+  CheckPair(
+      out.scene, out.pair, out.resolved.trial, request.speed_mps,
+      "scene '" + request.scene + "' pair " + std::to_string(request.pair) +
+          (request.run > 0 ? " run " + std::to_string(request.run) + " (start perturbed)" : ""));
   std::unique_ptr<Planner> planner = MakePlanner(
       request.planner, Section(request.config, request.planner), request.speed_mps, request.seed);
   TrialSetup setup;
