@@ -5,17 +5,22 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <set>
 #include <sstream>
 #include <thread>
+#include <type_traits>
 
 #include "arcnav/common/check.h"
+#include "arcnav/experiments/campaign_dir.h"
 
 namespace arcnav {
 namespace {
@@ -34,17 +39,33 @@ void CheckKeys(const YAML::Node& node, const std::string& path,
 }
 
 template <typename T>
+T ReadScalar(const YAML::Node& node, const std::string& path) {
+  ARCNAV_THROW_UNLESS(node.IsScalar(), path << ": expected a single value");
+  // yaml-cpp reads "-1" into an unsigned as a huge number: refuse the sign instead.
+  if constexpr (std::is_unsigned_v<T>) {
+    ARCNAV_THROW_UNLESS(node.Scalar().empty() || node.Scalar()[0] != '-',
+                        path << ": '" << node.Scalar() << "' must not be negative");
+  }
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    throw InputError(path + ": cannot read '" + node.Scalar() + "' as " +
+                     (std::is_same_v<T, std::string> ? "text"
+                      : std::is_integral_v<T>        ? "an integer"
+                                                     : "a number"));
+  }
+}
+
+template <typename T>
 std::vector<T> ReadList(const YAML::Node& node, const std::string& path) {
   std::vector<T> out;
-  try {
-    if (node.IsScalar()) {
-      out.push_back(node.as<T>());
-    } else {
-      ARCNAV_THROW_UNLESS(node.IsSequence(), path << ": expected a list");
-      for (const auto& item : node) out.push_back(item.as<T>());
+  if (node.IsScalar()) {
+    out.push_back(ReadScalar<T>(node, path));
+  } else {
+    ARCNAV_THROW_UNLESS(node.IsSequence(), path << ": expected a list");
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      out.push_back(ReadScalar<T>(node[i], path + "[" + std::to_string(i) + "]"));
     }
-  } catch (const YAML::Exception&) {
-    throw InputError(path + ": cannot read the list's values");
   }
   ARCNAV_THROW_UNLESS(!out.empty(), path << ": must not be empty");
   return out;
@@ -62,7 +83,7 @@ CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
   CheckKeys(node, what, {"name", "planners", "scenes", "speeds_mps", "runs", "overrides"});
   CampaignSpec spec;
   spec.source = node;
-  spec.name = node["name"] ? node["name"].as<std::string>() : "campaign";
+  spec.name = node["name"] ? ReadScalar<std::string>(node["name"], what + ".name") : "campaign";
   ARCNAV_THROW_UNLESS(node["planners"], what << ".planners: required");
   ARCNAV_THROW_UNLESS(node["scenes"], what << ".scenes: required");
   ARCNAV_THROW_UNLESS(node["speeds_mps"], what << ".speeds_mps: required");
@@ -72,7 +93,7 @@ CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
     ARCNAV_THROW_UNLESS(v > 0.0 && v <= 20.0, what << ".speeds_mps: " << v << " not in (0, 20]");
   }
   int runs = 1;
-  if (node["runs"]) runs = node["runs"].as<int>();
+  if (node["runs"]) runs = ReadScalar<int>(node["runs"], what + ".runs");
   ARCNAV_THROW_UNLESS(runs >= 1, what << ".runs: must be >= 1, got " << runs);
   const YAML::Node overrides = node["overrides"];
   if (overrides) {
@@ -82,27 +103,48 @@ CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
   ARCNAV_THROW_UNLESS(scenes.IsSequence() && scenes.size() > 0,
                       what << ".scenes: expected a non-empty list");
   std::set<std::string> ids;
+  double expanded = 0.0;
   for (std::size_t s = 0; s < scenes.size(); ++s) {
     const std::string path = what + ".scenes[" + std::to_string(s) + "]";
     const YAML::Node sc = scenes[s];
     CheckKeys(sc, path, {"name", "densities_per_m2", "seeds", "pairs"});
     ARCNAV_THROW_UNLESS(sc["name"], path << ".name: required");
-    const std::string scene = sc["name"].as<std::string>();
+    const std::string scene = ReadScalar<std::string>(sc["name"], path + ".name");
     std::vector<double> densities{0.0};
-    if (sc["densities_per_m2"])
+    if (scene == "forest") {
+      // Without densities a forest used to be flown with no trunks at all.
+      ARCNAV_THROW_UNLESS(sc["densities_per_m2"],
+                          path << ".densities_per_m2: required for a forest (the paper's: [0.05, "
+                                  "0.075, 0.10]; a forest without trunks is the scene 'empty')");
       densities = ReadList<double>(sc["densities_per_m2"], path + ".densities_per_m2");
+      for (double d : densities) {
+        ARCNAV_THROW_UNLESS(d > 0.0 && std::isfinite(d),
+                            path << ".densities_per_m2: " << d << " must be > 0");
+      }
+    } else {
+      ARCNAV_THROW_UNLESS(
+          !sc["densities_per_m2"],
+          path << ".densities_per_m2: only a forest has densities (scene '" << scene << "')");
+    }
     std::vector<std::uint64_t> seeds{1};
     if (sc["seeds"]) seeds = ReadList<std::uint64_t>(sc["seeds"], path + ".seeds");
     std::vector<int> pairs;
     if (!sc["pairs"]) {
       pairs = {0};
     } else if (sc["pairs"].IsScalar()) {
-      const int n = sc["pairs"].as<int>();
-      ARCNAV_THROW_UNLESS(n >= 1, path << ".pairs: a count must be >= 1");
+      const int n = ReadScalar<int>(sc["pairs"], path + ".pairs");
+      ARCNAV_THROW_UNLESS(n >= 1 && n <= 100000,
+                          path << ".pairs: a count must be in [1, 100000], got " << n);
       for (int i = 0; i < n; ++i) pairs.push_back(i);
     } else {
       pairs = ReadList<int>(sc["pairs"], path + ".pairs");
+      for (int p : pairs) ARCNAV_THROW_UNLESS(p >= 0, path << ".pairs: " << p << " is negative");
     }
+    expanded += static_cast<double>(densities.size()) * speeds.size() * planners.size() *
+                seeds.size() * pairs.size() * runs;
+    ARCNAV_THROW_UNLESS(expanded <= kMaxCampaignTrials,
+                        what << ": expands to " << expanded << " trials or more, above the limit "
+                             << kMaxCampaignTrials << " (split it into several campaigns)");
     for (double d : densities) {
       for (double v : speeds) {
         for (const auto& planner : planners) {
@@ -117,6 +159,7 @@ CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
                 t.seed = seed;
                 t.pair = pair;
                 t.run = run;
+                t.origin = path;
                 if (overrides && overrides[planner]) t.overrides = overrides[planner];
                 std::ostringstream id;
                 id << scene;
@@ -189,44 +232,257 @@ std::vector<nlohmann::json> ReadTrialsFile(const std::string& path, bool repair,
   return records;
 }
 
+nlohmann::json MakeManifest(const CampaignSpec& spec, const CampaignRunOptions& options) {
+  nlohmann::json m;
+  m["format"] = "arcnav-campaign/1";
+  m["name"] = spec.name;
+  m["spec"] = YamlToJson(spec.source);
+  YAML::Emitter out;
+  out << spec.source;
+  m["spec_yaml"] = std::string(out.c_str());  // what MergeShards expands again
+  m["spec_file"] = options.spec_file;
+  m["config"] = options.config;
+  m["shard"] = std::to_string(options.shard.index) + "/" + std::to_string(options.shard.count);
+  int in_shard = 0;
+  for (std::size_t i = 0; i < spec.trials.size(); ++i) {
+    in_shard += static_cast<int>(i % options.shard.count) == options.shard.index;
+  }
+  m["shard_trials"] = in_shard;
+  m["campaign_trials"] = spec.trials.size();
+  m["sessions"] = nlohmann::json::array();
+  return m;
+}
+
+std::vector<std::string> ManifestDifferences(const nlohmann::json& then, const nlohmann::json& now,
+                                             const std::string& then_name,
+                                             const std::string& now_name) {
+  std::vector<std::string> out;
+  for (const char* key : {"spec", "config", "shard"}) {
+    const nlohmann::json a = then.contains(key) ? then[key] : nlohmann::json();
+    const nlohmann::json b = now.contains(key) ? now[key] : nlohmann::json();
+    for (auto& line : JsonDifferences(a, b, key, then_name, now_name)) out.push_back(line);
+  }
+  return out;
+}
+
+namespace {
+
+// Groups messages that repeat: "40 trials: MESSAGE (first: ID)".
+std::string Grouped(const std::vector<std::pair<std::string, std::string>>& id_and_message,
+                    std::size_t max_groups) {
+  std::vector<std::string> order;
+  std::map<std::string, std::pair<int, std::string>> groups;
+  for (const auto& [id, message] : id_and_message) {
+    auto [it, inserted] = groups.try_emplace(message, 0, id);
+    if (inserted) order.push_back(message);
+    ++it->second.first;
+  }
+  std::string out;
+  for (std::size_t k = 0; k < order.size() && k < max_groups; ++k) {
+    const auto& [n, first] = groups[order[k]];
+    out += "\n  " + std::to_string(n) + (n == 1 ? " trial (" : " trials (first: ") + first +
+           "): " + order[k];
+  }
+  if (order.size() > max_groups) {
+    out += "\n  ... and " + std::to_string(order.size() - max_groups) + " other messages";
+  }
+  return out;
+}
+
+nlohmann::json ErrorRecord(const TrialSpec& t, const std::string& message, bool input,
+                           const std::string& git_rev) {
+  nlohmann::json r = nlohmann::json::object();
+  r["outcome"] = "error";
+  r["error"] = message;
+  r["error_kind"] = input ? "input" : "internal";
+  // The fields the report groups by, so that an error is counted where the trial belongs.
+  r["planner"] = t.planner;
+  r["scene"] = t.scene;
+  r["density_per_m2"] = t.density_per_m2;
+  r["speed_mps"] = t.speed_mps;
+  r["seed"] = t.seed;
+  r["pair"] = t.pair;
+  r["run"] = t.run;
+  r["git_rev"] = git_rev;
+  return r;
+}
+
+}  // namespace
+
 CampaignSummary RunCampaign(const CampaignSpec& spec, const std::string& out_dir,
                             const TrialFunction& run_trial, const CampaignRunOptions& options) {
-  ARCNAV_THROW_UNLESS(options.jobs >= 1, "--jobs: must be >= 1, got " << options.jobs);
+  ARCNAV_THROW_UNLESS(options.jobs >= 1 && options.jobs <= 1024,
+                      "--jobs: must be in [1, 1024], got " << options.jobs);
+  ARCNAV_THROW_UNLESS(options.shard.count >= 1 && options.shard.index >= 0 &&
+                          options.shard.index < options.shard.count,
+                      "shard " << options.shard.index << "/" << options.shard.count
+                               << ": expected i/N with 0 <= i < N");
   std::filesystem::create_directories(out_dir);
-  const std::string path = out_dir + "/trials.jsonl";
+  // Held until the end: a second writer stops here, before it reads or writes anything.
+  const CampaignLock lock(out_dir);
   CampaignSummary summary;
-  const auto existing = ReadTrialsFile(path, /*repair=*/true, &summary.repaired_torn_line);
-  std::set<std::string> done_ids;
-  int successes = 0;
-  for (const auto& r : existing) {
-    done_ids.insert(r["trial_id"].get<std::string>());
+  const std::string path = TrialsPath(out_dir);
+
+  // The directory's manifest against this run's.
+  nlohmann::json manifest = MakeManifest(spec, options);
+  nlohmann::json existing_manifest = ReadManifest(out_dir);
+  if (options.fresh) {
+    summary.superseded_dir = MoveAside(out_dir);
+    existing_manifest = nullptr;
+  } else if (!existing_manifest.is_null()) {
+    const auto diff =
+        ManifestDifferences(existing_manifest, manifest, "when " + out_dir + " was started", "now");
+    if (!diff.empty()) {
+      std::string lines;
+      for (const auto& d : diff) lines += "\n  " + d;
+      throw InputError(out_dir +
+                       " holds a campaign started with another spec, configuration "
+                       "or shard; its results would not be this campaign's:" +
+                       lines +
+                       "\nRun with the spec and options it was started with, use another "
+                       "--out, or add --fresh to start afresh (the old results are moved to " +
+                       out_dir + "/superseded/, not deleted).");
+    }
+    manifest = existing_manifest;
+  } else if (std::filesystem::exists(path)) {
+    summary.notes.push_back(out_dir +
+                            " had results but no campaign.json (made before arcnav kept one): "
+                            "adopted, its records checked by their config_hash");
   }
 
-  std::vector<const TrialSpec*> todo;
-  int total = 0;
+  // This shard's trials, each resolved before anything runs.
+  std::vector<const TrialSpec*> shard_trials;
+  std::map<std::string, std::size_t> index_of;  // trial id -> position in shard_trials
   for (std::size_t i = 0; i < spec.trials.size(); ++i) {
     if (static_cast<int>(i % options.shard.count) != options.shard.index) continue;
-    ++total;
-    if (done_ids.count(spec.trials[i].trial_id) != 0) {
-      ++summary.skipped;
-      continue;
-    }
-    todo.push_back(&spec.trials[i]);
+    index_of[spec.trials[i].trial_id] = shard_trials.size();
+    shard_trials.push_back(&spec.trials[i]);
   }
-  for (const auto& r : existing) {
-    if (r.value("outcome", "") == "success") ++successes;
+  summary.total = static_cast<int>(shard_trials.size());
+  std::vector<std::string> expected_hash(shard_trials.size());
+  if (options.resolve) {
+    std::vector<std::pair<std::string, std::string>> bad;
+    for (std::size_t k = 0; k < shard_trials.size(); ++k) {
+      try {
+        expected_hash[k] = options.resolve(*shard_trials[k]);
+      } catch (const InputError& e) {
+        bad.emplace_back(shard_trials[k]->trial_id, shard_trials[k]->origin + ": " + e.what());
+      }
+    }
+    if (!bad.empty()) {
+      throw InputError(std::to_string(bad.size()) + " of " + std::to_string(shard_trials.size()) +
+                       " trials cannot run (nothing was run):" + Grouped(bad, 8));
+    }
   }
 
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  // The records found: finished ones are kept, error ones run again.
+  const auto records = ReadTrialsFile(path, /*repair=*/true, &summary.repaired_torn_line);
+  std::set<std::string> done_ids;
+  std::vector<std::string> kept_lines, error_lines;
+  std::vector<std::pair<std::string, std::string>> mismatched;
+  int duplicates = 0, successes = 0;
+  for (std::size_t line = 0; line < records.size(); ++line) {
+    const nlohmann::json& r = records[line];
+    const std::string id = r["trial_id"].is_string() ? r["trial_id"].get<std::string>() : "";
+    const auto it = index_of.find(id);
+    ARCNAV_THROW_UNLESS(it != index_of.end(),
+                        path << ":" << line + 1 << ": trial '" << id
+                             << "' is not a trial of this spec's shard " << options.shard.index
+                             << "/" << options.shard.count
+                             << " (use another --out, or --fresh to start afresh)");
+    if (r.value("outcome", "") == "error") {
+      error_lines.push_back(r.dump());
+      continue;
+    }
+    kept_lines.push_back(r.dump());
+    if (!done_ids.insert(id).second) {
+      ++duplicates;
+      continue;
+    }
+    if (r.value("outcome", "") == "success") ++successes;
+    if (options.resolve) {
+      const std::string& want = expected_hash[it->second];
+      const std::string have = r.contains("config_hash") && r["config_hash"].is_string()
+                                   ? r["config_hash"].get<std::string>()
+                                   : "(none)";
+      if (have != want) {
+        mismatched.emplace_back(id, "config_hash " + have + " in the directory, " + want +
+                                        " now (its git_rev " + r.value("git_rev", "?") + ", now " +
+                                        options.git_rev + ")");
+      }
+    }
+  }
+  if (!mismatched.empty()) {
+    std::string lines;
+    for (std::size_t k = 0; k < mismatched.size() && k < 5; ++k) {
+      lines += "\n  " + mismatched[k].first + ": " + mismatched[k].second;
+    }
+    throw InputError(
+        std::to_string(mismatched.size()) + " finished trials in " + path +
+        " were run with another resolved configuration than this binary gives them (the "
+        "defaults or the code changed since):" +
+        lines + (mismatched.size() > 5 ? "\n  ..." : "") +
+        "\nResume with the binary that started them, or add --fresh to start afresh (the old "
+        "results are moved to " +
+        out_dir + "/superseded/).");
+  }
+  if (duplicates > 0) {
+    summary.notes.push_back(std::to_string(duplicates) +
+                            " finished trials have more than one record in " + path +
+                            " (written by two processes before arcnav locked directories); "
+                            "the report keeps the first");
+  }
+  if (!error_lines.empty()) {
+    // Errors are not results: keep them in errors.jsonl (first, so that a kill in between
+    // loses nothing), then rewrite trials.jsonl without them.
+    std::string errors_text, kept_text;
+    for (const auto& l : error_lines) errors_text += l + "\n";
+    for (const auto& l : kept_lines) kept_text += l + "\n";
+    AppendDurably(ErrorsPath(out_dir), errors_text);
+    WriteFileAtomically(path, kept_text);
+    std::set<std::string> rerun;
+    for (const auto& l : error_lines) {
+      const std::string id = nlohmann::json::parse(l)["trial_id"];
+      if (done_ids.count(id) == 0) rerun.insert(id);
+    }
+    summary.rerun_errors = static_cast<int>(rerun.size());
+  }
+  if (!existing_manifest.is_null() && !manifest["sessions"].empty()) {
+    const std::string before = manifest["sessions"].back().value("git_rev", "unknown");
+    if (before != options.git_rev) {
+      summary.notes.push_back("the directory was last run at git revision " + before +
+                              ", this binary is at " + options.git_rev +
+                              ": records from both are kept (the report counts them by git_rev)");
+    }
+  }
+  manifest["sessions"].push_back({{"time", UtcNow()},
+                                  {"host", HostName()},
+                                  {"pid", static_cast<long long>(::getpid())},
+                                  {"git_rev", options.git_rev},
+                                  {"jobs", options.jobs},
+                                  {"fresh", options.fresh}});
+  WriteFileAtomically(ManifestPath(out_dir), manifest.dump(1) + "\n");
+
+  std::vector<const TrialSpec*> todo;
+  for (const TrialSpec* t : shard_trials) {
+    if (done_ids.count(t->trial_id) != 0) {
+      ++summary.skipped;
+    } else {
+      todo.push_back(t);
+    }
+  }
+
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   ARCNAV_THROW_UNLESS(fd >= 0, path << ": cannot open for appending");
   std::mutex mutex;
   std::atomic<std::size_t> next{0};
   CampaignProgress progress;
   progress.done = summary.skipped;
-  progress.total = total;
+  progress.total = summary.total;
   progress.successes = successes;
   const auto start = std::chrono::steady_clock::now();
   int ran_here = 0;
+  std::string write_error;
 
   auto worker = [&]() {
     for (;;) {
@@ -234,30 +490,39 @@ CampaignSummary RunCampaign(const CampaignSpec& spec, const std::string& out_dir
       if (k >= todo.size()) return;
       const TrialSpec& t = *todo[k];
       nlohmann::json record;
-      bool failed = false;
+      std::string error;
       try {
         record = run_trial(t);
+      } catch (const InputError& e) {
+        error = e.what();
+        record = ErrorRecord(t, error, /*input=*/true, options.git_rev);
       } catch (const std::exception& e) {
-        record = nlohmann::json::object();
-        record["outcome"] = "error";
-        record["error"] = e.what();
-        failed = true;
+        error = e.what();
+        record = ErrorRecord(t, error, /*input=*/false, options.git_rev);
       }
       record["trial_id"] = t.trial_id;
       const std::string line = record.dump() + "\n";
-      std::lock_guard<std::mutex> lock(mutex);
+      std::lock_guard<std::mutex> guard(mutex);
       // One write() of the whole line with O_APPEND: a kill leaves whole lines, or a torn
       // last line that the next run repairs.
       std::size_t written = 0;
       while (written < line.size()) {
         const ssize_t n = ::write(fd, line.data() + written, line.size() - written);
-        if (n <= 0) break;
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+          write_error = path + ": write failed (" + std::strerror(errno) + ")";
+          next = todo.size();  // stop: a result that cannot be kept must not be flown
+          return;
+        }
         written += static_cast<std::size_t>(n);
       }
       ::fsync(fd);
       ++ran_here;
       ++summary.ran;
-      if (failed) ++summary.failed;
+      if (!error.empty()) {
+        ++summary.failed;
+        summary.errors.push_back(t.trial_id + ": " + error);
+      }
       ++progress.done;
       if (record.value("outcome", "") == "success") ++progress.successes;
       progress.elapsed_s =
@@ -272,6 +537,7 @@ CampaignSummary RunCampaign(const CampaignSpec& spec, const std::string& out_dir
   for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
   for (auto& th : threads) th.join();
   ::close(fd);
+  if (!write_error.empty()) throw std::runtime_error(write_error);
   return summary;
 }
 

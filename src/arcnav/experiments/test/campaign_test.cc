@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include <gmock/gmock.h>
@@ -79,6 +80,28 @@ TEST(Campaign, SpecErrorsNameTheKey) {
             ParseYaml("planners: [a]\nscenes: [{name: x, pair: 1}]\nspeeds_mps: [1]", "s"), "s");
       },
       ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("s.scenes[0].pair: unknown key")));
+  // A forest without densities used to be flown with no trunks; densities elsewhere mean
+  // nothing; values that are not numbers, negative seeds and giant expansions are named.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"scenes: [{name: forest, seeds: [1]}]",
+       "s.scenes[0].densities_per_m2: required for a forest"},
+      {"scenes: [{name: cave1, densities_per_m2: [0.1]}]",
+       "s.scenes[0].densities_per_m2: only a forest"},
+      {"scenes: [{name: forest, densities_per_m2: [0.0]}]", "must be > 0"},
+      {"scenes: [{name: cave1, seeds: [-1]}]", "s.scenes[0].seeds[0]: '-1' must not be negative"},
+      {"scenes: [{name: cave1, pairs: [0, -2]}]", "s.scenes[0].pairs: -2 is negative"},
+      {"scenes: [{name: cave1, pairs: lots}]", "s.scenes[0].pairs: cannot read 'lots'"},
+      {"scenes: [{name: cave1}]\nruns: often", "s.runs: cannot read 'often' as an integer"},
+      {"scenes: [{name: [cave1]}]", "s.scenes[0].name: expected a single value"},
+      {"scenes: [{name: cave1, pairs: 100000, seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]}]",
+       "above the limit"},
+  };
+  for (const auto& [text, expect] : cases) {
+    EXPECT_THAT(
+        [&] { LoadCampaignSpec(ParseYaml("planners: [a]\nspeeds_mps: [1]\n" + text, "s"), "s"); },
+        ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(expect)))
+        << text;
+  }
   EXPECT_THROW(ParseShard("3/3"), InputError);
   EXPECT_THROW(ParseShard("1-3"), InputError);
   EXPECT_EQ(ParseShard("2/5").index, 2);
@@ -174,6 +197,213 @@ TEST(Campaign, ResumeAfterKillLosesAndDuplicatesNothing) {
   for (const auto& r : after) EXPECT_TRUE(ids.insert(r["trial_id"]).second) << r["trial_id"];
   // Records finished before the kill are kept as they were.
   for (std::size_t i = 0; i < before.size(); ++i) EXPECT_EQ(before[i], after[i]);
+}
+
+std::vector<nlohmann::json> Lines(const std::string& dir) {
+  return ReadTrialsFile(dir + "/trials.jsonl", false);
+}
+
+std::string FileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Campaign, ErrorTrialsAreRecordedInFullAndRunAgainOnResume) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("errors");
+  CampaignRunOptions options;
+  options.jobs = 2;
+  // rappids "fails" (a bad override, say), with an InputError; pair 2 of the empty scene
+  // with an internal error.
+  auto failing = [](const TrialSpec& t) -> nlohmann::json {
+    if (t.planner == "rappids") throw InputError("rappids.foo: unknown key");
+    if (t.scene == "empty" && t.run == 1) throw std::runtime_error("out of memory");
+    return FakeTrial(t);
+  };
+  const CampaignSummary first = RunCampaign(spec, dir, failing, options);
+  int expected_errors = 0;
+  for (const auto& t : spec.trials)
+    expected_errors += t.planner == "rappids" || (t.scene == "empty" && t.run == 1);
+  EXPECT_EQ(first.failed, expected_errors);
+  EXPECT_EQ(first.errors.size(), static_cast<std::size_t>(expected_errors));
+  int input = 0, internal = 0;
+  for (const auto& r : Lines(dir)) {
+    if (r["outcome"] != "error") continue;
+    // Everything the report groups by is there (it used to be only trial_id and the message).
+    for (const char* key : {"planner", "scene", "density_per_m2", "speed_mps", "seed", "pair",
+                            "run", "error", "error_kind", "git_rev"}) {
+      EXPECT_TRUE(r.contains(key)) << key << " in " << r.dump();
+    }
+    input += r["error_kind"] == "input";
+    internal += r["error_kind"] == "internal";
+    EXPECT_EQ(r["error_kind"] == "input", r["planner"] == "rappids") << r.dump();
+  }
+  EXPECT_EQ(input + internal, expected_errors);
+  EXPECT_GT(internal, 0);
+
+  // Fixed, resumed: the error trials run again (they used to count as done), the rest are kept.
+  const auto before = Lines(dir);
+  const CampaignSummary second = RunCampaign(spec, dir, FakeTrial, options);
+  EXPECT_EQ(second.rerun_errors, expected_errors);
+  EXPECT_EQ(second.ran, expected_errors);
+  EXPECT_EQ(second.failed, 0);
+  EXPECT_EQ(second.skipped, static_cast<int>(spec.trials.size()) - expected_errors);
+  const auto after = Lines(dir);
+  ASSERT_EQ(after.size(), spec.trials.size());
+  std::set<std::string> ids;
+  for (const auto& r : after) {
+    EXPECT_NE(r["outcome"], "error");
+    EXPECT_TRUE(ids.insert(r["trial_id"]).second);
+  }
+  // Finished records are kept as they were, in their order; the errors went to errors.jsonl.
+  std::vector<nlohmann::json> finished_before;
+  for (const auto& r : before) {
+    if (r["outcome"] != "error") finished_before.push_back(r);
+  }
+  for (std::size_t i = 0; i < finished_before.size(); ++i) EXPECT_EQ(after[i], finished_before[i]);
+  EXPECT_EQ(ReadTrialsFile(dir + "/errors.jsonl", false).size(),
+            static_cast<std::size_t>(expected_errors));
+  // A third run has nothing to do.
+  const CampaignSummary third = RunCampaign(spec, dir, FakeTrial, options);
+  EXPECT_EQ(third.ran, 0);
+  EXPECT_EQ(third.rerun_errors, 0);
+}
+
+TEST(Campaign, ResumeRefusesAnotherSpecConfigurationOrShardNamingWhatDiffers) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("changed");
+  CampaignRunOptions options;
+  options.config = {{"trial", {{"timeout_base_s", 20}}}};
+  RunCampaign(spec, dir, FakeTrial, options);
+  const std::string trials_before = FileText(dir + "/trials.jsonl");
+
+  std::string changed_text = kSpec;
+  changed_text.replace(changed_text.find("collision_radius_m: 0.6"), 23, "collision_radius_m: 0.5");
+  const auto changed = LoadCampaignSpec(ParseYaml(changed_text, "spec"), "spec");
+  EXPECT_THAT([&] { RunCampaign(changed, dir, FakeTrial, options); },
+              ::testing::ThrowsMessage<InputError>(::testing::AllOf(
+                  ::testing::HasSubstr("spec.overrides.forward_arc.collision_radius_m: 0.6 when"),
+                  ::testing::HasSubstr("0.5 now"), ::testing::HasSubstr("--fresh"))));
+  CampaignRunOptions set = options;
+  set.config["trial"]["timeout_base_s"] = 10;  // a --set
+  EXPECT_THAT([&] { RunCampaign(spec, dir, FakeTrial, set); },
+              ::testing::ThrowsMessage<InputError>(
+                  ::testing::HasSubstr("config.trial.timeout_base_s: 20 when")));
+  CampaignRunOptions shard = options;
+  shard.shard = Shard{1, 2};
+  EXPECT_THAT([&] { RunCampaign(spec, dir, FakeTrial, shard); },
+              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("shard: \"0/1\" when")));
+  // Equal values written differently are the same spec: 0.60 reads as 0.6.
+  std::string same_text = kSpec;
+  same_text.replace(same_text.find("collision_radius_m: 0.6"), 23, "collision_radius_m: 0.60");
+  EXPECT_EQ(
+      RunCampaign(LoadCampaignSpec(ParseYaml(same_text, "spec"), "spec"), dir, FakeTrial, options)
+          .ran,
+      0);
+  // Nothing was run or written by the refused runs.
+  EXPECT_EQ(FileText(dir + "/trials.jsonl"), trials_before);
+
+  // --fresh starts afresh and keeps the old results aside.
+  CampaignRunOptions fresh = set;
+  fresh.fresh = true;
+  const CampaignSummary s = RunCampaign(changed, dir, FakeTrial, fresh);
+  EXPECT_EQ(s.ran, static_cast<int>(changed.trials.size()));
+  ASSERT_FALSE(s.superseded_dir.empty());
+  EXPECT_EQ(FileText(s.superseded_dir + "/trials.jsonl"), trials_before);
+  EXPECT_TRUE(fs::exists(s.superseded_dir + "/campaign.json"));
+  // And the directory now belongs to the changed spec and configuration.
+  EXPECT_EQ(RunCampaign(changed, dir, FakeTrial, set).ran, 0);
+}
+
+TEST(Campaign, ResumeRefusesRecordsOfAnotherResolvedConfiguration) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("hash");
+  std::string hash = "aaaa";
+  CampaignRunOptions options;
+  options.git_rev = "rev1";
+  options.resolve = [&](const TrialSpec&) { return hash; };
+  auto with_hash = [&](const TrialSpec& t) {
+    nlohmann::json r = FakeTrial(t);
+    r["config_hash"] = hash;
+    r["git_rev"] = "rev1";
+    return r;
+  };
+  RunCampaign(spec, dir, with_hash, options);
+  EXPECT_EQ(RunCampaign(spec, dir, with_hash, options).ran, 0);
+  // The same spec and options, but the binary now resolves the trials differently (changed
+  // defaults): the old records are not this configuration's.
+  hash = "bbbb";
+  options.git_rev = "rev2";
+  EXPECT_THAT([&] { RunCampaign(spec, dir, with_hash, options); },
+              ::testing::ThrowsMessage<InputError>(::testing::AllOf(
+                  ::testing::HasSubstr("config_hash aaaa in the directory, bbbb now"),
+                  ::testing::HasSubstr("its git_rev rev1, now rev2"))));
+}
+
+TEST(Campaign, TrialsThatCannotResolveStopTheCampaignBeforeAnyRuns) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("resolve");
+  CampaignRunOptions options;
+  options.resolve = [](const TrialSpec& t) -> std::string {
+    if (t.planner == "rappids") throw InputError("rappids.foo: unknown key");
+    return "h";
+  };
+  int calls = 0;
+  auto counting = [&](const TrialSpec& t) {
+    ++calls;
+    return FakeTrial(t);
+  };
+  int rappids = 0;
+  for (const auto& t : spec.trials) rappids += t.planner == "rappids";
+  EXPECT_THAT([&] { RunCampaign(spec, dir, counting, options); },
+              ::testing::ThrowsMessage<InputError>(::testing::AllOf(
+                  ::testing::HasSubstr(std::to_string(rappids) + " of " +
+                                       std::to_string(spec.trials.size()) + " trials cannot run"),
+                  ::testing::HasSubstr("spec.scenes[0]: rappids.foo: unknown key"))));
+  EXPECT_EQ(calls, 0);
+  EXPECT_TRUE(Lines(dir).empty());
+}
+
+TEST(Campaign, ASecondWriterStopsAtOnceAndNoTrialIsWrittenTwice) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("two_writers");
+  const std::string path = dir + "/trials.jsonl";
+  // Two processes, as two careless `arcnav campaign` commands on one --out.
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    CampaignRunOptions options;
+    options.jobs = 2;
+    RunCampaign(
+        spec, dir,
+        [](const TrialSpec& t) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+          return FakeTrial(t);
+        },
+        options);
+    _exit(0);
+  }
+  // Wait until the child has started writing.
+  for (int i = 0; i < 4000 && ReadTrialsFile(path, false).empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  CampaignRunOptions options;
+  EXPECT_THAT([&] { RunCampaign(spec, dir, FakeTrial, options); },
+              ::testing::ThrowsMessage<InputError>(::testing::AllOf(
+                  ::testing::HasSubstr("is being written by another arcnav campaign (pid " +
+                                       std::to_string(child) + " on "),
+                  ::testing::HasSubstr("one process writes a campaign directory at a time"))));
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  const auto lines = ReadTrialsFile(path, false);
+  EXPECT_EQ(lines.size(), spec.trials.size());  // it used to be twice as many
+  std::set<std::string> ids;
+  for (const auto& r : lines) EXPECT_TRUE(ids.insert(r["trial_id"]).second) << r["trial_id"];
+  // The lock went with the writer: the directory can be resumed (nothing left to do).
+  EXPECT_EQ(RunCampaign(spec, dir, FakeTrial, options).ran, 0);
 }
 
 }  // namespace
