@@ -76,6 +76,8 @@ def read_trials(directory):
                 torn = True
                 continue
             raise InputProblem("%s:%d: bad JSON line: %s" % (path, lineno, e))
+        if rec.get("outcome") == "error":
+            fill_error_record(rec)
         for key in REQUIRED:
             if key not in rec:
                 raise InputProblem("%s:%d: missing field '%s'" % (path, lineno, key))
@@ -87,6 +89,38 @@ def read_trials(directory):
     if not records:
         raise InputProblem("%s: no trials (empty file)" % path)
     return records, {"dir": directory, "path": path, "lines": len(records), "torn_last_line": torn}
+
+
+def fill_error_record(rec):
+    """An error record of an older campaign holds only trial_id, outcome and error: its
+    planner, scene and cell come from the trial id, scene[/dD]/vV/PLANNER/sS/pP/rR (the scene
+    may itself contain '/', as mesh:PATH does, so it is read from the right)."""
+    fields = parse_trial_id(str(rec.get("trial_id", "")))
+    # An id that does not parse still counts, as an error of an unknown trial.
+    for k, v in (fields or {"planner": "unknown", "scene": "unknown", "speed_mps": 0.0,
+                            "density_per_m2": 0.0, "seed": 0, "pair": 0, "run": 0}).items():
+        rec.setdefault(k, v)
+
+
+def parse_trial_id(trial_id):
+    """The fields of a campaign trial id (campaign.cc), or None."""
+    parts = trial_id.split("/")
+    if len(parts) < 6:
+        return None
+    tail = parts[-5:]
+    head = parts[:-5]
+    try:
+        fields = {"speed_mps": float(tail[0][1:]), "planner": tail[1], "seed": int(tail[2][1:]),
+                  "pair": int(tail[3][1:]), "run": int(tail[4][1:])}
+        density = 0.0
+        if len(head) > 1 and head[-1].startswith("d"):
+            density = float(head[-1][1:])
+            head = head[:-1]
+    except ValueError:
+        return None
+    fields["scene"] = "/".join(head)
+    fields["density_per_m2"] = density
+    return fields
 
 
 def load(directories):
@@ -428,6 +462,8 @@ def forest_obstacles(arcnav, density, seed, tmp):
 
 def pick_cell(forest, density, speed):
     cells = collections.Counter((t["density_per_m2"], t["speed_mps"]) for t in forest)
+    flown = collections.Counter((t["density_per_m2"], t["speed_mps"]) for t in forest
+                                if t.get("path_xy"))
     if density is not None or speed is not None:
         match = [c for c in cells if (density is None or abs(c[0] - density) < 1e-9) and
                  (speed is None or abs(c[1] - speed) < 1e-9)]
@@ -436,9 +472,11 @@ def pick_cell(forest, density, speed):
                                "cells: %s" % (density, speed, ", ".join(
                                    "%g/m^2 %g m/s" % c for c in sorted(cells))))
         return sorted(match)[0]
-    if (0.075, 3.0) in cells:  # the paper's reference cell
+    # Cells with flown paths first (a cell of error records has none to draw).
+    pool = flown or cells
+    if (0.075, 3.0) in pool:  # the paper's reference cell
         return (0.075, 3.0)
-    return max(sorted(cells), key=lambda c: cells[c])
+    return max(sorted(pool), key=lambda c: pool[c])
 
 
 def trajectory_overlays(figs, forest, planners, arcnav, cell_density, cell_speed, tmp):
@@ -689,12 +727,32 @@ figcaption{font-size:0.9em;color:#444}pre{background:#f7f7f7;padding:0.8em;overf
 code{background:#f2f2f2;padding:0 3px}"""
 
 
-def write_outputs(out_dir, figs, tables, config, sources, cell, raw_stats):
+def error_groups(trials):
+    """Trials that ended in error, grouped by message: [(count, first trial id, message)]."""
+    groups = collections.OrderedDict()
+    for t in trials:
+        if t["outcome"] != "error":
+            continue
+        msg = str(t.get("error", "(no message)"))
+        if msg not in groups:
+            groups[msg] = [0, t["trial_id"]]
+        groups[msg][0] += 1
+    return [(n, first, msg) for msg, (n, first) in groups.items()]
+
+
+ERROR_COLS = ["trials", "first trial", "error"]
+
+
+def write_outputs(out_dir, figs, tables, config, sources, cell, raw_stats, errors):
     md = ["# Campaign report", "",
           "%d trials from %s." % (config["trials"], ", ".join("`%s`" % s["dir"]
                                                               for s in sources)), ""]
     for title, cols, rows in tables:
         md += ["## " + title, "", markdown_table(cols, rows), ""]
+    error_rows = [[str(n), first, msg] for n, first, msg in errors]
+    if error_rows:
+        md += ["## Trials that ended in error (not flown; counted apart from the rates)", "",
+               markdown_table(ERROR_COLS, error_rows), ""]
     md += ["Rates count success, collision and timeout; means are over successful trials.", "",
            "- config_hash: " + ", ".join("`%s` (%d trials)" % kv
                                          for kv in config["config_hash"].items()),
@@ -704,6 +762,8 @@ def write_outputs(out_dir, figs, tables, config, sources, cell, raw_stats):
         f.write("\n".join(md))
 
     summary = {"configuration": config, "trajectory_cell": cell, "stats": raw_stats,
+               "errors": [{"trials": n, "first_trial": first, "error": msg}
+                          for n, first, msg in errors],
                "figures": [{"name": stem, "png": stem + ".png", "svg": stem + ".svg",
                             "caption": cap} for stem, cap in figs.entries],
                "tables": [{"title": t, "columns": c, "rows": r} for t, c, r in tables]}
@@ -719,6 +779,12 @@ def write_outputs(out_dir, figs, tables, config, sources, cell, raw_stats):
                                          for s in sources))]
     for title, cols, rows in tables:
         h += ["<h2>%s</h2>" % html.escape(title), html_table(cols, rows)]
+    if error_rows:
+        h += ["<h2 id='errors'>Trials that ended in error</h2>",
+              "<p>%d trials did not fly (an input error such as a start inside a wall, or a "
+              "failure of the machine); they are counted apart from the rates, and `arcnav "
+              "campaign` runs them again when resumed.</p>" % sum(n for n, _, _ in errors),
+              html_table(ERROR_COLS, error_rows)]
     h.append("<h2>Figures</h2>")
     for stem, cap in figs.entries:
         h.append("<figure id='%s'><a href='%s.svg'><img src='%s.png' alt='%s'></a>"
@@ -776,7 +842,12 @@ def report(a):
             trajectory_overlays_disaster(figs, disaster, planners)
     tables = build_tables(trials, planners)
     config = configuration(trials, sources, duplicates)
-    write_outputs(a.out, figs, tables, config, sources, cell, raw_stats(trials, planners))
+    errors = error_groups(trials)
+    write_outputs(a.out, figs, tables, config, sources, cell, raw_stats(trials, planners), errors)
+    n_errors = sum(n for n, _, _ in errors)
+    if n_errors:
+        warn("%d trials ended in error (listed in index.html and summary.md; counted apart "
+             "from the rates)" % n_errors)
     print("report: %d trials (%d planners, %d scenes) -> %s/index.html (%d figures)" % (
         len(trials), len(planners), len(config["scenes"]), a.out, len(figs.entries)))
 

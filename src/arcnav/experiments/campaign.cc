@@ -366,7 +366,7 @@ CampaignSummary RunCampaign(const CampaignSpec& spec, const std::string& out_dir
       try {
         expected_hash[k] = options.resolve(*shard_trials[k]);
       } catch (const InputError& e) {
-        bad.emplace_back(shard_trials[k]->trial_id, shard_trials[k]->origin + ": " + e.what());
+        bad.emplace_back(shard_trials[k]->trial_id + ", from " + shard_trials[k]->origin, e.what());
       }
     }
     if (!bad.empty()) {

@@ -170,6 +170,12 @@ std::vector<std::string> JsonDifferences(const nlohmann::json& then, const nlohm
   std::vector<std::string> out;
   const bool numbers = then.is_number() && now.is_number();
   if (numbers ? then.get<double>() == now.get<double>() : then == now) return out;
+  // An absent section against a present one: name the keys inside it.
+  if ((then.is_object() && now.is_null()) || (then.is_null() && now.is_object())) {
+    return JsonDifferences(then.is_null() ? nlohmann::json::object() : then,
+                           now.is_null() ? nlohmann::json::object() : now, path, then_name,
+                           now_name);
+  }
   if (then.is_object() && now.is_object()) {
     std::set<std::string> keys;
     for (const auto& [k, v] : then.items()) keys.insert(k);

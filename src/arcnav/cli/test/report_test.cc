@@ -172,6 +172,77 @@ TEST(Report, BuildsFromASmallRealCampaign) {
   EXPECT_NE(index.find(lines[0]["config_hash"].get<std::string>()), std::string::npos);
 }
 
+TEST(Report, CountsACampaignsErrorRecordsApartAndDrawsTheRest) {
+  SKIP_WITHOUT_PYTHON();
+  const std::string dir = TempDir("with_errors");
+  // A 4 m block of rock (a closed mesh): pair 0 starts inside it (an input error, found before
+  // flying), pair 1 flies past it.
+  const std::string obj = dir + "/block.obj";
+  {
+    std::ofstream f(obj);
+    for (int c = 0; c < 8; ++c)
+      f << "v " << 4 * (c & 1) << " " << 4 * ((c >> 1) & 1) << " " << 4 * ((c >> 2) & 1) << "\n";
+    f << "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n";
+  }
+  std::ofstream(obj + ".pairs.yaml")
+      << "pairs:\n  - {start: [2, 2, 2], goal: [12, 2, 2]}\n  - {start: [6, 2, 2], goal: [12, 2, "
+         "2]}\n";
+  const std::string spec = dir + "/spec.yaml";
+  std::ofstream(spec) << "name: with_errors\nplanners: [forward_arc]\nscenes:\n  - {name: \"mesh:"
+                      << obj << "\", pairs: 2}\nspeeds_mps: [3]\n"
+                      << "overrides: {trial: {timeout_base_s: 4.0, timeout_factor: 0.0}}\n";
+  const std::string cdir = dir + "/campaign";
+  const Command campaign =
+      RunShell(Arcnav() + " campaign '" + spec + "' --out '" + cdir + "' --jobs 1", dir);
+  // Not a success: one trial could not run (exit 1, the error named).
+  EXPECT_EQ(campaign.exit_code, 1) << campaign.err;
+  EXPECT_NE(campaign.err.find("1 of 2 trials ended in error"), std::string::npos) << campaign.err;
+  EXPECT_NE(campaign.err.find("cannot be reached from the start (2, 2, 2)"), std::string::npos)
+      << campaign.err;
+  std::vector<json> lines;
+  {
+    std::ifstream in(cdir + "/trials.jsonl");
+    for (std::string l; std::getline(in, l);) lines.push_back(json::parse(l));
+  }
+  ASSERT_EQ(lines.size(), 2u);
+  int errors = 0;
+  for (const auto& l : lines) errors += l["outcome"] == "error";
+  ASSERT_EQ(errors, 1);
+  // An error record as older campaigns wrote it (trial id, outcome, message only) beside it.
+  fs::create_directories(dir + "/old");
+  std::ofstream(dir + "/old/trials.jsonl")
+      << R"({"trial_id": "forest/d0.05/v3/rappids/s1/p0/r0", "outcome": "error", )"
+      << R"("error": "rappids.foo: unknown key"})"
+      << "\n";
+
+  const std::string rdir = dir + "/report";
+  const Command report = RunShell(
+      Arcnav() + " report '" + cdir + "' '" + dir + "/old' --out '" + rdir + "' --no-obstacles",
+      dir);
+  ASSERT_EQ(report.exit_code, 0) << report.err;  // it failed with "missing field 'planner'"
+  EXPECT_NE(report.err.find("2 trials ended in error"), std::string::npos) << report.err;
+  const json summary = CheckReport(rdir, dir);
+  const json& fa = summary["stats"]["per_planner"]["forward_arc"];
+  EXPECT_EQ(fa["trials"], 2);
+  EXPECT_EQ(fa["error"], 1);
+  EXPECT_EQ(fa["n"], 1);  // rates over the flown trial only
+  EXPECT_EQ(fa["success"].get<int>() + fa["collision"].get<int>() + fa["timeout"].get<int>(), 1);
+  const json& rp = summary["stats"]["per_planner"]["rappids"];
+  EXPECT_EQ(rp["error"], 1);
+  EXPECT_EQ(rp["n"], 0);
+  // The flown trial is drawn (disaster figures for the mesh scene, forest ones for the cell of
+  // the old error record, which has no path), and the errors are listed with their messages.
+  const auto names = FigureNames(summary);
+  EXPECT_TRUE(Has(names, "outcomes_disaster"));
+  EXPECT_TRUE(Has(names, "trajectories_disaster"));
+  EXPECT_TRUE(Has(names, "rate_success"));
+  ASSERT_EQ(summary["errors"].size(), 2u);
+  const std::string index = ReadText(rdir + "/index.html");
+  EXPECT_NE(index.find("Trials that ended in error"), std::string::npos);
+  EXPECT_NE(index.find("rappids.foo: unknown key"), std::string::npos);
+  EXPECT_NE(ReadText(rdir + "/summary.md").find("cannot be reached"), std::string::npos);
+}
+
 // A synthetic record with the fields the report reads.
 json Record(const std::string& planner, const std::string& scene, double density, double speed,
             int seed, int pair, int run, const std::string& outcome, std::mt19937_64* rng) {

@@ -55,6 +55,12 @@ TEST(CampaignDir, DifferencesAreNamedByTheirKeyPath) {
   EXPECT_EQ(diff[1], "spec.b.d: \"x\" then, (absent) now");
   EXPECT_EQ(diff[2], "spec.b.f: (absent) then, true now");
   EXPECT_TRUE(JsonDifferences(then, then, "spec", "then", "now").empty());
+  // A section present on one side only is named key by key.
+  const auto added = JsonDifferences(nlohmann::json::parse(R"({"x": 1})"),
+                                     nlohmann::json::parse(R"({"x": 1, "trial": {"t": 2}})"),
+                                     "config", "then", "now");
+  ASSERT_EQ(added.size(), 1u);
+  EXPECT_EQ(added[0], "config.trial.t: (absent) then, 2 now");
 }
 
 TEST(CampaignDir, LocksConflictAndNameTheirHolder) {

@@ -361,7 +361,7 @@ TEST(Campaign, TrialsThatCannotResolveStopTheCampaignBeforeAnyRuns) {
               ::testing::ThrowsMessage<InputError>(::testing::AllOf(
                   ::testing::HasSubstr(std::to_string(rappids) + " of " +
                                        std::to_string(spec.trials.size()) + " trials cannot run"),
-                  ::testing::HasSubstr("spec.scenes[0]: rappids.foo: unknown key"))));
+                  ::testing::HasSubstr("from spec.scenes[0]): rappids.foo: unknown key"))));
   EXPECT_EQ(calls, 0);
   EXPECT_TRUE(Lines(dir).empty());
 }
