@@ -28,6 +28,15 @@ if(TARGET report_test)
   target_compile_definitions(report_test PRIVATE ARCNAV_BINARY="$<TARGET_FILE:arcnav>")
 endif()
 
+# `arcnav campaign` and `arcnav merge` as a user runs them (needs the arcnav binary).
+arcnav_add_test(campaign_command_test
+  SOURCES test/campaign_command_test.cc
+  DEPS nlohmann_json::nlohmann_json)
+if(TARGET campaign_command_test)
+  add_dependencies(campaign_command_test arcnav)
+  target_compile_definitions(campaign_command_test PRIVATE ARCNAV_BINARY="$<TARGET_FILE:arcnav>")
+endif()
+
 arcnav_add_test(scene_files_test
   SOURCES test/scene_files_test.cc scene_files.cc
   DEPS arcnav::scene)
