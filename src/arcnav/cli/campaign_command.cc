@@ -30,6 +30,7 @@ struct CampaignArgs {
   std::string config_file;
   std::vector<std::string> sets;
   bool fresh = false;
+  bool check = false;
 };
 
 // The revision of the source tree this binary runs from, or "unknown".
@@ -171,6 +172,15 @@ void Run(const CampaignArgs& args) {
     record["path_xy"] = path;
     return record;
   };
+  if (args.check) {
+    // Resolve the shard's trials and stop: nothing is read or written in --out (a batch
+    // submission checks its spec this way before any task starts).
+    const int total = static_cast<int>(ResolveShard(spec, options.shard, options.resolve).size());
+    std::printf(
+        "campaign %s: %d trials resolve (spec, configuration, scenes, pairs); nothing run\n",
+        spec.name.c_str(), total);
+    return;
+  }
   const CampaignSummary summary = RunCampaign(spec, args.out, run_trial, options);
   if (tty && summary.ran > 0) std::fprintf(stderr, "\n");
   if (!summary.superseded_dir.empty()) {
@@ -240,6 +250,9 @@ void AddCampaignCommand(CLI::App* app) {
   cmd->add_flag("--fresh", args->fresh,
                 "Start afresh: move what --out holds to --out/superseded/<time>/ first (needed "
                 "to reuse a directory with another spec, configuration or shard)");
+  cmd->add_flag("--check", args->check,
+                "Only resolve the trials (spec, configuration, scene names, pairs) and exit; "
+                "--out is not touched");
   cmd->callback([args] { Run(*args); });
 
   // `arcnav merge`: registered here because it is the campaign's other half.

@@ -309,6 +309,27 @@ nlohmann::json ErrorRecord(const TrialSpec& t, const std::string& message, bool 
 
 }  // namespace
 
+std::vector<std::string> ResolveShard(const CampaignSpec& spec, const Shard& shard,
+                                      const TrialResolver& resolve) {
+  std::vector<std::string> hashes;
+  std::vector<std::pair<std::string, std::string>> bad;
+  for (std::size_t i = 0; i < spec.trials.size(); ++i) {
+    if (static_cast<int>(i % shard.count) != shard.index) continue;
+    const TrialSpec& t = spec.trials[i];
+    try {
+      hashes.push_back(resolve(t));
+    } catch (const InputError& e) {
+      hashes.emplace_back();
+      bad.emplace_back(t.trial_id + ", from " + t.origin, e.what());
+    }
+  }
+  if (!bad.empty()) {
+    throw InputError(std::to_string(bad.size()) + " of " + std::to_string(hashes.size()) +
+                     " trials cannot run (nothing was run):" + Grouped(bad, 8));
+  }
+  return hashes;
+}
+
 CampaignSummary RunCampaign(const CampaignSpec& spec, const std::string& out_dir,
                             const TrialFunction& run_trial, const CampaignRunOptions& options) {
   ARCNAV_THROW_UNLESS(options.jobs >= 1 && options.jobs <= 1024,
@@ -360,20 +381,7 @@ CampaignSummary RunCampaign(const CampaignSpec& spec, const std::string& out_dir
   }
   summary.total = static_cast<int>(shard_trials.size());
   std::vector<std::string> expected_hash(shard_trials.size());
-  if (options.resolve) {
-    std::vector<std::pair<std::string, std::string>> bad;
-    for (std::size_t k = 0; k < shard_trials.size(); ++k) {
-      try {
-        expected_hash[k] = options.resolve(*shard_trials[k]);
-      } catch (const InputError& e) {
-        bad.emplace_back(shard_trials[k]->trial_id + ", from " + shard_trials[k]->origin, e.what());
-      }
-    }
-    if (!bad.empty()) {
-      throw InputError(std::to_string(bad.size()) + " of " + std::to_string(shard_trials.size()) +
-                       " trials cannot run (nothing was run):" + Grouped(bad, 8));
-    }
-  }
+  if (options.resolve) expected_hash = ResolveShard(spec, options.shard, options.resolve);
 
   // The records found: finished ones are kept, error ones run again.
   const auto records = ReadTrialsFile(path, /*repair=*/true, &summary.repaired_torn_line);

@@ -115,6 +115,12 @@ struct CampaignSummary {
   std::vector<std::string> notes;   ///< things the user should know (changed revision, ...)
 };
 
+/// Resolves every trial of `shard` and returns their config_hashes in expansion order; one
+/// InputError groups all the failures by message (the number of trials, the first's id and
+/// the spec entry it came from).
+std::vector<std::string> ResolveShard(const CampaignSpec& spec, const Shard& shard,
+                                      const TrialResolver& resolve);
+
 /// Reads DIR/trials.jsonl: the ids of complete lines. A torn last line (no newline, or not
 /// valid JSON) is cut off the file; a torn line elsewhere throws (the file is not ours).
 std::vector<nlohmann::json> ReadTrialsFile(const std::string& path, bool repair,
