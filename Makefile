@@ -5,7 +5,7 @@ ASAN_DIR    ?= build-asan
 OUT_DIR     ?= out
 CMAKE_FLAGS ?=
 
-.PHONY: setup build run test test-sanitize test-ros bench ci clean
+.PHONY: setup build run test test-sanitize test-ros test-slurm bench ci clean
 
 setup:
 	bash scripts/setup.sh
@@ -41,6 +41,15 @@ test-ros:
 	  -DARCNAV_BUILD_BENCHMARKS=OFF -DARCNAV_BUILD_CLI=OFF $(CMAKE_FLAGS)
 	cmake --build $(ROS_DIR) -j $(JOBS) --target arcnav_node arcnav_sim_bridge arcnav_ros_check ros_logic_test
 	cd $(ROS_DIR)/ros/arcnav_ros && ctest --output-on-failure --no-tests=error
+
+# Campaigns on a real single-node Slurm (scripts/slurm/test-slurm): a job array of shards, one
+# task killed and requeued, the merge checked and compared with --jobs 2. Installs Slurm and
+# munge from Debian first; starts and stops its own private daemons.
+test-slurm:
+	ARCNAV_WITH_SLURM=1 bash scripts/setup.sh
+	@test -f $(BUILD_DIR)/CMakeCache.txt || cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+	cmake --build $(BUILD_DIR) -j $(JOBS) --target arcnav
+	bash scripts/slurm/test-slurm $(BUILD_DIR)/arcnav
 
 bench: build
 	$(BUILD_DIR)/arcnav bench

@@ -2,6 +2,7 @@
 # Installs the Debian 12 packages arcnav needs. Idempotent; run as root.
 #   scripts/setup.sh          core build, tests, benchmarks, plots
 #   ARCNAV_WITH_ROS=1 scripts/setup.sh   also ROS 1 for the node
+#   ARCNAV_WITH_SLURM=1 scripts/setup.sh also Slurm and munge for make test-slurm
 set -euo pipefail
 
 packages=(
@@ -23,6 +24,13 @@ if [[ "${ARCNAV_WITH_ROS:-0}" == "1" ]]; then
              ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-visualization-msgs
              ros-rosgraph-msgs python3-roslaunch python3-rosmaster python3-rosgraph
              python3-rosbag)
+fi
+
+if [[ "${ARCNAV_WITH_SLURM:-0}" == "1" ]]; then
+  # A single-node Slurm for scripts/slurm/test-slurm (scripts/slurm/local-cluster starts the
+  # daemons itself, with its own configuration and munge key): the controller, the node
+  # daemon, the client commands, munge for their authentication.
+  packages+=(slurmctld slurmd slurm-client munge)
 fi
 
 missing=()
