@@ -25,6 +25,12 @@ double ForestOptions::EffectiveMinSpacing() const {
   return std::max(d, trunk_diameter_m + 0.1);
 }
 
+namespace {
+constexpr double kMaxForestExtentM = 10'000.0;
+constexpr int kMaxForestPairs = 10'000;
+constexpr double kMaxForestTrunks = 2e6;
+}  // namespace
+
 void ForestOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".density_per_m2", density_per_m2, 0.0, 1.0);
   CheckPositive(path + ".trunk_diameter_m", trunk_diameter_m);
@@ -37,6 +43,17 @@ void ForestOptions::Validate(const std::string& path) const {
   CheckNonNegative(path + ".clear_radius_m", clear_radius_m);
   CheckPositive(path + ".altitude_m", altitude_m);
   CheckAtLeast(path + ".pair_count", pair_count, 1);
+  // Bounds that keep the generator's counts and allocations finite: a forest 1e12 m long used
+  // to be attempted until std::bad_alloc.
+  CheckInRange(path + ".length_m", length_m, 0.0, kMaxForestExtentM);
+  CheckInRange(path + ".width_m", width_m, 0.0, kMaxForestExtentM);
+  ARCNAV_THROW_UNLESS(
+      pair_count <= kMaxForestPairs,
+      path << ".pair_count: must be <= " << kMaxForestPairs << ", got " << pair_count);
+  ARCNAV_THROW_UNLESS(
+      density_per_m2 * length_m * width_m <= kMaxForestTrunks,
+      path << ".density_per_m2 x length_m x width_m = " << density_per_m2 * length_m * width_m
+           << " trunks, above the " << kMaxForestTrunks << " a forest may hold");
   ARCNAV_THROW_UNLESS(length_m >= goal_distance_m, path << ".length_m (" << length_m
                                                         << ") must be at least goal_distance_m ("
                                                         << goal_distance_m << ")");

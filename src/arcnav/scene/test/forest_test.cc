@@ -124,6 +124,16 @@ TEST(Forest, OptionsValidateAndRoundTrip) {
   bad.length_m = 50.0;
   EXPECT_THROW(bad.Validate(), InputError);
   EXPECT_THROW(LoadOptions<ForestOptions>(ParseYaml("density: 0.1", "t"), "forest"), InputError);
+  // Extents beyond what can be built are refused by name, not attempted until bad_alloc.
+  for (const char* text : {"length_m: 1e12", "width_m: 1e9\npair_spread_m: 1e9",
+                           "pair_count: 1000000", "length_m: 9000\nwidth_m: 9000"}) {
+    try {
+      LoadOptions<ForestOptions>(ParseYaml(text, "t"), "forest");
+      ADD_FAILURE() << text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("forest."), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(SceneRegistry, NamesEmptySceneAndUnknownName) {
