@@ -22,7 +22,7 @@ install(TARGETS arcnav RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The report end to end: a tiny campaign, then `arcnav report` on it (needs the arcnav binary).
 arcnav_add_test(report_test
   SOURCES test/report_test.cc
-  DEPS nlohmann_json::nlohmann_json)
+  DEPS arcnav::common nlohmann_json::nlohmann_json)
 if(TARGET report_test)
   add_dependencies(report_test arcnav)
   target_compile_definitions(report_test PRIVATE ARCNAV_BINARY="$<TARGET_FILE:arcnav>")
@@ -31,7 +31,7 @@ endif()
 # `arcnav campaign` and `arcnav merge` as a user runs them (needs the arcnav binary).
 arcnav_add_test(campaign_command_test
   SOURCES test/campaign_command_test.cc
-  DEPS nlohmann_json::nlohmann_json)
+  DEPS arcnav::common nlohmann_json::nlohmann_json)
 if(TARGET campaign_command_test)
   add_dependencies(campaign_command_test arcnav)
   target_compile_definitions(campaign_command_test PRIVATE ARCNAV_BINARY="$<TARGET_FILE:arcnav>")

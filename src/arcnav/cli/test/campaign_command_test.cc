@@ -13,40 +13,20 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "command_test_util.h"  // beside this file
+
 namespace arcnav {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(ARCNAV_TEST_TMPDIR) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-struct Command {
-  int exit_code = -1;
-  std::string out, err;
-};
+using test::Command;
+using test::ReadText;
+using test::TempDir;
 
 Command Arcnav(const std::string& args, const std::string& scratch) {
-  const std::string line = std::string("'") + ARCNAV_BINARY + "' " + args + " >'" + scratch +
-                           "/out.txt' 2>'" + scratch + "/err.txt'";
-  const int status = std::system(line.c_str());
-  Command c;
-  c.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  c.out = ReadText(scratch + "/out.txt");
-  c.err = ReadText(scratch + "/err.txt");
-  return c;
+  return test::RunShell(test::Arcnav() + " " + args, scratch);
 }
 
 std::vector<json> Lines(const std::string& dir) {

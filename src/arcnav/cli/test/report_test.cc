@@ -19,42 +19,19 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "command_test_util.h"  // beside this file
+
 namespace arcnav {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(ARCNAV_TEST_TMPDIR) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-struct Command {
-  int exit_code = -1;
-  std::string err;
-};
-
-// Runs a shell command line, capturing stderr (stdout is discarded).
-Command RunShell(const std::string& line, const std::string& scratch) {
-  const std::string err_path = scratch + "/stderr.txt";
-  const int status = std::system((line + " >/dev/null 2>'" + err_path + "'").c_str());
-  Command c;
-  c.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  c.err = ReadText(err_path);
-  return c;
-}
-
-std::string Arcnav() { return std::string("'") + ARCNAV_BINARY + "'"; }
+using test::Arcnav;
+using test::Command;
+using test::ReadText;
+using test::RunShell;
+using test::TempDir;
 
 // The report needs Debian's python3 with matplotlib and numpy; skip (with the reason) if not.
 bool PythonReady(std::string* why) {

@@ -8,27 +8,17 @@
 #include <gtest/gtest.h>
 
 #include "arcnav/common/check.h"
+#include "arcnav/common/test/scratch_files.h"
 #include "arcnav/common/yaml_archive.h"
 
 namespace arcnav {
 namespace {
 
+using test::ReadText;
+using test::TempDir;
+
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(ARCNAV_TEST_TMPDIR) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-std::string FileText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 TEST(CampaignDir, YamlToJsonReadsScalarsAsTheConfigurationDoes) {
   const nlohmann::json j = YamlToJson(
@@ -85,21 +75,21 @@ TEST(CampaignDir, WritesReplaceWholeFilesAndMoveAsideKeepsEverything) {
   const std::string dir = TempDir("files");
   WriteFileAtomically(TrialsPath(dir), "one\n");
   WriteFileAtomically(TrialsPath(dir), "two\n");
-  EXPECT_EQ(FileText(TrialsPath(dir)), "two\n");
+  EXPECT_EQ(ReadText(TrialsPath(dir)), "two\n");
   EXPECT_FALSE(fs::exists(TrialsPath(dir) + ".tmp"));
   AppendDurably(ErrorsPath(dir), "e1\n");
   AppendDurably(ErrorsPath(dir), "e2\n");
-  EXPECT_EQ(FileText(ErrorsPath(dir)), "e1\ne2\n");
+  EXPECT_EQ(ReadText(ErrorsPath(dir)), "e1\ne2\n");
   const std::string aside = MoveAside(dir);
   ASSERT_FALSE(aside.empty());
-  EXPECT_EQ(FileText(aside + "/trials.jsonl"), "two\n");
-  EXPECT_EQ(FileText(aside + "/errors.jsonl"), "e1\ne2\n");
+  EXPECT_EQ(ReadText(aside + "/trials.jsonl"), "two\n");
+  EXPECT_EQ(ReadText(aside + "/errors.jsonl"), "e1\ne2\n");
   EXPECT_FALSE(fs::exists(TrialsPath(dir)));
   EXPECT_EQ(MoveAside(dir), "");  // nothing left to move
   WriteFileAtomically(TrialsPath(dir), "three\n");
   const std::string again = MoveAside(dir);  // same second: a new folder all the same
   EXPECT_NE(again, aside);
-  EXPECT_EQ(FileText(again + "/trials.jsonl"), "three\n");
+  EXPECT_EQ(ReadText(again + "/trials.jsonl"), "three\n");
 }
 
 TEST(CampaignDir, ManifestsAreReadOrRefused) {

@@ -16,10 +16,14 @@
 #include <gtest/gtest.h>
 
 #include "arcnav/common/check.h"
+#include "arcnav/common/test/scratch_files.h"
 #include "arcnav/common/yaml_archive.h"
 
 namespace arcnav {
 namespace {
+
+using test::ReadText;
+using test::TempDir;
 
 namespace fs = std::filesystem;
 
@@ -34,13 +38,6 @@ runs: 2
 overrides: {forward_arc: {collision_radius_m: 0.6}}
 )";
 
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(ARCNAV_TEST_TMPDIR) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
 // A deterministic stand-in for a flight: the outcome depends only on the spec.
 nlohmann::json FakeTrial(const TrialSpec& t) {
   nlohmann::json r;
@@ -48,6 +45,25 @@ nlohmann::json FakeTrial(const TrialSpec& t) {
   r["speed_mps"] = t.speed_mps;
   r["seed"] = t.seed;
   return r;
+}
+
+// Runs the campaign in a child process (2 workers, each trial taking `trial_ms`); returns its
+// pid (< 0 if fork failed).
+pid_t ForkCampaign(const CampaignSpec& spec, const std::string& dir, int trial_ms) {
+  const pid_t child = fork();
+  if (child == 0) {
+    CampaignRunOptions options;
+    options.jobs = 2;
+    RunCampaign(
+        spec, dir,
+        [trial_ms](const TrialSpec& t) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(trial_ms));
+          return FakeTrial(t);
+        },
+        options);
+    _exit(0);
+  }
+  return child;
 }
 
 TEST(Campaign, ExpansionIsDeterministicWithStableIds) {
@@ -159,20 +175,8 @@ TEST(Campaign, ResumeAfterKillLosesAndDuplicatesNothing) {
   const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
   const std::string dir = TempDir("kill");
   const std::string path = dir + "/trials.jsonl";
-  const pid_t child = fork();
+  const pid_t child = ForkCampaign(spec, dir, 20);
   ASSERT_GE(child, 0);
-  if (child == 0) {
-    CampaignRunOptions options;
-    options.jobs = 2;
-    RunCampaign(
-        spec, dir,
-        [](const TrialSpec& t) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(20));
-          return FakeTrial(t);
-        },
-        options);
-    _exit(0);
-  }
   // Wait until some, but not all, trials are done, then kill -9.
   std::size_t lines = 0;
   for (int i = 0; i < 2000 && lines < 10; ++i) {
@@ -201,13 +205,6 @@ TEST(Campaign, ResumeAfterKillLosesAndDuplicatesNothing) {
 
 std::vector<nlohmann::json> Lines(const std::string& dir) {
   return ReadTrialsFile(dir + "/trials.jsonl", false);
-}
-
-std::string FileText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 TEST(Campaign, ErrorTrialsAreRecordedInFullAndRunAgainOnResume) {
@@ -277,7 +274,7 @@ TEST(Campaign, ResumeRefusesAnotherSpecConfigurationOrShardNamingWhatDiffers) {
   CampaignRunOptions options;
   options.config = {{"trial", {{"timeout_base_s", 20}}}};
   RunCampaign(spec, dir, FakeTrial, options);
-  const std::string trials_before = FileText(dir + "/trials.jsonl");
+  const std::string trials_before = ReadText(dir + "/trials.jsonl");
 
   std::string changed_text = kSpec;
   changed_text.replace(changed_text.find("collision_radius_m: 0.6"), 23, "collision_radius_m: 0.5");
@@ -303,7 +300,7 @@ TEST(Campaign, ResumeRefusesAnotherSpecConfigurationOrShardNamingWhatDiffers) {
           .ran,
       0);
   // Nothing was run or written by the refused runs.
-  EXPECT_EQ(FileText(dir + "/trials.jsonl"), trials_before);
+  EXPECT_EQ(ReadText(dir + "/trials.jsonl"), trials_before);
 
   // --fresh starts afresh and keeps the old results aside.
   CampaignRunOptions fresh = set;
@@ -311,7 +308,7 @@ TEST(Campaign, ResumeRefusesAnotherSpecConfigurationOrShardNamingWhatDiffers) {
   const CampaignSummary s = RunCampaign(changed, dir, FakeTrial, fresh);
   EXPECT_EQ(s.ran, static_cast<int>(changed.trials.size()));
   ASSERT_FALSE(s.superseded_dir.empty());
-  EXPECT_EQ(FileText(s.superseded_dir + "/trials.jsonl"), trials_before);
+  EXPECT_EQ(ReadText(s.superseded_dir + "/trials.jsonl"), trials_before);
   EXPECT_TRUE(fs::exists(s.superseded_dir + "/campaign.json"));
   // And the directory now belongs to the changed spec and configuration.
   EXPECT_EQ(RunCampaign(changed, dir, FakeTrial, set).ran, 0);
@@ -371,20 +368,8 @@ TEST(Campaign, ASecondWriterStopsAtOnceAndNoTrialIsWrittenTwice) {
   const std::string dir = TempDir("two_writers");
   const std::string path = dir + "/trials.jsonl";
   // Two processes, as two careless `arcnav campaign` commands on one --out.
-  const pid_t child = fork();
+  const pid_t child = ForkCampaign(spec, dir, 5);
   ASSERT_GE(child, 0);
-  if (child == 0) {
-    CampaignRunOptions options;
-    options.jobs = 2;
-    RunCampaign(
-        spec, dir,
-        [](const TrialSpec& t) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(5));
-          return FakeTrial(t);
-        },
-        options);
-    _exit(0);
-  }
   // Wait until the child has started writing.
   for (int i = 0; i < 4000 && ReadTrialsFile(path, false).empty(); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));

@@ -9,12 +9,16 @@
 #include <gtest/gtest.h>
 
 #include "arcnav/common/check.h"
+#include "arcnav/common/test/scratch_files.h"
 #include "arcnav/common/yaml_archive.h"
 #include "arcnav/experiments/campaign.h"
 #include "arcnav/experiments/campaign_dir.h"
 
 namespace arcnav {
 namespace {
+
+using test::ReadText;
+using test::TempDir;
 
 namespace fs = std::filesystem;
 using ::testing::AllOf;
@@ -30,20 +34,6 @@ scenes:
 speeds_mps: [2, 3]
 runs: 1
 )";
-
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(ARCNAV_TEST_TMPDIR) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
-std::string FileText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 nlohmann::json FakeTrial(const TrialSpec& t) {
   nlohmann::json r;
@@ -186,7 +176,7 @@ TEST_F(Merge, RefusesAShardStillBeingWrittenAndAnOccupiedOutput) {
   fresh.fresh = true;
   const MergeSummary s = MergeShards(dirs_, out, fresh);
   ASSERT_FALSE(s.superseded_dir.empty());
-  EXPECT_EQ(FileText(s.superseded_dir + "/trials.jsonl"),
+  EXPECT_EQ(ReadText(s.superseded_dir + "/trials.jsonl"),
             "{\"trial_id\": \"x\", \"outcome\": \"success\"}\n");
   EXPECT_EQ(ReadTrialsFile(TrialsPath(out), false).size(), spec_.trials.size());
 }
