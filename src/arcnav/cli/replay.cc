@@ -564,8 +564,7 @@ CampaignReplays::CampaignReplays(bool enabled, const std::string& campaign_dir)
     std::fprintf(stderr, "campaign: replays skipped: %s\n", why.c_str());
     return;
   }
-  std::filesystem::create_directories(dir_);
-  enabled_ = true;
+  enabled_ = true;  // DIR/replays is made by the first Write (after a --fresh start moved DIR)
 }
 
 std::string CampaignReplays::FileName(const std::string& trial_id) {
@@ -580,6 +579,8 @@ void CampaignReplays::Write(const std::string& trial_id, const FlightRequest& re
                             const FlightOutput& output, const ReplayRecorder& recorder,
                             nlohmann::json* record) const {
   if (!enabled_) return;
+  std::error_code ignored;  // WriteReplay reports a directory that cannot be made
+  std::filesystem::create_directories(dir_, ignored);
   const std::string name = FileName(trial_id);
   const ReplayWriteResult r = WriteReplay(dir_ + "/" + name, request, output, recorder);
   if (r.written) {

@@ -146,7 +146,8 @@ ReplayWriteResult WriteReplay(const std::string& path, const FlightRequest& requ
 /// the campaign runs without them and says so once.
 class CampaignReplays {
  public:
-  /// Creates DIR/replays when `enabled` and the page script is found; prints why not otherwise.
+  /// Enabled when `enabled` and the page script is found (prints why not otherwise); the
+  /// first Write makes DIR/replays.
   CampaignReplays(bool enabled, const std::string& campaign_dir);
   bool enabled() const { return enabled_; }
   /// Writes the trial's page (when enabled) and records its path in *record. Thread-safe; a

@@ -14,6 +14,8 @@ void ReachabilityOptions::Validate(const std::string& path) const {
   ARCNAV_THROW_UNLESS(clearance_m >= 0.0 && std::isfinite(clearance_m),
                       path << ".clearance_m must be >= 0");
   ARCNAV_THROW_UNLESS(max_expansions > 0, path << ".max_expansions must be > 0");
+  ARCNAV_THROW_UNLESS(heuristic_weight >= 1.0 && std::isfinite(heuristic_weight),
+                      path << ".heuristic_weight must be >= 1 and finite");
 }
 
 ClearanceGrid::ClearanceGrid(const Scene& scene, const Eigen::AlignedBox3d& region,
@@ -64,12 +66,21 @@ bool ClearanceGrid::IsFree(const Eigen::Vector3d& p_W) const {
 
 std::optional<std::vector<Eigen::Vector3d>> ClearanceGrid::FindPath(
     const Eigen::Vector3d& start_W, const Eigen::Vector3d& goal_W) const {
+  Search search = SearchPath(start_W, goal_W);
+  if (search.status != SearchStatus::kFound) return std::nullopt;
+  return std::move(search.path);
+}
+
+ClearanceGrid::Search ClearanceGrid::SearchPath(const Eigen::Vector3d& start_W,
+                                                const Eigen::Vector3d& goal_W) const {
+  Search result;
   const std::int64_t s = CellOf(start_W), g = CellOf(goal_W);
-  if (s < 0 || g < 0 || !Free(s) || !Free(g)) return std::nullopt;
   // The end points themselves need the clearance too (the cells' centres may differ).
-  if (scene_->DistanceToSurface(start_W) < options_.clearance_m ||
+  if (s < 0 || g < 0 || !Free(s) || !Free(g) ||
+      scene_->DistanceToSurface(start_W) < options_.clearance_m ||
       scene_->DistanceToSurface(goal_W) < options_.clearance_m) {
-    return std::nullopt;
+    result.status = SearchStatus::kEndBlocked;
+    return result;
   }
   struct Node {
     double g;
@@ -80,7 +91,8 @@ std::optional<std::vector<Eigen::Vector3d>> ClearanceGrid::FindPath(
   using Entry = std::pair<double, std::int64_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const Eigen::Vector3d p_goal = Centre(g);
-  auto h = [&](std::int64_t c) { return (Centre(c) - p_goal).norm(); };
+  const double w = options_.heuristic_weight;
+  auto h = [&](std::int64_t c) { return w * (Centre(c) - p_goal).norm(); };
   nodes[s] = {0.0, -1, false};
   open.push({h(s), s});
   const double cell = options_.cell_m;
@@ -93,13 +105,16 @@ std::optional<std::vector<Eigen::Vector3d>> ClearanceGrid::FindPath(
     nc.closed = true;
     ++expansions;
     if (c == g) {
-      std::vector<Eigen::Vector3d> path{goal_W};
+      std::vector<Eigen::Vector3d>& path = result.path;
+      path.push_back(goal_W);
       for (std::int64_t q = nodes[g].parent; q != -1 && q != s; q = nodes[q].parent) {
         path.push_back(Centre(q));
       }
       path.push_back(start_W);
       std::reverse(path.begin(), path.end());
-      return path;
+      result.status = SearchStatus::kFound;
+      result.expansions = expansions;
+      return result;
     }
     const double gc = nc.g;
     const std::int64_t i = c % nx_, j = (c / nx_) % ny_,
@@ -125,7 +140,10 @@ std::optional<std::vector<Eigen::Vector3d>> ClearanceGrid::FindPath(
       }
     }
   }
-  return std::nullopt;
+  // An empty queue means the start's whole component was expanded.
+  result.status = open.empty() ? SearchStatus::kNoPath : SearchStatus::kGaveUp;
+  result.expansions = expansions;
+  return result;
 }
 
 double PolylineLength(const std::vector<Eigen::Vector3d>& path) {

@@ -31,12 +31,17 @@ struct ReachabilityOptions {
   double cell_m = 0.25;            ///< grid spacing
   double clearance_m = 0.55;       ///< required distance to geometry at cell centres
   int max_expansions = 3'000'000;  ///< A* gives up (no path) after this many expansions
+  /// f = g + heuristic_weight · h. 1 is A* (shortest paths); larger values head for the goal
+  /// first and expand far fewer cells where only reachability matters. Either way an
+  /// exhausted search proves there is no path (SearchStatus::kNoPath).
+  double heuristic_weight = 1.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("cell_m", &cell_m);
     a->Visit("clearance_m", &clearance_m);
     a->Visit("max_expansions", &max_expansions);
+    a->Visit("heuristic_weight", &heuristic_weight);
   }
   /// Throws InputError naming the key.
   void Validate(const std::string& path = "reachability") const;
@@ -58,6 +63,23 @@ class ClearanceGrid {
   /// max_expansions.
   std::optional<std::vector<Eigen::Vector3d>> FindPath(const Eigen::Vector3d& start_W,
                                                        const Eigen::Vector3d& goal_W) const;
+
+  /// How a search ended. kNoPath and kGaveUp differ where it matters for an input check: the
+  /// first proves that no chain of free cells joins the two ends, the second only that
+  /// max_expansions ran out first.
+  enum class SearchStatus {
+    kFound,       ///< `path` joins the two ends
+    kEndBlocked,  ///< an end lies outside the region, in a blocked cell or within clearance_m
+    kNoPath,      ///< every free cell connected to the start was expanded; none is the goal's
+    kGaveUp,      ///< max_expansions reached before either
+  };
+  struct Search {
+    SearchStatus status = SearchStatus::kGaveUp;
+    std::vector<Eigen::Vector3d> path;  ///< as FindPath's, when kFound
+    int expansions = 0;
+  };
+  /// FindPath with the reason when there is no path.
+  Search SearchPath(const Eigen::Vector3d& start_W, const Eigen::Vector3d& goal_W) const;
 
   /// Number of cells whose occupancy has been evaluated so far.
   std::int64_t evaluated_cells() const { return evaluated_; }

@@ -12,6 +12,7 @@
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
 #include "arcnav/planners/planner_factory.h"
+#include "arcnav/sim/pair_check.h"
 
 namespace arcnav {
 namespace {
@@ -69,6 +70,7 @@ ResolvedFlight ResolveFlight(const FlightRequest& request) {
   ARCNAV_THROW_UNLESS(request.run >= 0, "run: must be >= 0, got " << request.run);
   ResolvedFlight r;
   r.trial = LoadOptions<TrialOptions>(Section(request.config, "trial"), "trial");
+  CheckTrialTimeOptions(r.trial);
   r.vehicle = LoadOptions<VehicleParams>(Section(request.config, "vehicle"), "vehicle");
   r.camera = LoadOptions<DepthCameraOptions>(Section(request.config, "camera"), "camera");
   YAML::Node scene_node = Section(request.config, "scene");
@@ -109,6 +111,10 @@ std::unique_ptr<PreparedFlight> PrepareFlight(const FlightRequest& request) {
     out->pair.start_W += Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
     out->pair.start_yaw_rad += kStartPerturbationYawRad * (2.0 * UniformFromBits(rng()) - 1.0);
   }
+  CheckPair(
+      out->scene, out->pair, out->resolved.trial, out->resolved.vehicle.radius_m, request.speed_mps,
+      "scene '" + request.scene + "' pair " + std::to_string(request.pair) +
+          (request.run > 0 ? " run " + std::to_string(request.run) + " (start perturbed)" : ""));
   SimulatorSetup& setup = out->setup;
   setup.scene = &out->scene.scene;
   setup.camera = out->resolved.camera;

@@ -24,28 +24,10 @@
 #include <nlohmann/json.hpp>
 
 #include "arcnav/scene/scene_registry.h"
+#include "arcnav/sim/flight_request.h"
 #include "arcnav/sim/trial.h"
 
 namespace arcnav {
-
-/// Where a request's values came from, so that errors name what the user wrote.
-struct RequestSources {
-  std::string speed = "--speed";
-  std::string density = "--density";
-  std::string seed = "--seed";
-};
-
-struct FlightRequest {
-  std::string scene = "forest";
-  double density_per_m2 = 0.075;  ///< forests only (scene.forest.density_per_m2)
-  int pair = 0;
-  int run = 0;  ///< repetition; run > 0 perturbs the start by the seed
-  double speed_mps = 3.0;
-  std::string planner = "forward_arc";
-  std::uint64_t seed = 1;  ///< scene layout and planner random streams
-  YAML::Node config;       ///< the configuration document (may be null)
-  RequestSources sources;
-};
 
 /// The resolved configuration of a request, validated.
 struct ResolvedFlight {

@@ -9,16 +9,21 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "arcnav/common/check.h"
+#include "arcnav/common/test/scratch_files.h"
 #include "arcnav/common/yaml_archive.h"
 
 namespace arcnav {
 namespace {
+
+using test::ReadText;
+using test::TempDir;
 
 namespace fs = std::filesystem;
 
@@ -33,20 +38,32 @@ runs: 2
 overrides: {forward_arc: {collision_radius_m: 0.6}}
 )";
 
-std::string TempDir(const std::string& name) {
-  const fs::path dir = fs::path(ARCNAV_TEST_TMPDIR) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir.string();
-}
-
 // A deterministic stand-in for a flight: the outcome depends only on the spec.
 nlohmann::json FakeTrial(const TrialSpec& t) {
   nlohmann::json r;
-  r["outcome"] = (t.pair + t.run) % 3 == 0 ? "collision" : "success";
-  r["speed_mps"] = t.speed_mps;
-  r["seed"] = t.seed;
+  r["outcome"] = (t.request.pair + t.request.run) % 3 == 0 ? "collision" : "success";
+  r["speed_mps"] = t.request.speed_mps;
+  r["seed"] = t.request.seed;
   return r;
+}
+
+// Runs the campaign in a child process (2 workers, each trial taking `trial_ms`); returns its
+// pid (< 0 if fork failed).
+pid_t ForkCampaign(const CampaignSpec& spec, const std::string& dir, int trial_ms) {
+  const pid_t child = fork();
+  if (child == 0) {
+    CampaignRunOptions options;
+    options.jobs = 2;
+    RunCampaign(
+        spec, dir,
+        [trial_ms](const TrialSpec& t) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(trial_ms));
+          return FakeTrial(t);
+        },
+        options);
+    _exit(0);
+  }
+  return child;
 }
 
 TEST(Campaign, ExpansionIsDeterministicWithStableIds) {
@@ -62,7 +79,7 @@ TEST(Campaign, ExpansionIsDeterministicWithStableIds) {
   EXPECT_EQ(ids.size(), a.trials.size());
   EXPECT_EQ(a.trials.front().trial_id, "forest/d0.05/v2/forward_arc/s1/p0/r0");
   EXPECT_TRUE(a.trials.front().overrides["collision_radius_m"]);
-  EXPECT_FALSE(a.trials[2 * 3 * 2].overrides.IsDefined() && a.trials[12].planner == "rappids" &&
+  EXPECT_FALSE(a.trials[2 * 3 * 2].overrides.IsDefined() && a.trials[12].request.planner == "rappids" &&
                a.trials[12].overrides.IsMap());
 }
 
@@ -79,6 +96,28 @@ TEST(Campaign, SpecErrorsNameTheKey) {
             ParseYaml("planners: [a]\nscenes: [{name: x, pair: 1}]\nspeeds_mps: [1]", "s"), "s");
       },
       ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("s.scenes[0].pair: unknown key")));
+  // A forest without densities used to be flown with no trunks; densities elsewhere mean
+  // nothing; values that are not numbers, negative seeds and giant expansions are named.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"scenes: [{name: forest, seeds: [1]}]",
+       "s.scenes[0].densities_per_m2: required for a forest"},
+      {"scenes: [{name: cave1, densities_per_m2: [0.1]}]",
+       "s.scenes[0].densities_per_m2: only a forest"},
+      {"scenes: [{name: forest, densities_per_m2: [0.0]}]", "must be > 0"},
+      {"scenes: [{name: cave1, seeds: [-1]}]", "s.scenes[0].seeds[0]: '-1' must not be negative"},
+      {"scenes: [{name: cave1, pairs: [0, -2]}]", "s.scenes[0].pairs: -2 is negative"},
+      {"scenes: [{name: cave1, pairs: lots}]", "s.scenes[0].pairs: cannot read 'lots'"},
+      {"scenes: [{name: cave1}]\nruns: often", "s.runs: cannot read 'often' as an integer"},
+      {"scenes: [{name: [cave1]}]", "s.scenes[0].name: expected a single value"},
+      {"scenes: [{name: cave1, pairs: 100000, seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]}]",
+       "above the limit"},
+  };
+  for (const auto& [text, expect] : cases) {
+    EXPECT_THAT(
+        [&] { LoadCampaignSpec(ParseYaml("planners: [a]\nspeeds_mps: [1]\n" + text, "s"), "s"); },
+        ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(expect)))
+        << text;
+  }
   EXPECT_THROW(ParseShard("3/3"), InputError);
   EXPECT_THROW(ParseShard("1-3"), InputError);
   EXPECT_EQ(ParseShard("2/5").index, 2);
@@ -136,20 +175,8 @@ TEST(Campaign, ResumeAfterKillLosesAndDuplicatesNothing) {
   const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
   const std::string dir = TempDir("kill");
   const std::string path = dir + "/trials.jsonl";
-  const pid_t child = fork();
+  const pid_t child = ForkCampaign(spec, dir, 20);
   ASSERT_GE(child, 0);
-  if (child == 0) {
-    CampaignRunOptions options;
-    options.jobs = 2;
-    RunCampaign(
-        spec, dir,
-        [](const TrialSpec& t) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(20));
-          return FakeTrial(t);
-        },
-        options);
-    _exit(0);
-  }
   // Wait until some, but not all, trials are done, then kill -9.
   std::size_t lines = 0;
   for (int i = 0; i < 2000 && lines < 10; ++i) {
@@ -174,6 +201,194 @@ TEST(Campaign, ResumeAfterKillLosesAndDuplicatesNothing) {
   for (const auto& r : after) EXPECT_TRUE(ids.insert(r["trial_id"]).second) << r["trial_id"];
   // Records finished before the kill are kept as they were.
   for (std::size_t i = 0; i < before.size(); ++i) EXPECT_EQ(before[i], after[i]);
+}
+
+std::vector<nlohmann::json> Lines(const std::string& dir) {
+  return ReadTrialsFile(dir + "/trials.jsonl", false);
+}
+
+TEST(Campaign, ErrorTrialsAreRecordedInFullAndRunAgainOnResume) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("errors");
+  CampaignRunOptions options;
+  options.jobs = 2;
+  // rappids "fails" (a bad override, say), with an InputError; pair 2 of the empty scene
+  // with an internal error.
+  auto failing = [](const TrialSpec& t) -> nlohmann::json {
+    if (t.request.planner == "rappids") throw InputError("rappids.foo: unknown key");
+    if (t.request.scene == "empty" && t.request.run == 1) throw std::runtime_error("out of memory");
+    return FakeTrial(t);
+  };
+  const CampaignSummary first = RunCampaign(spec, dir, failing, options);
+  int expected_errors = 0;
+  for (const auto& t : spec.trials)
+    expected_errors += t.request.planner == "rappids" || (t.request.scene == "empty" && t.request.run == 1);
+  EXPECT_EQ(first.failed, expected_errors);
+  EXPECT_EQ(first.errors.size(), static_cast<std::size_t>(expected_errors));
+  int input = 0, internal = 0;
+  for (const auto& r : Lines(dir)) {
+    if (r["outcome"] != "error") continue;
+    // Everything the report groups by is there (it used to be only trial_id and the message).
+    for (const char* key : {"planner", "scene", "density_per_m2", "speed_mps", "seed", "pair",
+                            "run", "error", "error_kind", "git_rev"}) {
+      EXPECT_TRUE(r.contains(key)) << key << " in " << r.dump();
+    }
+    input += r["error_kind"] == "input";
+    internal += r["error_kind"] == "internal";
+    EXPECT_EQ(r["error_kind"] == "input", r["planner"] == "rappids") << r.dump();
+  }
+  EXPECT_EQ(input + internal, expected_errors);
+  EXPECT_GT(internal, 0);
+
+  // Fixed, resumed: the error trials run again (they used to count as done), the rest are kept.
+  const auto before = Lines(dir);
+  const CampaignSummary second = RunCampaign(spec, dir, FakeTrial, options);
+  EXPECT_EQ(second.rerun_errors, expected_errors);
+  EXPECT_EQ(second.ran, expected_errors);
+  EXPECT_EQ(second.failed, 0);
+  EXPECT_EQ(second.skipped, static_cast<int>(spec.trials.size()) - expected_errors);
+  const auto after = Lines(dir);
+  ASSERT_EQ(after.size(), spec.trials.size());
+  std::set<std::string> ids;
+  for (const auto& r : after) {
+    EXPECT_NE(r["outcome"], "error");
+    EXPECT_TRUE(ids.insert(r["trial_id"]).second);
+  }
+  // Finished records are kept as they were, in their order; the errors went to errors.jsonl.
+  std::vector<nlohmann::json> finished_before;
+  for (const auto& r : before) {
+    if (r["outcome"] != "error") finished_before.push_back(r);
+  }
+  for (std::size_t i = 0; i < finished_before.size(); ++i) EXPECT_EQ(after[i], finished_before[i]);
+  EXPECT_EQ(ReadTrialsFile(dir + "/errors.jsonl", false).size(),
+            static_cast<std::size_t>(expected_errors));
+  // A third run has nothing to do.
+  const CampaignSummary third = RunCampaign(spec, dir, FakeTrial, options);
+  EXPECT_EQ(third.ran, 0);
+  EXPECT_EQ(third.rerun_errors, 0);
+}
+
+TEST(Campaign, ResumeRefusesAnotherSpecConfigurationOrShardNamingWhatDiffers) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("changed");
+  CampaignRunOptions options;
+  options.config = {{"trial", {{"timeout_base_s", 20}}}};
+  RunCampaign(spec, dir, FakeTrial, options);
+  const std::string trials_before = ReadText(dir + "/trials.jsonl");
+
+  std::string changed_text = kSpec;
+  changed_text.replace(changed_text.find("collision_radius_m: 0.6"), 23, "collision_radius_m: 0.5");
+  const auto changed = LoadCampaignSpec(ParseYaml(changed_text, "spec"), "spec");
+  EXPECT_THAT([&] { RunCampaign(changed, dir, FakeTrial, options); },
+              ::testing::ThrowsMessage<InputError>(::testing::AllOf(
+                  ::testing::HasSubstr("spec.overrides.forward_arc.collision_radius_m: 0.6 when"),
+                  ::testing::HasSubstr("0.5 now"), ::testing::HasSubstr("--fresh"))));
+  CampaignRunOptions set = options;
+  set.config["trial"]["timeout_base_s"] = 10;  // a --set
+  EXPECT_THAT([&] { RunCampaign(spec, dir, FakeTrial, set); },
+              ::testing::ThrowsMessage<InputError>(
+                  ::testing::HasSubstr("config.trial.timeout_base_s: 20 when")));
+  CampaignRunOptions shard = options;
+  shard.shard = Shard{1, 2};
+  EXPECT_THAT([&] { RunCampaign(spec, dir, FakeTrial, shard); },
+              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr("shard: \"0/1\" when")));
+  // Equal values written differently are the same spec: 0.60 reads as 0.6.
+  std::string same_text = kSpec;
+  same_text.replace(same_text.find("collision_radius_m: 0.6"), 23, "collision_radius_m: 0.60");
+  EXPECT_EQ(
+      RunCampaign(LoadCampaignSpec(ParseYaml(same_text, "spec"), "spec"), dir, FakeTrial, options)
+          .ran,
+      0);
+  // Nothing was run or written by the refused runs.
+  EXPECT_EQ(ReadText(dir + "/trials.jsonl"), trials_before);
+
+  // --fresh starts afresh and keeps the old results aside.
+  CampaignRunOptions fresh = set;
+  fresh.fresh = true;
+  const CampaignSummary s = RunCampaign(changed, dir, FakeTrial, fresh);
+  EXPECT_EQ(s.ran, static_cast<int>(changed.trials.size()));
+  ASSERT_FALSE(s.superseded_dir.empty());
+  EXPECT_EQ(ReadText(s.superseded_dir + "/trials.jsonl"), trials_before);
+  EXPECT_TRUE(fs::exists(s.superseded_dir + "/campaign.json"));
+  // And the directory now belongs to the changed spec and configuration.
+  EXPECT_EQ(RunCampaign(changed, dir, FakeTrial, set).ran, 0);
+}
+
+TEST(Campaign, ResumeRefusesRecordsOfAnotherResolvedConfiguration) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("hash");
+  std::string hash = "aaaa";
+  CampaignRunOptions options;
+  options.git_rev = "rev1";
+  options.resolve = [&](const TrialSpec&) { return hash; };
+  auto with_hash = [&](const TrialSpec& t) {
+    nlohmann::json r = FakeTrial(t);
+    r["config_hash"] = hash;
+    r["git_rev"] = "rev1";
+    return r;
+  };
+  RunCampaign(spec, dir, with_hash, options);
+  EXPECT_EQ(RunCampaign(spec, dir, with_hash, options).ran, 0);
+  // The same spec and options, but the binary now resolves the trials differently (changed
+  // defaults): the old records are not this configuration's.
+  hash = "bbbb";
+  options.git_rev = "rev2";
+  EXPECT_THAT([&] { RunCampaign(spec, dir, with_hash, options); },
+              ::testing::ThrowsMessage<InputError>(::testing::AllOf(
+                  ::testing::HasSubstr("config_hash aaaa in the directory, bbbb now"),
+                  ::testing::HasSubstr("its git_rev rev1, now rev2"))));
+}
+
+TEST(Campaign, TrialsThatCannotResolveStopTheCampaignBeforeAnyRuns) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("resolve");
+  CampaignRunOptions options;
+  options.resolve = [](const TrialSpec& t) -> std::string {
+    if (t.request.planner == "rappids") throw InputError("rappids.foo: unknown key");
+    return "h";
+  };
+  int calls = 0;
+  auto counting = [&](const TrialSpec& t) {
+    ++calls;
+    return FakeTrial(t);
+  };
+  int rappids = 0;
+  for (const auto& t : spec.trials) rappids += t.request.planner == "rappids";
+  EXPECT_THAT([&] { RunCampaign(spec, dir, counting, options); },
+              ::testing::ThrowsMessage<InputError>(::testing::AllOf(
+                  ::testing::HasSubstr(std::to_string(rappids) + " of " +
+                                       std::to_string(spec.trials.size()) + " trials cannot run"),
+                  ::testing::HasSubstr("from spec.scenes[0]): rappids.foo: unknown key"))));
+  EXPECT_EQ(calls, 0);
+  EXPECT_TRUE(Lines(dir).empty());
+}
+
+TEST(Campaign, ASecondWriterStopsAtOnceAndNoTrialIsWrittenTwice) {
+  const auto spec = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  const std::string dir = TempDir("two_writers");
+  const std::string path = dir + "/trials.jsonl";
+  // Two processes, as two careless `arcnav campaign` commands on one --out.
+  const pid_t child = ForkCampaign(spec, dir, 5);
+  ASSERT_GE(child, 0);
+  // Wait until the child has started writing.
+  for (int i = 0; i < 4000 && ReadTrialsFile(path, false).empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  CampaignRunOptions options;
+  EXPECT_THAT([&] { RunCampaign(spec, dir, FakeTrial, options); },
+              ::testing::ThrowsMessage<InputError>(::testing::AllOf(
+                  ::testing::HasSubstr("is being written by another arcnav campaign (pid " +
+                                       std::to_string(child) + " on "),
+                  ::testing::HasSubstr("one process writes a campaign directory at a time"))));
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  const auto lines = ReadTrialsFile(path, false);
+  EXPECT_EQ(lines.size(), spec.trials.size());  // it used to be twice as many
+  std::set<std::string> ids;
+  for (const auto& r : lines) EXPECT_TRUE(ids.insert(r["trial_id"]).second) << r["trial_id"];
+  // The lock went with the writer: the directory can be resumed (nothing left to do).
+  EXPECT_EQ(RunCampaign(spec, dir, FakeTrial, options).ran, 0);
 }
 
 }  // namespace
