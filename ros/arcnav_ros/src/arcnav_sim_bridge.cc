@@ -43,10 +43,12 @@ constexpr TimeNs kEpochNs = 1'000'000'000;
 class Bridge {
  public:
   Bridge(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh) {
-    ros_logic::BridgeRequest request;
-    pnh.param<std::string>("config", request.config_path, "");
+    FlightRequest request;  // the one request type of `arcnav fly` and campaigns
+    request.sources = {"~speed_mps", "~density", "~seed"};
+    std::string config_path;
+    pnh.param<std::string>("config", config_path, "");
     pnh.param<std::string>("scene", request.scene, request.scene);
-    request.density_given = pnh.getParam("density", request.density_per_m2);
+    const bool density_given = pnh.getParam("density", request.density_per_m2);
     pnh.param("pair", request.pair, request.pair);
     pnh.param("run", request.run, request.run);
     int seed = 1;
@@ -67,7 +69,7 @@ class Bridge {
       throw InputError("~depth_encoding: expected 16UC1 or 32FC1, got " + encoding_);
     }
 
-    sim_ = std::make_unique<ros_logic::SimCore>(request);
+    sim_ = std::make_unique<ros_logic::SimCore>(request, config_path, density_given);
     double limit_s = sim_->time_limit_s();
     pnh.param("max_sim_time_s", limit_s, limit_s);
     limit_ns_ = FromSeconds(limit_s);

@@ -14,22 +14,15 @@ struct SimCore::Impl {
   std::unique_ptr<Simulator> sim;
 };
 
-SimCore::SimCore(const BridgeRequest& request) : impl_(std::make_unique<Impl>()) {
-  FlightRequest fr;
-  fr.scene = request.scene;
-  fr.density_per_m2 = request.density_per_m2;
-  fr.pair = request.pair;
-  fr.run = request.run;
-  fr.seed = request.seed;
-  fr.speed_mps = request.speed_mps;
-  fr.sources = {"~speed_mps", "~density", "~seed"};
-  if (!request.config_path.empty()) {
-    YAML::Node doc = LoadYamlFile(request.config_path);
+SimCore::SimCore(FlightRequest fr, const std::string& config_path, bool density_given)
+    : impl_(std::make_unique<Impl>()) {
+  if (!config_path.empty()) {
+    YAML::Node doc = LoadYamlFile(config_path);
     if (doc.IsMap() && doc["ros"]) doc.remove("ros");  // the node's section
     fr.config = doc;
   }
   // The speed is the node's (~speed_mps there); here only the time limit uses it.
-  fr = AdoptConfiguredValues(fr, /*speed_given=*/true, request.density_given);
+  fr = AdoptConfiguredValues(fr, /*speed_given=*/true, density_given);
   impl_->flight = PrepareFlight(fr);
   impl_->sim = std::make_unique<Simulator>(impl_->flight->setup);
 }

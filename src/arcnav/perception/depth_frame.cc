@@ -86,9 +86,19 @@ void DepthFrame::Validate() const {
   ValidatePose(X_WC, "depth frame X_WC");
   const float lo = static_cast<float>(intrinsics.min_range_m) - 1e-6f;
   const float hi = static_cast<float>(intrinsics.max_range_m) + 1e-6f;
+  // A pixel is good when 0 (no return) or within [lo, hi]; NaN fails both comparisons and
+  // +-inf the range. Counted branch-free (the loop vectorises: every frame is validated at
+  // each planner's boundary, ~10x cheaper than a test per pixel), then the first bad one named.
+  const float* depth = depth_m.data();
+  std::size_t bad = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const float d = depth_m[i];
-    ARCNAV_THROW_UNLESS(d == 0.0f || (std::isfinite(d) && d >= lo && d <= hi),
+    const float d = depth[i];
+    bad += !((d == 0.0f) | ((d >= lo) & (d <= hi)));
+  }
+  if (bad == 0) return;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float d = depth[i];
+    ARCNAV_THROW_UNLESS(d == 0.0f || (d >= lo && d <= hi),
                         "depth frame: pixel " << i << " has depth " << d
                                               << " m outside [min_range_m, max_range_m]");
   }

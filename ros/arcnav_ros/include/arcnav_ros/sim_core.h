@@ -15,25 +15,18 @@
 #include "arcnav/common/odometry.h"
 #include "arcnav/common/time.h"
 #include "arcnav/perception/depth_frame.h"
+#include "arcnav/sim/flight_request.h"
 
 namespace arcnav::ros_logic {
 
-/// The bridge's flight: the fields of FlightRequest (sim/flight.h) it exposes as parameters.
-struct BridgeRequest {
-  std::string config_path;  ///< "" = defaults; the `ros` section is the node's and ignored
-  std::string scene = "forest";
-  double density_per_m2 = 0.075;
-  bool density_given = true;  ///< false: the config's scene.forest.density_per_m2 if it sets one
-  int pair = 0;
-  int run = 0;
-  std::uint64_t seed = 1;
-  double speed_mps = 3.0;
-};
-
 class SimCore {
  public:
-  /// Throws InputError on a bad request or configuration (naming the key / parameter).
-  explicit SimCore(const BridgeRequest& request);
+  /// The flight `request` (the one request type of `arcnav fly` and campaigns) with its
+  /// configuration document read from `config_path` ("" = defaults; the `ros` section is the
+  /// node's and ignored). `density_given` false: the document's scene.forest.density_per_m2 if
+  /// it sets one. Throws InputError on a bad request or configuration (naming the key /
+  /// parameter).
+  SimCore(FlightRequest request, const std::string& config_path, bool density_given);
   ~SimCore();
 
   TimeNs t_ns() const;
