@@ -54,3 +54,10 @@ forward_arc:
     enabled: true
     speed_mps: 1.0
     collision_radius_m: 0.45     # vehicle sphere 0.3 m + tracking, sampling, depth (<= 0.15 m)
+  adaptive_speed:                # arcnav: several forward speeds up to --speed (the cap), fastest feasible wins
+    enabled: false               # experimental until it meets its campaign targets (docs/forward_arc.md)
+    speed_fractions: [1.0, 0.75, 0.5, 0.3]  # of the cap, fastest first; below min_speed_mps dropped
+    min_speed_mps: 1.0
+    slower_margin_m: 1.0         # a slower level wins only if its cost is lower by more than this
+    lookahead_m: 6.0             # a level checks min(duration_s, lookahead_m / v) ahead
+    min_blend_s: 0.8             # starts from below min_speed_mps blend as fast as the stop's limits allow

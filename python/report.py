@@ -204,7 +204,7 @@ def stats(group):
     for o in OUTCOMES:
         s[o + "_rate"] = (c[o] / n) if n else None
     succ = [t for t in group if t["outcome"] == "success"]
-    for key, _, _ in METRICS:
+    for key in [k for k, _, _ in METRICS] + [k for k, _, _ in TIME_PARTS]:
         vals = [v for v in (num(t, key) for t in succ) if v is not None]
         s["mean_" + key] = (sum(vals) / len(vals)) if vals else None
     return s
@@ -433,6 +433,54 @@ def outcome_bars_disaster(figs, disaster, planners):
     fig.suptitle("Disaster suite: outcomes per scene", x=0.02, ha="left")
     figs.save(fig, "outcomes_disaster",
               "Share of success / collision / timeout per disaster scene and planner (n: trials)")
+
+
+# The parts of TimeBreakdown (sim/metrics.h) in result.json / trials.jsonl; they sum to the
+# flight time.
+TIME_PARTS = (("time_take_off_s", "take-off", "#9ecae1"),
+              ("time_cruise_s", "cruise", "#3182bd"),
+              ("time_below_80pct_s", "below 80 % of the speed", "#fdae6b"),
+              ("time_narrow_pass_s", "narrow pass", "#e6550d"),
+              ("time_turning_in_place_s", "turning in place", "#756bb1"),
+              ("time_at_rest_s", "at rest", "#636363"),
+              ("time_goal_approach_s", "goal approach", "#31a354"))
+
+
+def time_breakdown(figs, forest, disaster, planners):
+    """Where the flight time goes: mean seconds per successful trial, per planner and kind."""
+    plt = figs.plt
+    kinds = [(label, group) for label, group in (("forest", forest), ("disaster", disaster))
+             if any(all(num(t, k) is not None for k, _, _ in TIME_PARTS)
+                    for t in group if t["outcome"] == "success")]
+    if not kinds:
+        return  # records from before the breakdown was recorded
+    fig, axes = plt.subplots(len(kinds), 1, figsize=(9.0, 1.2 + 0.6 * len(planners) * len(kinds)),
+                             squeeze=False, constrained_layout=True)
+    for ax, (label, group) in zip(axes[:, 0], kinds):
+        rows = []
+        for p in planners:
+            succ = [t for t in group if t["planner"] == p and t["outcome"] == "success" and
+                    all(num(t, k) is not None for k, _, _ in TIME_PARTS)]
+            rows.append((p, succ))
+        for y, (p, succ) in enumerate(rows):
+            left = 0.0
+            for key, name, colour in TIME_PARTS:
+                w = sum(num(t, key) for t in succ) / len(succ) if succ else 0.0
+                ax.barh(y, w, left=left, color=colour, height=0.6, edgecolor="white",
+                        linewidth=0.5, label=name if y == 0 else None)
+                left += w
+            ax.text(left + 0.2, y, ("%.1f s (n=%d)" % (left, len(succ))) if succ else "—",
+                    va="center", fontsize=8, color="0.3")
+        ax.set_yticks(range(len(rows)))
+        ax.set_yticklabels([planner_label(p) for p, _ in rows])
+        ax.invert_yaxis()
+        ax.set_xlabel("mean time per successful trial [s]")
+        ax.set_title("%s scenes" % label, loc="left")
+    axes[0][0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, fontsize=8)
+    figs.save(fig, "time_breakdown",
+              "Where the flight time goes: mean seconds per successful trial in the take-off "
+              "(until 80 % of the commanded speed or 5 m), cruise, below 80 % of the speed, the "
+              "narrow pass, turning in place, at rest and the goal approach (sim/metrics.h)")
 
 
 def forest_obstacles(arcnav, density, seed, tmp):
@@ -870,6 +918,7 @@ def report(a):
             outcome_bars_disaster(figs, disaster, planners)
             metric_violins_disaster(figs, disaster, planners)
             trajectory_overlays_disaster(figs, disaster, planners)
+        time_breakdown(figs, forest, disaster, planners)
     tables = build_tables(trials, planners)
     config = configuration(trials, sources, duplicates)
     errors = error_groups(trials)

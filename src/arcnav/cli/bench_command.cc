@@ -1,6 +1,8 @@
 // arcnav bench: the numbers a user needs to know whether arcnav fits their computer, measured
-// on frames of a forest flight at 424x240 (ρ = 0.1, 3 m/s). Single-threaded; pin it to one
-// core with `taskset -c 0 arcnav bench` for the per-core figures.
+// on frames of a forest flight at 424x240 (ρ = 0.1, 3 m/s), and the Forward-Arc round's cost
+// over whole flights in a forest and a disaster scene (sewer5), with the paper's fixed-speed
+// library and with adaptive speed. Single-threaded; pin it to one core with
+// `taskset -c 0 arcnav bench` for the per-core figures.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -25,6 +27,60 @@ double Since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// The planning rounds' compute time over one flight (rounds that committed or found nothing).
+struct RoundCost {
+  std::vector<double> plan_ms;
+  std::string outcome;
+};
+
+TrialObservers CountRounds(std::vector<double>* plan_ms) {
+  TrialObservers observers;
+  observers.on_round = [plan_ms](const Planner& planner) {
+    const PlanDiagnostics& d = planner.last_round().diagnostics;
+    if (d.status == PlanStatus::kCommitted || FoundNothingFeasible(d.status)) {
+      plan_ms->push_back(d.compute_ms);
+    }
+  };
+  return observers;
+}
+
+RoundCost FlyForRoundCost(FlightRequest request, bool adaptive) {
+  request.config = YAML::Node();
+  request.config["forward_arc"]["adaptive_speed"]["enabled"] = adaptive;
+  RoundCost cost;
+  const FlightOutput out = Fly(request, CountRounds(&cost.plan_ms));
+  cost.outcome = ToString(out.trial.metrics.outcome);
+  return cost;
+}
+
+// Forward-Arc's round in both scene kinds, fixed-speed and adaptive: p50 / p99 [ms].
+nlohmann::json RoundCosts(std::uint64_t seed) {
+  FlightRequest forest;
+  forest.scene = "forest";
+  forest.density_per_m2 = 0.1;
+  forest.speed_mps = 3.0;
+  forest.seed = seed;
+  forest.pair = 4;
+  FlightRequest disaster;
+  disaster.scene = "sewer5";
+  disaster.pair = 6;
+  disaster.speed_mps = 3.0;
+  disaster.seed = seed;
+  nlohmann::json j;
+  for (const auto& [kind, request] : {std::pair{"forest", forest}, std::pair{"disaster", disaster}}) {
+    for (const bool adaptive : {false, true}) {
+      const RoundCost c = FlyForRoundCost(request, adaptive);
+      nlohmann::json& e = j[kind][adaptive ? "adaptive_speed" : "fixed_speed"];
+      e["scene"] = request.scene;
+      e["plan_ms_p50"] = Percentile(c.plan_ms, 0.5);
+      e["plan_ms_p99"] = Percentile(c.plan_ms, 0.99);
+      e["rounds"] = c.plan_ms.size();
+      e["flight_outcome"] = c.outcome;
+    }
+  }
+  return j;
+}
+
 nlohmann::json Bench(std::uint64_t seed) {
   FlightRequest request;
   request.scene = "forest";
@@ -34,18 +90,12 @@ nlohmann::json Bench(std::uint64_t seed) {
   request.pair = 4;
   std::vector<DepthFrame> frames;
   std::vector<double> plan_ms;
-  TrialObservers observers;
+  TrialObservers observers = CountRounds(&plan_ms);
   double recording_s = 0.0;  // the bench's own frame copies, not part of the simulation
   observers.on_frame = [&](const DepthFrame& f) {
     const auto t = Clock::now();
     frames.push_back(f);
     recording_s += Since(t);
-  };
-  observers.on_round = [&](const Planner& planner) {
-    const PlanDiagnostics& d = planner.last_round().diagnostics;
-    if (d.status == PlanStatus::kCommitted || FoundNothingFeasible(d.status)) {
-      plan_ms.push_back(d.compute_ms);
-    }
   };
   const auto t0 = Clock::now();
   const FlightOutput out = Fly(request, observers);
@@ -106,6 +156,7 @@ nlohmann::json Bench(std::uint64_t seed) {
   j["rounds"] = plan_ms.size();
   j["image"] = std::to_string(out.resolved.camera.intrinsics.width_px) + "x" +
                std::to_string(out.resolved.camera.intrinsics.height_px);
+  j["forward_arc_round"] = RoundCosts(seed);
   return j;
 }
 

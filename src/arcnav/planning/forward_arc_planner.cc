@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <sstream>
 
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
@@ -13,6 +14,20 @@ namespace arcnav {
 void NarrowPassageOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".speed_mps", speed_mps, 0.1, 100.0);
   CheckInRange(path + ".collision_radius_m", collision_radius_m, 0.05, 5.0);
+}
+
+void AdaptiveSpeedOptions::Validate(const std::string& path) const {
+  ARCNAV_THROW_UNLESS(!speed_fractions.empty(), path << ".speed_fractions: must not be empty");
+  for (std::size_t i = 0; i < speed_fractions.size(); ++i) {
+    CheckInRange(path + ".speed_fractions[" + std::to_string(i) + "]", speed_fractions[i], 0.01,
+                 1.0);
+    ARCNAV_THROW_UNLESS(i == 0 || speed_fractions[i] < speed_fractions[i - 1],
+                        path << ".speed_fractions: must be decreasing (fastest first)");
+  }
+  CheckInRange(path + ".min_speed_mps", min_speed_mps, 0.1, 100.0);
+  CheckInRange(path + ".slower_margin_m", slower_margin_m, 0.0, 1000.0);
+  CheckInRange(path + ".lookahead_m", lookahead_m, 0.5, 100.0);
+  CheckInRange(path + ".min_blend_s", min_blend_s, 0.05, 100.0);
 }
 
 void ForwardArcOptions::Validate(const std::string& path) const {
@@ -30,6 +45,11 @@ void ForwardArcOptions::Validate(const std::string& path) const {
   guidance.Validate(path + ".guidance");
   CheckNonNegative(path + ".max_backward_speed_mps", max_backward_speed_mps);
   narrow.Validate(path + ".narrow");
+  adaptive_speed.Validate(path + ".adaptive_speed");
+  ARCNAV_THROW_UNLESS(adaptive_speed.min_blend_s > period_s,
+                      path << ".adaptive_speed.min_blend_s (" << adaptive_speed.min_blend_s
+                           << ") must be longer than " << path << ".period_s (" << period_s
+                           << "): the stop branches off one period in");
   ARCNAV_THROW_UNLESS(narrow.collision_radius_m <= collision_radius_m,
                       path << ".narrow.collision_radius_m (" << narrow.collision_radius_m
                            << ") must not exceed " << path << ".collision_radius_m ("
@@ -46,6 +66,16 @@ void ForwardArcOptions::Validate(const std::string& path) const {
 }
 
 namespace {
+constexpr double kNoBound = std::numeric_limits<double>::infinity();
+
+// A bound on the speed of `primitive` over [0, horizon_s]: its blend's, and past the blend the
+// arc's constant speed.
+double SpeedBoundOver(const ForwardArcPrimitive& primitive, double horizon_s) {
+  const double blend = primitive.SpeedBound_mps();
+  if (horizon_s <= primitive.duration_s()) return blend;
+  const ArcCommand& c = primitive.command();
+  return std::max(blend, std::hypot(c.v_x_mps, c.v_z_mps));
+}
 // The options with what derives from the vehicle's radius filled in.
 ForwardArcOptions WithVehicleRadius(ForwardArcOptions o) {
   o.Validate();
@@ -54,6 +84,8 @@ ForwardArcOptions WithVehicleRadius(ForwardArcOptions o) {
   return o;
 }
 }  // namespace
+
+ForwardArcPlanner::ForwardArcPlanner() : ForwardArcPlanner(ForwardArcOptions()) {}
 
 ForwardArcPlanner::ForwardArcPlanner(const ForwardArcOptions& options)
     : options_(WithVehicleRadius(options)),
@@ -71,6 +103,7 @@ void ForwardArcPlanner::DoReset(const FlatState& start, TimeNs t_ns) {
   goal_reached_ = false;
   recovery_sense_ = 0.0;
   verified_radius_m_ = options_.collision_radius_m;
+  start_blend_end_s_ = -std::numeric_limits<double>::infinity();
 }
 
 void ForwardArcPlanner::DoSetGoal(const Eigen::Vector3d& p_WG) {
@@ -120,21 +153,49 @@ PlanDiagnostics ForwardArcPlanner::DoPlan(TimeNs t_ns, RoundView* round) {
   const CostModel cost = Costs(S, goal_in_sight);
   // 5. The passes, in order: the first with a feasible primitive that makes progress commits
   //    it with its verified stop. The round reports the committing pass, or else the first.
+  //    The nominal levels come fastest first (adaptive speed): the first with a feasible
+  //    primitive that makes progress wins, unless a slower level has one that is much better.
   std::optional<Selection> first;
   const char* first_pass = "";
-  for (const Pass& pass : Passes(S, goal_in_sight)) {
-    Selection selection = Select(S, pass, cost);
+  const std::vector<Pass> passes = Passes(S, t_k + options_.period_s, goal_in_sight);
+  for (std::size_t k = 0; k < passes.size(); ++k) {
+    // The first pass and the narrow one check every primitive (the round's diagnostics);
+    // slower levels stop at their first feasible primitive, in cost order: the same choice.
+    const bool first_only = k > 0 && !IsNarrow(passes[k]);
+    Selection selection = Select(S, passes[k], cost, kNoBound, first_only);
     d.candidates_evaluated += selection.candidates;
     if (selection.primitive) {
+      std::size_t chosen = k;
+      for (std::size_t j = k + 1; j < passes.size() && !IsNarrow(passes[j]); ++j) {
+        if (IsNarrow(passes[k])) break;
+        // Costed at the faster level's horizon: the same flight time, so a slower level wins
+        // only by going somewhere much better, not by looking farther ahead.
+        Selection slower =
+            Select(S, passes[j], cost, selection.cost - options_.adaptive_speed.slower_margin_m,
+                   /*first_only=*/true, passes[k].horizon_s);
+        d.candidates_evaluated += slower.candidates;
+        if (slower.primitive) {
+          selection = std::move(slower);
+          chosen = j;
+          break;
+        }
+      }
       const int candidates = d.candidates_evaluated;
-      d = Commit(t_k, pass, std::move(selection), round);
+      d = Commit(t_k, passes[chosen], std::move(selection), round);
       d.candidates_evaluated = candidates;
       d.queries = history_.query_count() - queries_before;
+      if (chosen > 0 && !IsNarrow(passes[chosen])) {
+        std::ostringstream reason;
+        reason.precision(3);
+        reason << "slower: " << passes[chosen].library.speed_mps << " m/s";
+        d.reason = reason.str();
+        round->diagnostics.reason = d.reason;
+      }
       return d;
     }
     if (!first) {
       first = std::move(selection);
-      first_pass = pass.name;
+      first_pass = passes[k].name;
     }
   }
   round->pass = first_pass;
@@ -177,26 +238,71 @@ PlanDiagnostics ForwardArcPlanner::CommitGoalStop(double t_k, const FlatState& S
   return d;
 }
 
-std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& S,
+ForwardArcPlanner::Pass ForwardArcPlanner::MakePass(const char* name, const FlatState& S,
+                                                   double t_s, const LibraryOptions& base,
+                                                   double v, double collision_radius_m) const {
+  const AdaptiveSpeedOptions& a = options_.adaptive_speed;
+  Pass pass{name, base, collision_radius_m, base.duration_s};
+  pass.library.speed_mps = v;
+  if (!a.enabled) return pass;  // the paper: blend and check over the whole duration
+  // Look ahead lookahead_m at most. Blend to the arc over the whole look-ahead (smooth, as
+  // the paper), but from below min_speed_mps (the take-off, going again after a stop) as fast
+  // as the stop's limits allow (a start is a stop played backwards: the same 7th-order profile,
+  // so the same peak acceleration and jerk), and no faster: a start may take longer than the
+  // look-ahead (from hover to 5 m/s at 5 m/s²: 2.19 s), checked over the look-ahead.
+  pass.horizon_s = std::clamp(a.lookahead_m / v, a.min_blend_s, base.duration_s);
+  const double v_S = S.v_W.x() * std::cos(S.yaw) + S.v_W.y() * std::sin(S.yaw);
+  double blend_s = pass.horizon_s;
+  const double remaining_s = start_blend_end_s_ - t_s;
+  if (std::abs(v - start_blend_speed_mps_) < 1e-9 && remaining_s > 1e-3) {
+    // The start under way, continued exactly: the blend from S to the same end state at the
+    // same end time is the same polynomial (re-blending from mid-acceleration overshoots). In
+    // its last period, a primitive must still outlast t_p: the end state, one period on.
+    blend_s = std::max(remaining_s, options_.period_s);
+    pass.fast_start = true;
+  } else if (v_S < a.min_speed_mps && v > v_S) {
+    blend_s = std::max(StopDurationClosedForm(v - v_S, base.stop), a.min_blend_s);
+    pass.fast_start = true;  // continued by the next rounds (start_blend_end_s_)
+  }
+  pass.library.duration_s = blend_s;
+  return pass;
+}
+
+std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& S, double t_s,
                                                                bool goal_in_sight) const {
   // Approach: slow down when the goal, or (with guidance) the bend of the path where it passes
   // out of sight, is nearer than the library's reach, so that the arcs can still turn there.
-  LibraryOptions library = options_.library;
-  const double reach = library.speed_mps * library.duration_s;
+  const LibraryOptions& base = options_.library;
+  const double reach = base.speed_mps * base.duration_s;
   const double approach_m =
       goal_in_sight ? (S.p_W - *goal()).norm()
                     : guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad);
+  // Arcs of radius R = v² / a_lat <= d / 4 can still turn there: the cap, the fastest level.
+  // (With adaptive speed, a rule by the goal's bearing, R <= d / (2 |sin β|), overshot goals
+  // among trunks more often on the 28 flights of docs/results.md, "Where the time goes".)
+  double cap = base.speed_mps;
   if (options_.goal_approach_min_speed_mps > 0.0 && approach_m < reach) {
-    library.speed_mps = std::clamp(
-        std::sqrt(library.max_lateral_accel_mps2 * approach_m / 4.0),
-        std::min(options_.goal_approach_min_speed_mps, library.speed_mps), library.speed_mps);
+    cap = std::clamp(std::sqrt(base.max_lateral_accel_mps2 * approach_m / 4.0),
+                     std::min(options_.goal_approach_min_speed_mps, cap), cap);
   }
-  std::vector<Pass> passes{{"nominal", library, options_.collision_radius_m}};
+  std::vector<Pass> passes;
+  const AdaptiveSpeedOptions& a = options_.adaptive_speed;
+  if (!a.enabled) {
+    passes.push_back(MakePass("nominal", S, t_s, base, cap, options_.collision_radius_m));
+  } else {
+    for (double f : a.speed_fractions) {
+      const double v = f * cap;
+      if (!passes.empty() && (v < a.min_speed_mps ||
+                              v > passes.back().library.speed_mps - 1e-3)) {
+        continue;
+      }
+      passes.push_back(MakePass("nominal", S, t_s, base, v, options_.collision_radius_m));
+    }
+  }
   if (options_.narrow.enabled) {
     // Narrow passage: the same library slower, checked with the smaller radius.
-    LibraryOptions slow = library;
-    slow.speed_mps = std::min(slow.speed_mps, options_.narrow.speed_mps);
-    passes.push_back({"narrow", slow, options_.narrow.collision_radius_m});
+    passes.push_back(MakePass("narrow", S, t_s, base, std::min(cap, options_.narrow.speed_mps),
+                              options_.narrow.collision_radius_m));
   }
   return passes;
 }
@@ -214,9 +320,10 @@ ForwardArcPlanner::CostModel ForwardArcPlanner::Costs(const FlatState& S,
   return model;
 }
 
-double ForwardArcPlanner::Cost(const CostModel& model, const ForwardArcPrimitive& primitive) const {
+double ForwardArcPlanner::Cost(const CostModel& model, const ForwardArcPrimitive& primitive,
+                               double horizon_s) const {
   const Eigen::Vector3d& g = *goal();
-  const double T = primitive.duration_s();
+  const double T = horizon_s;
   switch (model.kind) {
     case CostModel::Kind::kEuclidean:
       return (g - primitive.Position(T)).norm();
@@ -226,7 +333,8 @@ double ForwardArcPlanner::Cost(const CostModel& model, const ForwardArcPrimitive
       break;
   }
   // Closest approach, sampled at the collision spacing.
-  const double dt = options_.library.sample_spacing_m / std::max(primitive.SpeedBound_mps(), 0.1);
+  const double dt =
+      options_.library.sample_spacing_m / std::max(SpeedBoundOver(primitive, horizon_s), 0.1);
   double best = std::numeric_limits<double>::infinity();
   for (double t = 0.0; t < T + 0.5 * dt; t += dt) {
     best = std::min(best, (g - primitive.Position(std::min(t, T))).norm());
@@ -234,10 +342,10 @@ double ForwardArcPlanner::Cost(const CostModel& model, const ForwardArcPrimitive
   return best;
 }
 
-CandidateVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double speed_bound_mps,
-                                          double r_coll) {
+CandidateVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double horizon_s,
+                                          double speed_bound_mps, double r_coll) {
   samples_.clear();
-  AppendSamplePositions(trajectory, 0.0, trajectory.duration_s(), speed_bound_mps,
+  AppendSamplePositions(trajectory, 0.0, horizon_s, speed_bound_mps,
                         options_.library.sample_spacing_m, &samples_);
   const BatchResult r = history_.IsFreeBatch(samples_, r_coll);
   if (r.first_failure < 0) return CandidateVerdict::kFeasible;
@@ -245,26 +353,46 @@ CandidateVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double s
                                                 : CandidateVerdict::kUnknown;
 }
 
-bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive) const {
+bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive,
+                                      bool fast_start) const {
   constexpr int kSamples = 16;
+  // With adaptive speed, a blend that takes over in the middle of an acceleration (a fast
+  // start's short one, or one to a faster level) can overshoot the cap, the commanded maximum:
+  // that is out of limits too. (The paper's fixed-speed library is left as it was.)
+  constexpr double kSpeedTolerance = 1.05;
+  const double max_speed = options_.adaptive_speed.enabled || fast_start
+                               ? kSpeedTolerance * options_.library.speed_mps
+                               : std::numeric_limits<double>::infinity();
   const double T = primitive.duration_s();
   for (int k = 1; k <= kSamples; ++k) {
     const FlatState s = primitive.Evaluate(T * k / kSamples);
     const double forward = s.v_W.x() * std::cos(s.yaw) + s.v_W.y() * std::sin(s.yaw);
-    if (forward < -options_.max_backward_speed_mps) return true;
+    if (forward < -options_.max_backward_speed_mps || s.v_W.norm() > max_speed) return true;
   }
   return false;
 }
 
 ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const Pass& pass,
-                                                       const CostModel& cost_model) {
+                                                       const CostModel& cost_model,
+                                                       double cost_bound, bool first_only,
+                                                       double cost_horizon_s) {
+  if (cost_horizon_s < 0.0) cost_horizon_s = pass.horizon_s;
   const double t_p = options_.period_s;
   const bool details = keeps_round_details();
   Selection out;
   BuildLibrary(S, pass.library, &library_);
   const int n = static_cast<int>(library_.size());
   std::vector<double> cost(n);
-  for (int i = 0; i < n; ++i) cost[i] = Cost(cost_model, library_[i].trajectory);
+  for (int i = 0; i < n; ++i) {
+    // Every cost is at least the straight-line distance to the goal (the cost-to-go follows a
+    // path, the closest approach is no nearer than the nearest point): with a bound, a
+    // primitive that cannot be under it is not costed at all.
+    const double euclidean =
+        (*goal() - library_[i].trajectory.Position(cost_horizon_s)).norm();
+    cost[i] = std::isinf(cost_bound) || euclidean < cost_bound
+                  ? Cost(cost_model, library_[i].trajectory, cost_horizon_s)
+                  : std::numeric_limits<double>::infinity();
+  }
   // Cost order, ties by index: the same choice whether or not every primitive is checked.
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
@@ -273,12 +401,15 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
   int chosen = -1;
   std::shared_ptr<const ForwardArcPrimitive> chosen_stop;
   for (int i : order) {
-    if (chosen >= 0 && !options_.check_all_primitives) break;
+    if (chosen >= 0 && (first_only || !options_.check_all_primitives)) break;
+    if (cost[i] > cost_bound) break;  // in cost order: every later one costs more
     const ForwardArcPrimitive& prim = library_[i].trajectory;
     ++out.candidates;
-    CandidateVerdict verdict = MovesBackward(prim)
-                                   ? CandidateVerdict::kLimits
-                                   : Check(prim, prim.SpeedBound_mps(), pass.collision_radius_m);
+    CandidateVerdict verdict =
+        MovesBackward(prim, pass.fast_start)
+            ? CandidateVerdict::kLimits
+                            : Check(prim, pass.horizon_s, SpeedBoundOver(prim, pass.horizon_s),
+                                    pass.collision_radius_m);
     bool stop_failed = false;
     std::shared_ptr<const ForwardArcPrimitive> stop;
     if (verdict == CandidateVerdict::kFeasible) {
@@ -286,7 +417,8 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
       StopReport report;
       stop = std::make_shared<const ForwardArcPrimitive>(
           MakeStopPrimitive(prim.Evaluate(t_p), options_.library.stop, &report));
-      verdict = report.within_limits ? Check(*stop, stop->SpeedBound_mps(), pass.collision_radius_m)
+      verdict = report.within_limits ? Check(*stop, stop->duration_s(), stop->SpeedBound_mps(),
+                                             pass.collision_radius_m)
                                      : CandidateVerdict::kLimits;
       stop_failed = verdict != CandidateVerdict::kFeasible;
     }
@@ -346,6 +478,12 @@ PlanDiagnostics ForwardArcPlanner::Commit(double t_k, const Pass& pass, Selectio
                                           RoundView* round) {
   recovery_sense_ = 0.0;
   verified_radius_m_ = pass.collision_radius_m;
+  if (pass.fast_start) {
+    start_blend_end_s_ = t_k + options_.period_s + pass.library.duration_s;
+    start_blend_speed_mps_ = pass.library.speed_mps;
+  } else {
+    start_blend_end_s_ = -std::numeric_limits<double>::infinity();
+  }
   schedule_.Commit(t_k, options_.period_s, selection.primitive, selection.stop);
   round->committed = true;
   round->pass = pass.name;
@@ -355,6 +493,7 @@ PlanDiagnostics ForwardArcPlanner::Commit(double t_k, const Pass& pass, Selectio
   round->count_limits = selection.count_limits;
   round->candidates = std::move(selection.details);
   round->chosen = selection.index;
+  round->speed_mps = pass.library.speed_mps;
   RecordSchedule(round);
   PlanDiagnostics d;
   d.status = PlanStatus::kCommitted;

@@ -27,6 +27,7 @@
 // narrow; the first with a feasible primitive that makes progress commits it and its stop) ->
 // recovery turn -> nothing.
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -56,6 +57,48 @@ struct NarrowPassageOptions {
     a->Visit("enabled", &enabled);
     a->Visit("speed_mps", &speed_mps);
     a->Visit("collision_radius_m", &collision_radius_m);
+  }
+  void Validate(const std::string& path) const;
+};
+
+/// Clutter-adaptive speed (arcnav's extension; the paper's future work, docs/forward_arc.md,
+/// "Adaptive speed"): each round checks the library at several forward speeds, from the cap
+/// (library.speed_mps, the flight's --speed: the commanded maximum) down, at the nominal
+/// collision radius, and commits the fastest feasible primitive that makes progress, unless a
+/// slower one's cost is lower by more than slower_margin_m. The vehicle slows down where the
+/// depth history shows the fast arcs blocked or unseen (clutter, unknown space, a bend) and
+/// speeds up when they open. Every level's stop is verified like any other, within the stop's
+/// deceleration and jerk limits. enabled: false is the paper's fixed-speed library.
+struct AdaptiveSpeedOptions {
+  bool enabled = false;
+  /// The levels' speeds as fractions of the cap, fastest first; levels slower than
+  /// min_speed_mps are dropped (and the cap is always tried).
+  std::vector<double> speed_fractions = {1.0, 0.75, 0.5, 0.3};
+  double min_speed_mps = 1.0;
+  /// A slower level's primitive wins over the fastest feasible one only when it lowers the
+  /// cost by more than this [m] ("much better"): a faster arc is taken even when it ends a
+  /// little farther from the goal.
+  double slower_margin_m = 1.0;
+  /// How far a level looks ahead [m]: its primitives are checked over min(library.duration_s,
+  /// lookahead_m / v), so a fast level's arcs stay within what the depth history can verify
+  /// (the paper's 3 m/s library looks 6 m ahead; at 6 m/s, 2 s would be 12 m, beyond the
+  /// camera's 10 m).
+  double lookahead_m = 6.0;
+  /// Starts: from below min_speed_mps (the take-off, going again after a stop) a primitive
+  /// blends to its arc as fast as the stop's limits allow (library.stop: a start is a stop
+  /// played backwards, the same 7th-order profile, so the same peak acceleration and jerk),
+  /// at least min_blend_s, instead of over the whole look-ahead; otherwise the blend is the
+  /// look-ahead, as in the paper (smooth speed changes).
+  double min_blend_s = 0.8;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("enabled", &enabled);
+    a->Visit("speed_fractions", &speed_fractions);
+    a->Visit("min_speed_mps", &min_speed_mps);
+    a->Visit("slower_margin_m", &slower_margin_m);
+    a->Visit("lookahead_m", &lookahead_m);
+    a->Visit("min_blend_s", &min_blend_s);
   }
   void Validate(const std::string& path) const;
 };
@@ -108,10 +151,13 @@ struct ForwardArcOptions {
   GuidanceOptions guidance;
   /// A primitive whose velocity along its heading falls below −this [m/s] anywhere is
   /// rejected (`limits`): the 7th-order blend from a hard-braking takeover state to a new arc
-  /// can swing backwards by metres before it goes forward (arcnav's rule; large = off).
+  /// can swing backwards by metres before it goes forward (arcnav's rule; large = off). A fast
+  /// start's blend (adaptive speed) that overshoots the cap by more than 5 % is rejected too.
   double max_backward_speed_mps = 0.1;
   /// The slow, close pass for narrow passages (above).
   NarrowPassageOptions narrow;
+  /// Clutter-adaptive speed (above).
+  AdaptiveSpeedOptions adaptive_speed;
   /// The vehicle's radius [m]. Not a key of this section: it is vehicle.radius_m, set by the
   /// planner factory (planners/planner_factory.h). The planner derives the depth history's
   /// own neighbourhood (history.self_radius_m) and the guidance map's clearance
@@ -131,14 +177,17 @@ struct ForwardArcOptions {
     a->Visit("guidance", &guidance);
     a->Visit("max_backward_speed_mps", &max_backward_speed_mps);
     a->Visit("narrow", &narrow);
+    a->Visit("adaptive_speed", &adaptive_speed);
   }
   void Validate(const std::string& path = "forward_arc") const;
 };
 
 class ForwardArcPlanner final : public Planner {
  public:
+  /// The planner with the default options.
+  ForwardArcPlanner();
   /// Throws InputError naming the key if `options` do not validate.
-  explicit ForwardArcPlanner(const ForwardArcOptions& options = {});
+  explicit ForwardArcPlanner(const ForwardArcOptions& options);
 
   std::string name() const override { return "forward_arc"; }
   TimeNs period_ns() const override { return period_ns_; }
@@ -149,12 +198,15 @@ class ForwardArcPlanner final : public Planner {
   const Guidance& guidance() const { return guidance_; }
 
  private:
-  /// One check of the library: built at `library` (its speed) from the takeover state and
-  /// verified, primitive and stop, at `collision_radius_m`.
+  /// One check of the library: built at `library` (its speed; its duration is the blend) from
+  /// the takeover state and verified, primitive over [0, horizon_s] (the blend, then its arc)
+  /// and stop, at `collision_radius_m`.
   struct Pass {
     const char* name;
     LibraryOptions library;
     double collision_radius_m;
+    double horizon_s;
+    bool fast_start = false;  ///< its blend is a start's (shorter than the look-ahead)
   };
   /// How primitives are ranked this round, and the cost a primitive must stay under (the
   /// progress rule: with guidance, it must lower the takeover state's cost-to-go).
@@ -187,17 +239,29 @@ class ForwardArcPlanner final : public Planner {
 
   // The stages of a round, in order (DoPlan).
   PlanDiagnostics CommitGoalStop(double t_k, const FlatState& S, RoundView* round);
-  std::vector<Pass> Passes(const FlatState& S, bool goal_in_sight) const;
+  /// `t_s`: the takeover time t_k + t_p.
+  std::vector<Pass> Passes(const FlatState& S, double t_s, bool goal_in_sight) const;
+  static bool IsNarrow(const Pass& pass) { return std::string(pass.name) == "narrow"; }
+  /// The pass of a library at forward speed v from S: its look-ahead and blend.
+  Pass MakePass(const char* name, const FlatState& S, double t_s, const LibraryOptions& base,
+                double v, double collision_radius_m) const;
   CostModel Costs(const FlatState& S, bool goal_in_sight) const;
-  Selection Select(const FlatState& S, const Pass& pass, const CostModel& cost);
+  /// Checks `pass` in cost order; primitives costing more than `cost_bound` are not checked,
+  /// and with `first_only` the check stops at the first feasible one. Costs are taken at
+  /// `cost_horizon_s` into each primitive (< 0: the pass's own horizon).
+  Selection Select(const FlatState& S, const Pass& pass, const CostModel& cost,
+                   double cost_bound = std::numeric_limits<double>::infinity(),
+                   bool first_only = false, double cost_horizon_s = -1.0);
   PlanDiagnostics Commit(double t_k, const Pass& pass, Selection selection, RoundView* round);
   bool CanTurnInPlace(const FlatState& S) const;
   void CommitRecoveryTurn(double t_k, const FlatState& S, RoundView* round);
 
   // Helpers of Select.
-  double Cost(const CostModel& model, const ForwardArcPrimitive& primitive) const;
-  CandidateVerdict Check(const Trajectory& trajectory, double speed_bound_mps, double r_coll);
-  bool MovesBackward(const ForwardArcPrimitive& primitive) const;
+  double Cost(const CostModel& model, const ForwardArcPrimitive& primitive, double horizon_s) const;
+  CandidateVerdict Check(const Trajectory& trajectory, double horizon_s, double speed_bound_mps,
+                         double r_coll);
+  /// The primitive swings backwards, or (a fast start's short blend) overshoots the cap.
+  bool MovesBackward(const ForwardArcPrimitive& primitive, bool fast_start) const;
   /// Fills the round's always-kept fields from the schedule (rest time) and the guidance map.
   void RecordSchedule(RoundView* round) const;
 
@@ -211,6 +275,11 @@ class ForwardArcPlanner final : public Planner {
   double recovery_sense_ = 0.0;  ///< +1 / −1 while recovering, 0 otherwise
   /// The radius that verified the last committed primitive and stop [m] (the start: nominal).
   double verified_radius_m_ = 0.0;
+  /// A fast start under way (adaptive speed): its blend ends at this time [s], at this speed.
+  /// The next rounds at that speed blend to the same end, which continues the same polynomial
+  /// exactly instead of re-blending from the middle of the acceleration (which overshoots).
+  double start_blend_end_s_ = -std::numeric_limits<double>::infinity();
+  double start_blend_speed_mps_ = 0.0;
   std::vector<LibraryPrimitive> library_;  ///< scratch of Select (rebuilt every pass)
   std::vector<Eigen::Vector3d> samples_;   ///< scratch of Check
 };

@@ -434,12 +434,18 @@ bool Guidance::Visible(const Eigen::Vector3d& a_W, const Eigen::Vector3d& b_W) c
   const double skip = options_.blocked_radius_m + options_.cell_m;
   const double step = 0.5 * options_.cell_m;
   const int n = static_cast<int>(std::ceil(length / step));
-  for (int i = 0; i <= n; ++i) {
-    const double s = n == 0 ? 0.0 : length * i / n;
-    if (s < skip || length - s < skip) continue;
-    const Eigen::Vector2d p = a + (b - a) * (s / length);
-    const int cell = CellOf(p.x(), p.y());
-    if (cell >= 0 && closed_[cell] > 0) return false;
+  if (n == 0) return true;
+  // Samples every half cell along a–b, the ends' skip left out, walked in cell coordinates
+  // (one multiply-add per axis and sample: this is the hottest loop of a planning round).
+  const double inv_cell = 1.0 / options_.cell_m;
+  const double fx0 = (a.x() - origin_.x()) * inv_cell, fy0 = (a.y() - origin_.y()) * inv_cell;
+  const double dfx = (b.x() - a.x()) * inv_cell / n, dfy = (b.y() - a.y()) * inv_cell / n;
+  const int first = static_cast<int>(std::ceil(skip / length * n));
+  const int last = n - first;
+  for (int i = first; i <= last; ++i) {
+    const double fx = fx0 + dfx * i, fy = fy0 + dfy * i;
+    if (!(fx >= 0.0 && fy >= 0.0 && fx < nx_ && fy < ny_)) continue;
+    if (closed_[static_cast<int>(fy) * nx_ + static_cast<int>(fx)] > 0) return false;
   }
   return true;
 }
@@ -478,13 +484,20 @@ double Guidance::CostToGo(const Eigen::Vector3d& p_W) const {
   const double dz = p_WG_.z() - p_W.z();
   if (path_.empty()) return (p_WG_ - p_W).norm();
   // Candidates in increasing order of |p − q| + L(q); the first visible one is the minimum.
+  // A heap, not a sort: the first few candidates are usually visible.
   const Eigen::Vector2d p = p_W.head<2>();
-  std::vector<std::pair<double, int>> keys(path_.size());
+  std::vector<std::pair<double, int>>& keys = cost_keys_;
+  keys.resize(path_.size());
   for (std::size_t i = 0; i < path_.size(); ++i) {
     keys[i] = {(path_[i].head<2>() - p).norm() + remaining_[i], static_cast<int>(i)};
   }
-  std::sort(keys.begin(), keys.end());
-  for (const auto& [key, i] : keys) {
+  const auto later = [](const std::pair<double, int>& x, const std::pair<double, int>& y) {
+    return x > y;  // a min-heap of (key, index): ties by index, as a sort would order them
+  };
+  std::make_heap(keys.begin(), keys.end(), later);
+  for (auto end = keys.end(); end != keys.begin(); --end) {
+    std::pop_heap(keys.begin(), end, later);
+    const auto& [key, i] = *(end - 1);
     if (Visible(p_W, path_[i])) return std::hypot(key, dz);
   }
   // Nothing of the path in sight: back to its start, then along it.

@@ -195,6 +195,8 @@ class Guidance {
   std::vector<int> parent_;
   std::vector<std::uint32_t> visit_stamp_;
   std::uint32_t stamp_ = 0;
+  /// Scratch of CostToGo (a Guidance is used from one thread, like its planner).
+  mutable std::vector<std::pair<double, int>> cost_keys_;
   double best_cost_ = 0.0;  ///< lowest cost-to-go of the vehicle since the last stall check
   double best_t_s_ = 0.0;
   GuidanceStats stats_;

@@ -107,6 +107,9 @@ struct RoundView {
   /// The pass that produced the committed candidate, or the first pass tried when none did
   /// ("nominal", "narrow"; "" for planners with one pass).
   std::string pass;
+  /// The committed candidate's forward speed [m/s] (Forward-Arc: the speed of its library, the
+  /// level adaptive speed chose); 0 when the round committed none.
+  double speed_mps = 0.0;
   /// The collision radius that verified the part of the reference this round committed [m]:
   /// the committing pass's, or, for a turn in place or the goal stop (which stay inside what
   /// an earlier commit verified), that commit's. 0 for planners that do not verify with a

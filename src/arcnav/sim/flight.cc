@@ -178,6 +178,14 @@ nlohmann::json ResultJson(const FlightRequest& request, const FlightOutput& outp
   j["emergency_stops"] = m.emergency_stops;
   j["stops"] = m.stops;
   j["mean_feasible_fraction"] = m.mean_feasible_fraction;
+  // Where the flight time went (TimeBreakdown in sim/metrics.h); the parts sum to it.
+  j["time_take_off_s"] = m.time.take_off_s;
+  j["time_at_rest_s"] = m.time.at_rest_s;
+  j["time_turning_in_place_s"] = m.time.turning_in_place_s;
+  j["time_goal_approach_s"] = m.time.goal_approach_s;
+  j["time_narrow_pass_s"] = m.time.narrow_pass_s;
+  j["time_below_80pct_s"] = m.time.below_80pct_s;
+  j["time_cruise_s"] = m.time.cruise_s;
   j["time_limit_s"] = output.trial.time_limit_s;
   j["failure_mode"] = output.trial.failure_mode;
   if (m.outcome == TrialOutcome::kCollision) {

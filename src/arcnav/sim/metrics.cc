@@ -11,6 +11,15 @@ constexpr double kRestSpeed = 0.1;
 constexpr double kMovingSpeed = 0.5;
 // Stops within this distance of the goal are arrivals, not stops.
 constexpr double kArrivalRadius = 1.5;
+// The time breakdown (TimeBreakdown): cruise is at least this fraction of the commanded speed,
+// rest and turning in place below kRestSpeed, turning above this yaw rate, and the goal
+// approach begins within the commanded speed times this (a 2 s primitive's reach).
+constexpr double kCruiseFraction = 0.8;
+constexpr double kTurnRateRadps = 0.1;
+constexpr double kApproachHorizonS = 2.0;
+// The take-off ends at the cruise fraction of the commanded speed or this far from the start,
+// whichever comes first (a vehicle that starts in clutter is slow, not taking off).
+constexpr double kTakeOffDistanceM = 5.0;
 }  // namespace
 
 const char* ToString(TrialOutcome outcome) {
@@ -25,12 +34,38 @@ const char* ToString(TrialOutcome outcome) {
   return "unknown";
 }
 
-MetricsRecorder::MetricsRecorder(const Eigen::Vector3d& p_WG, double vehicle_radius_m)
-    : p_WG_(p_WG), vehicle_radius_m_(vehicle_radius_m) {}
+MetricsRecorder::MetricsRecorder(const Eigen::Vector3d& p_WG, double vehicle_radius_m,
+                                 double speed_mps)
+    : p_WG_(p_WG), vehicle_radius_m_(vehicle_radius_m), speed_mps_(speed_mps) {}
 
 void MetricsRecorder::AddVehicleSample(double t_s, const Eigen::Vector3d& p_WB,
-                                       const Eigen::Vector3d& v_WB, double distance_to_surface_m,
+                                       const Eigen::Vector3d& v_WB, double yaw_rate_radps,
+                                       double distance_to_surface_m,
                                        const Eigen::Vector3d& p_ref_W) {
+  {
+    // The time since the last sample (from 0 for the first) goes to one part of the breakdown.
+    const double dt = t_s - (has_vehicle_sample_ ? last_vehicle_t_s_ : 0.0);
+    const double speed = v_WB.norm();
+    if (!has_vehicle_sample_) p_start_W_ = p_WB;
+    reached_cruise_ = reached_cruise_ || speed >= kCruiseFraction * speed_mps_ ||
+                      (p_WB - p_start_W_).norm() > kTakeOffDistanceM;
+    in_goal_approach_ =
+        in_goal_approach_ || (p_WB - p_WG_).norm() < speed_mps_ * kApproachHorizonS;
+    double* part = &time_.cruise_s;
+    if (speed < kRestSpeed) {
+      part = std::abs(yaw_rate_radps) < kTurnRateRadps ? &time_.at_rest_s
+                                                       : &time_.turning_in_place_s;
+    } else if (!reached_cruise_) {
+      part = &time_.take_off_s;
+    } else if (in_goal_approach_) {
+      part = &time_.goal_approach_s;
+    } else if (narrow_round_) {
+      part = &time_.narrow_pass_s;
+    } else if (speed < kCruiseFraction * speed_mps_) {
+      part = &time_.below_80pct_s;
+    }
+    *part += dt;
+  }
   if (has_vehicle_sample_) path_length_m_ += (p_WB - last_p_WB_).norm();
   has_vehicle_sample_ = true;
   last_vehicle_t_s_ = t_s;
@@ -57,7 +92,8 @@ void MetricsRecorder::AddReferenceSample(double t_s, const FlatState& reference)
   last_jerk_sq_ = jerk_sq;
 }
 
-void MetricsRecorder::AddPlanRound(const PlanDiagnostics& d) {
+void MetricsRecorder::AddPlanRound(double /*t_s*/, const PlanDiagnostics& d, bool narrow) {
+  narrow_round_ = narrow;
   planner_ms_.push_back(d.compute_ms);
   if (FoundNothingFeasible(d.status)) ++rounds_no_feasible_;
   if (d.status == PlanStatus::kEmergencyStop) ++emergency_stops_;
@@ -85,6 +121,7 @@ TrialMetrics MetricsRecorder::Finish(TrialOutcome outcome, double flight_time_s)
   m.planner_ms_p50 = Percentile(planner_ms_, 0.50);
   m.planner_ms_p99 = Percentile(planner_ms_, 0.99);
   m.planner_ms_max = Percentile(planner_ms_, 1.0);
+  m.time = time_;
   return m;
 }
 

@@ -60,7 +60,7 @@ Simulator::Simulator(const SimulatorSetup& setup)
       quad_(setup_.vehicle.quadrotor,
             QuadrotorState::Hover(setup_.vehicle.quadrotor, setup_.start_W, setup_.start_yaw_rad)),
       controller_(setup_.vehicle.quadrotor, setup_.vehicle.controller),
-      metrics_(setup_.goal_W, setup_.vehicle.radius_m),
+      metrics_(setup_.goal_W, setup_.vehicle.radius_m, setup_.speed_mps),
       tick_ns_(setup_.vehicle.quadrotor.physics_period_ns()),
       control_ns_(setup_.vehicle.outer_period_ns()),
       record_ns_(FromSeconds(1.0 / setup_.trial.record_rate_hz)),
@@ -78,9 +78,11 @@ DepthFrame Simulator::RenderFrame() {
   return frame;
 }
 
-void Simulator::RecordRound(const PlanDiagnostics& diagnostics) {
-  metrics_.AddPlanRound(diagnostics);
-  failures_.Round(t_, diagnostics.status);
+void Simulator::RecordRound(const RoundView& round) {
+  const bool narrow = round.committed && round.diagnostics.status == PlanStatus::kCommitted &&
+                      round.pass == "narrow";
+  metrics_.AddPlanRound(ToSeconds(t_), round.diagnostics, narrow);
+  failures_.Round(t_, round.diagnostics.status);
 }
 
 void Simulator::Step(const FlatState& reference) {
@@ -116,7 +118,9 @@ void Simulator::Judge() {
   ARCNAV_THROW_UNLESS(after.AllFinite(),
                       "simulator: the vehicle state became non-finite at t=" << ToSeconds(t_));
   const double distance = setup_.scene->DistanceToSurface(after.p_WB);
-  metrics_.AddVehicleSample(ToSeconds(t_), after.p_WB, after.v_WB, distance, reference_.p_W);
+  const double yaw_rate_radps = (after.q_WB * after.w_B).z();
+  metrics_.AddVehicleSample(ToSeconds(t_), after.p_WB, after.v_WB, yaw_rate_radps, distance,
+                            reference_.p_W);
   const double goal_distance_m = (after.p_WB - setup_.goal_W).norm();
   failures_.GoalDistance(t_, goal_distance_m);
   const double radius = setup_.vehicle.radius_m;

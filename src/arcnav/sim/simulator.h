@@ -117,8 +117,9 @@ class Simulator {
   /// The true state as odometry, stamped now.
   Odometry CurrentOdometry() const { return ToOdometry(quad_.state(), t_); }
 
-  /// A planning round at this tick, for the failure classifier and the metrics.
-  void RecordRound(const PlanDiagnostics& diagnostics);
+  /// A planning round at this tick (the planner's view of it), for the failure classifier and
+  /// the metrics.
+  void RecordRound(const RoundView& round);
 
   /// One physics tick: at a control tick the outer loop tracks `reference` (which must be
   /// finite: InputError), then the physics step, then the collision, goal and time checks.

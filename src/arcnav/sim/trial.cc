@@ -49,7 +49,7 @@ TrialResult RunTrial(const SimulatorSetup& setup, Planner* planner,
     if (t >= next_plan) {
       const PlanDiagnostics d = planner->Plan(t);
       result.planner_wall_s += d.compute_ms * 1e-3;
-      sim.RecordRound(d);
+      sim.RecordRound(planner->last_round());
       if (observers.on_round) observers.on_round(*planner);
       next_plan = CeilToTick(++plan_k * plan_ns, sim.physics_period_ns());
     }

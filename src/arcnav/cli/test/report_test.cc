@@ -231,6 +231,9 @@ json Record(const std::string& planner, const std::string& scene, double density
   const double y0 = -20.0 + 5.0 * pair;
   for (int i = 0; i <= 20; ++i)
     path.push_back({10.0 + 3.5 * i, y0 + 2.0 * std::sin(0.3 * i + u(*rng))});
+  const double flight_time = 70.0 / speed * (1.0 + 0.4 * u(*rng));
+  // The time breakdown (sim/metrics.h): parts that sum to the flight time.
+  const double take_off = 1.0 + u(*rng), narrow = 3.0 * u(*rng), turning = 2.0 * u(*rng);
   return {{"trial_id", id},
           {"planner", planner},
           {"scene", scene},
@@ -240,7 +243,14 @@ json Record(const std::string& planner, const std::string& scene, double density
           {"pair", pair},
           {"run", run},
           {"outcome", outcome},
-          {"flight_time_s", 70.0 / speed * (1.0 + 0.4 * u(*rng))},
+          {"flight_time_s", flight_time},
+          {"time_take_off_s", take_off},
+          {"time_narrow_pass_s", narrow},
+          {"time_turning_in_place_s", turning},
+          {"time_at_rest_s", 0.0},
+          {"time_below_80pct_s", 0.0},
+          {"time_goal_approach_s", 0.0},
+          {"time_cruise_s", flight_time - take_off - narrow - turning},
           {"path_length_m", 70.0 * (1.0 + 0.2 * u(*rng))},
           {"control_effort", std::pow(10.0, 1.0 + 2.0 * u(*rng))},
           {"path_xy", path},
@@ -292,7 +302,7 @@ TEST(Report, CountsAndMeansMatchABruteForceRecount) {
   const auto names = FigureNames(summary);
   for (const char* n :
        {"rate_success", "rate_collision", "rate_timeout", "metrics_forest", "trajectories_forest",
-        "outcomes_disaster", "metrics_disaster", "trajectories_disaster"}) {
+        "outcomes_disaster", "metrics_disaster", "trajectories_disaster", "time_breakdown"}) {
     EXPECT_TRUE(Has(names, n)) << n;
   }
   EXPECT_EQ(summary["configuration"]["trials"], records.size());
@@ -304,7 +314,7 @@ TEST(Report, CountsAndMeansMatchABruteForceRecount) {
   // Brute-force recount per planner and per forest cell.
   struct Tally {
     int trials = 0, success = 0, collision = 0, timeout = 0;
-    double sum_time = 0.0, sum_path = 0.0, sum_effort = 0.0;
+    double sum_time = 0.0, sum_path = 0.0, sum_effort = 0.0, sum_narrow = 0.0, sum_cruise = 0.0;
   };
   std::map<std::string, Tally> per_planner;
   std::map<std::tuple<std::string, double, double>, Tally> per_cell;
@@ -321,6 +331,8 @@ TEST(Report, CountsAndMeansMatchABruteForceRecount) {
         t->sum_time += r["flight_time_s"].get<double>();
         t->sum_path += r["path_length_m"].get<double>();
         t->sum_effort += r["control_effort"].get<double>();
+        t->sum_narrow += r["time_narrow_pass_s"].get<double>();
+        t->sum_cruise += r["time_cruise_s"].get<double>();
       }
       t->collision += o == "collision";
       t->timeout += o == "timeout";
@@ -336,6 +348,9 @@ TEST(Report, CountsAndMeansMatchABruteForceRecount) {
       EXPECT_NEAR(s["mean_flight_time_s"].get<double>(), t.sum_time / t.success, 1e-9) << what;
       EXPECT_NEAR(s["mean_path_length_m"].get<double>(), t.sum_path / t.success, 1e-9) << what;
       EXPECT_NEAR(s["mean_control_effort"].get<double>(), t.sum_effort / t.success, 1e-9) << what;
+      EXPECT_NEAR(s["mean_time_narrow_pass_s"].get<double>(), t.sum_narrow / t.success, 1e-9)
+          << what;
+      EXPECT_NEAR(s["mean_time_cruise_s"].get<double>(), t.sum_cruise / t.success, 1e-9) << what;
     } else {
       EXPECT_TRUE(s["mean_flight_time_s"].is_null()) << what;
     }

@@ -304,6 +304,118 @@ TEST(ForwardArcPlanner, NarrowPassageFliesASlotSlowerWithTheSmallerRadius) {
   EXPECT_EQ(open.last_round().pass, "nominal");
 }
 
+// Closed loop with perfect tracking over open ground toward a goal 80 m ahead.
+struct OpenFlight {
+  double max_speed_mps = 0.0;
+  double max_accel_mps2 = 0.0;
+  double seconds_to_80pct = std::numeric_limits<double>::infinity();
+  double seconds_to_goal = std::numeric_limits<double>::infinity();
+  double min_round_speed_mps = std::numeric_limits<double>::infinity();  ///< rounds en route
+};
+OpenFlight FlyTheOpenField(bool adaptive, double cap_mps) {
+  ForwardArcOptions options;
+  options.library.speed_mps = cap_mps;
+  options.adaptive_speed.enabled = adaptive;
+  ForwardArcPlanner planner(options);
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  const Eigen::Vector3d goal(80, 0, 1.5);
+  planner.SetGoal(goal);
+  const AnalyticScene ground = Ground();
+  OpenFlight out;
+  for (int k = 0; k < 12 * 60; ++k) {
+    const TimeNs t = FromSeconds(k * options.period_s);
+    const FlatState r = planner.Reference(t);
+    const double v = r.v_W.norm();
+    out.max_speed_mps = std::max(out.max_speed_mps, v);
+    out.max_accel_mps2 = std::max(out.max_accel_mps2, r.a_W.norm());
+    if (v >= 0.8 * cap_mps) out.seconds_to_80pct = std::min(out.seconds_to_80pct, ToSeconds(t));
+    planner.AddDepthFrame(Frame(ground, t, r.p_W, r.yaw));
+    const PlanDiagnostics d = planner.Plan(t);
+    if (d.status == PlanStatus::kGoalReached) {
+      out.seconds_to_goal = ToSeconds(t);
+      break;
+    }
+    if (d.status == PlanStatus::kCommitted && (goal - r.p_W).norm() > 20.0) {
+      out.min_round_speed_mps = std::min(out.min_round_speed_mps, planner.last_round().speed_mps);
+    }
+  }
+  return out;
+}
+
+TEST(ForwardArcPlanner, AdaptiveSpeedCruisesAtTheCapWithinTheLimitsInTheOpen) {
+  const double a_max = StopLimits().max_decel_mps2;
+  for (const double cap : {3.0, 5.0}) {
+    SCOPED_TRACE(::testing::Message() << "cap " << cap << " m/s");
+    const OpenFlight fixed = FlyTheOpenField(false, cap);
+    const OpenFlight adaptive = FlyTheOpenField(true, cap);
+    // Nothing in the way: every round en route commits the fastest level, the cap.
+    EXPECT_DOUBLE_EQ(adaptive.min_round_speed_mps, cap);
+    // The cap is the commanded maximum: the reference stays within 5 % of it, and the start
+    // within the stop's acceleration limit (a start is a stop played backwards).
+    EXPECT_LE(adaptive.max_speed_mps, 1.05 * cap);
+    EXPECT_GT(adaptive.max_speed_mps, 0.98 * cap);
+    EXPECT_LE(adaptive.max_accel_mps2, 1.01 * a_max);
+    EXPECT_LE(adaptive.seconds_to_goal, fixed.seconds_to_goal);
+    EXPECT_LT(adaptive.seconds_to_goal, 80.0 / cap + 4.0);
+  }
+  // At 3 m/s the start's limits allow a 1.3 s blend, where the paper's library blends over 2 s.
+  EXPECT_LT(FlyTheOpenField(true, 3.0).seconds_to_80pct,
+            FlyTheOpenField(false, 3.0).seconds_to_80pct - 0.3);
+}
+
+// A wide wall 3.4 m ahead of a hovering vehicle, a 3 m/s cap. The paper's fixed-speed library
+// (a 2 s blend to 3 m/s: 3 m) comes within r_coll of the wall with every arc, so it has
+// nothing feasible; adaptive speed commits a slower level (its 2 s reach is shorter) whose
+// primitive and stop keep r_coll.
+TEST(ForwardArcPlanner, AdaptiveSpeedCommitsASlowerLevelWhereTheFastArcsAreBlocked) {
+  AnalyticScene wall = Ground();
+  constexpr double kWallX = 3.4;
+  wall.boxes.push_back({Eigen::Vector3d(kWallX, -30.0, -1), Eigen::Vector3d(kWallX + 1.0, 30.0, 20)});
+  const auto plan = [&](bool adaptive) {
+    ForwardArcOptions options;
+    options.library.speed_mps = 3.0;
+    options.recovery_yaw_rate_radps = 0.0;
+    options.narrow.enabled = false;
+    options.guidance.enabled = false;  // the paper's Euclidean cost: the goal is behind the wall
+    options.adaptive_speed.enabled = adaptive;
+    auto planner = std::make_unique<ForwardArcPlanner>(options);
+    planner->KeepRoundDetails(true);
+    planner->Reset(FlatState::Hover(kStart, 0.0), 0);
+    planner->SetGoal({30, 0, 1.5});
+    planner->AddDepthFrame(Frame(wall, 0));
+    const PlanDiagnostics d = planner->Plan(0);
+    return std::make_pair(std::move(planner), d);
+  };
+  const auto [paper, d_paper] = plan(false);
+  EXPECT_EQ(d_paper.status, PlanStatus::kNoFeasiblePlan);
+
+  const auto [planner, d] = plan(true);
+  ASSERT_EQ(d.status, PlanStatus::kCommitted);
+  const RoundView& round = planner->last_round();
+  EXPECT_EQ(round.pass, "nominal");
+  EXPECT_LT(round.speed_mps, 3.0);
+  EXPECT_GE(round.speed_mps, ForwardArcOptions().adaptive_speed.min_speed_mps);
+  EXPECT_THAT(d.reason, ::testing::StartsWith("slower: "));
+  EXPECT_DOUBLE_EQ(round.verified_radius_m, 0.6);
+  ASSERT_GE(round.chosen, 0);
+  const CandidateView& rec = round.candidates[round.chosen];
+  ASSERT_NE(rec.stop, nullptr);
+  // What can be flown without another check: the primitive until the next round, then its stop.
+  double min_gap = std::numeric_limits<double>::infinity(), max_speed = 0.0;
+  const double t_p = ForwardArcOptions().period_s;
+  for (double t = 0.0; t <= t_p; t += 0.005) {
+    min_gap = std::min(min_gap, kWallX - rec.trajectory->Evaluate(t).p_W.x());
+  }
+  for (double t = 0.0; t <= rec.stop->duration_s(); t += 0.01) {
+    const FlatState r = rec.stop->Evaluate(t);
+    min_gap = std::min(min_gap, kWallX - r.p_W.x());
+    max_speed = std::max(max_speed, r.v_W.norm());
+  }
+  EXPECT_GE(min_gap, 0.6);
+  EXPECT_LE(max_speed, round.speed_mps + 1e-6);
+  EXPECT_TRUE(planner->schedule().EndsAtRest());
+}
+
 TEST(ForwardArcOptions, ValidationNamesTheKey) {
   auto error = [](const std::string& text) -> std::string {
     try {
@@ -326,6 +438,17 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
   // The narrow radius must clear the vehicle (0.3 m): not a key of its own, but checked.
   EXPECT_THAT(error("narrow: {collision_radius_m: 0.25}"),
               HasSubstr("must exceed the vehicle's radius vehicle.radius_m"));
+  EXPECT_THAT(error("adaptive_speed: {speed_fractions: [0.5, 1.0]}"),
+              HasSubstr("forward_arc.adaptive_speed.speed_fractions: must be decreasing"));
+  EXPECT_THAT(error("adaptive_speed: {speed_fractions: []}"),
+              HasSubstr("forward_arc.adaptive_speed.speed_fractions: must not be empty"));
+  EXPECT_THAT(error("adaptive_speed: {speed_fractions: [1.0, 1.5]}"),
+              HasSubstr("forward_arc.adaptive_speed.speed_fractions[1]"));
+  EXPECT_THAT(error("adaptive_speed: {min_blend_s: 0.05}"),
+              HasSubstr("forward_arc.adaptive_speed.min_blend_s (0.05) must be longer than "
+                        "forward_arc.period_s"));
+  EXPECT_THAT(error("adaptive_speed: {lookahead: 3}"),
+              HasSubstr("forward_arc.adaptive_speed.lookahead: unknown key"));
   EXPECT_EQ(error(""), "");
 }
 

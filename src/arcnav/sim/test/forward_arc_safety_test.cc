@@ -98,8 +98,8 @@ void CheckCommit(const Planner& planner, const Scene& scene, double delta, Verif
   radius->Committed(round);
 }
 
-TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
-  ForwardArcOptions options;
+// Nine forest flights (3 seeds × 3 pairs, ρ = 0.1) with every commit checked.
+void FlyForestFlightsChecked(const ForwardArcOptions& options, const char* label) {
   const double delta = options.library.sample_spacing_m / 2.0 + 0.001 + 0.034;
   SceneOptions scene_options;
   scene_options.forest.density_per_m2 = 0.1;
@@ -144,17 +144,34 @@ TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
   EXPECT_EQ(commits.goal_stops, successes);  // every success ends with a checked goal stop
   EXPECT_GE(successes, flights - 1);
   std::printf(
-      "safety: %d flights, %d successes, %d rounds, %d commits (%d primitives of which %d narrow, "
+      "safety (%s): %d flights, %d successes, %d rounds, %d commits (%d primitives of which %d narrow, "
       "%d turns in place, %d goal stops), %zu violations\n",
-      flights, successes, rounds_checked, commits.total(), commits.primitives, commits.narrow,
+      label, flights, successes, rounds_checked, commits.total(), commits.primitives, commits.narrow,
       commits.turns, commits.goal_stops, violations.size());
+}
+
+TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
+  FlyForestFlightsChecked(ForwardArcOptions(), "fixed speed, 3 m/s");
+}
+
+// Adaptive speed: several levels per round, fast starts continued round after round; the
+// stop of whatever is chosen is verified like any other.
+TEST(ForwardArcSafety, AdaptiveSpeedKeepsTheInvariant) {
+  for (const double cap : {3.0, 5.0}) {
+    SCOPED_TRACE(::testing::Message() << "cap " << cap << " m/s");
+    ForwardArcOptions options;
+    options.adaptive_speed.enabled = true;
+    options.library.speed_mps = cap;
+    FlyForestFlightsChecked(options, cap < 4.0 ? "adaptive speed, cap 3 m/s"
+                                               : "adaptive speed, cap 5 m/s");
+  }
 }
 
 // The same invariant in the enclosed mesh scenes of the disaster suite (low ceilings, walls
 // beside the camera: the ±29.5° vertical field of view leaves the ceiling out of view near the
 // vehicle), on seeded trials that collided before the view margin lost its fallback.
 // ARCNAV_SAFETY_CASES="scene pair run;..." replaces the list (diagnosis).
-TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
+void FlyDisasterFlightsChecked(bool adaptive_speed) {
   std::vector<std::tuple<std::string, int, int>> cases{
       {"cave2", 3, 1}, {"sewer2", 2, 3}, {"sewer6", 0, 2}};
   double time_cap_s = 14.0;
@@ -185,6 +202,7 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
     // Fly the time cap at most (the planner's invariant is checked at every round anyway).
     config["trial"]["timeout_base_s"] = time_cap_s;
     config["trial"]["timeout_factor"] = 0.0;
+    config["forward_arc"]["adaptive_speed"]["enabled"] = adaptive_speed;
     // ARCNAV_SAFETY_SET="section.key=value" overrides one option (diagnosis).
     if (const char* set = std::getenv("ARCNAV_SAFETY_SET")) ApplyOverride(&config, set);
     request.config = config;
@@ -214,10 +232,18 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
   EXPECT_TRUE(violations.empty()) << violations.size() << " violating commits";
   EXPECT_GT(commits.primitives, 100);
   std::printf(
-      "disaster safety: %d flights, %d commits (%d primitives of which %d narrow, %d turns in "
-      "place, %d goal stops), %zu violations\n",
-      flights, commits.total(), commits.primitives, commits.narrow, commits.turns,
+      "disaster safety (%s): %d flights, %d commits (%d primitives of which %d narrow, %d turns "
+      "in place, %d goal stops), %zu violations\n",
+      adaptive_speed ? "adaptive speed" : "fixed speed", flights, commits.total(), commits.primitives, commits.narrow, commits.turns,
       commits.goal_stops, violations.size());
+}
+
+TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
+  FlyDisasterFlightsChecked(/*adaptive_speed=*/false);
+}
+
+TEST(ForwardArcSafety, DisasterScenesAdaptiveSpeedKeepsTheInvariant) {
+  FlyDisasterFlightsChecked(/*adaptive_speed=*/true);
 }
 
 }  // namespace

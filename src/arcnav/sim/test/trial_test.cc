@@ -120,6 +120,16 @@ TEST(Trial, SuccessWithinToleranceAndTimeoutAtTheLimit) {
     EXPECT_GT(r.metrics.final_goal_distance_m, 0.99);
     EXPECT_NEAR(r.metrics.path_length_m, 10.0 - std::sqrt(1.0 - 0.25), 0.05);
     EXPECT_GT(r.metrics.control_effort, 0.0);
+    // Where the time went: the parts sum to the flight time; v(t) = 2 (1 − e^{−t/0.8}) reaches
+    // 80 % of 2 m/s at 0.8 ln 5 = 1.29 s (plus the controller's lag); the goal approach starts
+    // 4 m (2 m/s × 2 s) before the goal; nothing rests, turns or crawls in between.
+    const TimeBreakdown& b = r.metrics.time;
+    EXPECT_NEAR(b.total_s(), r.metrics.flight_time_s, 1e-9);
+    EXPECT_NEAR(b.take_off_s + b.at_rest_s, 1.29, 0.2);
+    EXPECT_GT(b.goal_approach_s, 1.5);
+    EXPECT_GT(b.cruise_s, 1.0);
+    EXPECT_EQ(b.turning_in_place_s, 0.0);
+    EXPECT_EQ(b.narrow_pass_s, 0.0);
   }
   {
     StraightLinePlanner planner(0.0);  // hovers forever
@@ -132,6 +142,7 @@ TEST(Trial, SuccessWithinToleranceAndTimeoutAtTheLimit) {
     EXPECT_NEAR(r.sim_time_s, 2.0 + 10.0 / 2.0, 1e-9);
     EXPECT_NEAR(r.metrics.path_length_m, 0.0, 1e-6);
     EXPECT_EQ(r.metrics.control_effort, 0.0);
+    EXPECT_NEAR(r.metrics.time.at_rest_s, r.metrics.flight_time_s, 1e-9);  // hovered throughout
   }
 }
 
