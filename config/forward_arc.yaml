@@ -32,7 +32,7 @@ forward_arc:
     keyframe_angle_rad: 0.5
     keyframe_max_age_s: 10.0
   goal_tolerance_m: 1.0
-  check_all_primitives: true
+  check_all_primitives: false    # true: check the whole library (the same choice; kept details always do)
   recovery_yaw_rate_radps: 0.8   # arcnav extension: turn in place when stuck; 0 = paper
   goal_approach_min_speed_mps: 1.0  # arcnav extension: slow down near the goal so arcs can turn onto it; 0 = paper
   guidance:                      # arcnav extension: cost-to-go on a map of all returns seen (docs/forward_arc.md)

@@ -21,6 +21,14 @@ constexpr double kSlackM = 1e-9;
 // The search starts at the finest level whose tiles cover the query's image footprint in at
 // most this many nodes (measured: 4 beats 1, 2, 6, 16 and 36 on the forest benchmark).
 constexpr int kMaxStartNodes = 4;
+// The memo of IsFree (DepthHistory::ObstacleWithin): a search that finds nothing within
+// r + kMemoMarginM of p leaves a ball known free, which answers the queries within kMemoMarginM
+// of p (consecutive samples 0.15 m apart, the library's primitives and stops that share their
+// first metres). kMemoSlackM absorbs rounding between camera and world coordinates. At most
+// kMemoCap entries of each kind are kept (then the memo starts again).
+constexpr double kMemoMarginM = 0.2;
+constexpr double kMemoSlackM = 1e-9;
+constexpr std::size_t kMemoCap = 256;
 
 struct Node {
   float lo;  // min depth of the tile's returns; +inf when the tile has none
@@ -57,7 +65,8 @@ struct DepthHistory::Frame {
   /// axis): a ball of radius r about a point on the axis is held only beyond r / sin θ.
   /// 0 when the principal point lies outside the image (no point of the axis is held).
   double near_field_per_m = 0.0;
-  bool AnyWithin(const Eigen::Vector3d& p_C, double r) const;
+  /// Whether a return lies within r of p_C; the first found in *hit_C when given.
+  bool AnyWithin(const Eigen::Vector3d& p_C, double r, Eigen::Vector3d* hit_C = nullptr) const;
   // The exact nearest distance when below max_m, else +inf.
   double NearestDistance(const Eigen::Vector3d& p_C, double max_m = kInf) const;
   std::size_t Bytes() const;
@@ -65,7 +74,8 @@ struct DepthHistory::Frame {
  private:
   [[gnu::always_inline]] double BoxDist2(int level, int tx, int ty, const Node& n,
                                          const Eigen::Vector3d& p) const;
-  bool LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2) const;
+  bool LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2,
+                     Eigen::Vector3d* hit) const;
   double LeafNearest2(int tx, int ty, const Eigen::Vector3d& p, double best2) const;
 };
 
@@ -212,7 +222,8 @@ inline double DepthHistory::Frame::BoxDist2(int level, int tx, int ty, const Nod
   return dx * dx + dy * dy + dz * dz;
 }
 
-bool DepthHistory::Frame::LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2) const {
+bool DepthHistory::Frame::LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2,
+                                        Eigen::Vector3d* hit) const {
   const int u0 = tx << kLeafShift, u1 = std::min(u0 + kLeafPx, W);
   const int v0 = ty << kLeafShift, v1 = std::min(v0 + kLeafPx, H);
   for (int v = v0; v < v1; ++v) {
@@ -222,7 +233,10 @@ bool DepthHistory::Frame::LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p
       const double d = row[u];
       if (d <= 0.0) continue;
       const double dx = ax[u] * d - p.x(), dy = b * d - p.y(), dz = d - p.z();
-      if (dx * dx + dy * dy + dz * dz < r2) return true;
+      if (dx * dx + dy * dy + dz * dz < r2) {
+        if (hit != nullptr) *hit = Eigen::Vector3d(ax[u] * d, b * d, d);
+        return true;
+      }
     }
   }
   return false;
@@ -245,7 +259,8 @@ double DepthHistory::Frame::LeafNearest2(int tx, int ty, const Eigen::Vector3d& 
   return best2;
 }
 
-bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r) const {
+bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r,
+                                    Eigen::Vector3d* hit_C) const {
   if (!(r > 0.0)) return false;
   const double r2 = r * r;
   const double rp = r + kSlackM;
@@ -298,7 +313,7 @@ bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r) const {
         if (z + rp < n.lo || z - rp > n.hi) continue;
         if (BoxDist2(it.level, it.tx, it.ty, n, p) > rp2) continue;
         if (it.level == 0) {
-          if (LeafAnyWithin(it.tx, it.ty, p, r2)) return true;
+          if (LeafAnyWithin(it.tx, it.ty, p, r2, hit_C)) return true;
           continue;
         }
         const Level& c = levels[it.level - 1];
@@ -417,6 +432,7 @@ DepthHistory& DepthHistory::operator=(DepthHistory&&) noexcept = default;
 
 void DepthHistory::Insert(const DepthFrame& frame) {
   frame.Validate();
+  ForgetMemo();
   if (!frames_.empty()) {
     const TimeNs newest = frames_.front()->stamp_ns;
     ARCNAV_THROW_UNLESS(frame.stamp_ns >= newest,
@@ -471,6 +487,7 @@ void DepthHistory::Insert(const DepthFrame& frame) {
 }
 
 void DepthHistory::Clear() {
+  ForgetMemo();
   keyframes_ = 0;
   while (!frames_.empty()) {
     pool_.push_back(std::move(frames_.back()));
@@ -538,11 +555,62 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
   return newest_status;
 }
 
-bool DepthHistory::AnyFrameWithin(const Eigen::Vector3d& p_W, double r) const {
+void DepthHistory::ForgetMemo() const {
+  free_balls_.clear();
+  obstacles_.clear();
+}
+
+bool DepthHistory::Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
+                          const Frame* only, Obstacle* hit) const {
+  Eigen::Vector3d hit_C;
+  if (only != nullptr) {
+    if (!only->AnyWithin(p_C, r, &hit_C)) return false;
+    *hit = {only->X_WC * hit_C, (hit_C - p_C).squaredNorm(), only};
+    return true;
+  }
   for (const auto& f : frames_) {
-    if (f->AnyWithin(f->R_CW * p_W + f->p_CW, r)) return true;
+    const Eigen::Vector3d q = f->R_CW * p_W + f->p_CW;
+    if (f->AnyWithin(q, r, &hit_C)) {
+      *hit = {f->X_WC * hit_C, (hit_C - q).squaredNorm(), f.get()};
+      return true;
+    }
   }
   return false;
+}
+
+bool DepthHistory::ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C,
+                                  double r, const Frame* only) const {
+  // Known free: a ball about c with no return of the frames that count (`only`, or a ball of
+  // every frame) nearer than R to c holds the r-ball about p when |p - c| + r <= R.
+  for (auto it = free_balls_.rbegin(); it != free_balls_.rend(); ++it) {
+    if ((it->frame == nullptr || it->frame == only) &&
+        (p_W - it->c_W).norm() + r <= it->clear_m - kMemoSlackM) {
+      ++memo_answers_;
+      return false;
+    }
+  }
+  // Known obstacle: a return found earlier, of a frame that counts, within r.
+  const double r2 = r * r;
+  for (auto it = obstacles_.rbegin(); it != obstacles_.rend(); ++it) {
+    if ((only == nullptr || it->frame == only) && (p_W - it->p_W).squaredNorm() < r2) {
+      ++memo_answers_;
+      return true;
+    }
+  }
+  if (free_balls_.size() >= kMemoCap || obstacles_.size() >= kMemoCap) ForgetMemo();
+  // Search once with the radius grown by the memo's margin: nothing there leaves a free ball;
+  // a return within r answers; one between r and the grown radius leaves the exact search.
+  const double grown = r + kMemoMarginM;
+  Obstacle hit;
+  if (!Search(p_W, p_C, grown, only, &hit)) {
+    free_balls_.push_back({p_W, grown, only});
+    return false;
+  }
+  obstacles_.push_back(hit);
+  if (hit.dist2_at_query < r2) return true;
+  if (!Search(p_W, p_C, r, only, &hit)) return false;
+  obstacles_.push_back(hit);
+  return true;
 }
 
 namespace {
@@ -603,9 +671,9 @@ QueryStatus DepthHistory::IsFree(const Eigen::Vector3d& p_W, double r_coll_m) co
   bool near_field;
   const QueryStatus s = FirstFree(p_W, r_coll_m, &index, &p_C, &near_field);
   if (index < 0) return s;
-  const bool near = near_field ? AnyFrameWithin(p_W, r_coll_m)
-                               : frames_[static_cast<std::size_t>(index)]->AnyWithin(p_C, r_coll_m);
-  return near ? QueryStatus::kNearObstacle : QueryStatus::kFree;
+  const Frame* only = near_field ? nullptr : frames_[static_cast<std::size_t>(index)].get();
+  return ObstacleWithin(p_W, p_C, r_coll_m, only) ? QueryStatus::kNearObstacle
+                                                  : QueryStatus::kFree;
 }
 
 BatchResult DepthHistory::IsFreeBatch(std::span<const Eigen::Vector3d> p_W, double r_coll_m) const {

@@ -230,6 +230,8 @@ class DepthHistory {
   /// deterministic compute budgets.
   std::int64_t query_count() const { return query_count_; }
   void ResetQueryCount() { query_count_ = 0; }
+  /// IsFree answers given by its memo (no search), since construction.
+  std::int64_t memo_answers() const { return memo_answers_; }
 
   /// Heap bytes held for frame i (depth copy, pyramid, tables).
   std::size_t FrameMemoryBytes(int i) const;
@@ -243,8 +245,29 @@ class DepthHistory {
   /// *near_field tells whether it answers by the near-field rule (no frame holds the ball).
   QueryStatus FirstFree(const Eigen::Vector3d& p_W, double r, int* index, Eigen::Vector3d* p_C,
                         bool* near_field) const;
-  /// Whether any kept frame has an obstacle point within r of p_W (near-field answers).
-  bool AnyFrameWithin(const Eigen::Vector3d& p_W, double r) const;
+  /// A return found by IsFree: where it is, its squared distance from the query point (in
+  /// the frame's camera), and its frame.
+  struct Obstacle {
+    Eigen::Vector3d p_W;
+    double dist2_at_query = 0.0;
+    const Frame* frame = nullptr;
+  };
+  /// A ball about c_W with no return nearer than clear_m: of `frame`, or of every kept frame
+  /// (frame == nullptr).
+  struct FreeBall {
+    Eigen::Vector3d c_W;
+    double clear_m = 0.0;
+    const Frame* frame = nullptr;
+  };
+  /// Whether a return lies within r of p_W: of frame `only` (p_C: p_W in its camera), or of any
+  /// kept frame (only == nullptr: near-field answers). Exact, and memoized: the free balls and
+  /// returns it found since the frames last changed answer later queries they decide.
+  bool ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
+                      const Frame* only) const;
+  /// The search behind ObstacleWithin (no memo); the return found in *hit.
+  bool Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
+              const Frame* only, Obstacle* hit) const;
+  void ForgetMemo() const;
   QueryResult QueryWithCutoff(
       const Eigen::Vector3d& p_W, double r,
       const std::function<double(int, const Eigen::Vector3d&)>& cutoff_m) const;
@@ -255,6 +278,11 @@ class DepthHistory {
   int keyframes_ = 0;                          // how many of frames_ (at the back) are keyframes
   std::vector<std::unique_ptr<Frame>> pool_;   // dropped frames, reused to avoid allocation
   mutable std::int64_t query_count_ = 0;
+  // IsFree's memo (ObstacleWithin), cleared whenever the frames change. Queries are const but
+  // fill it: a DepthHistory is used from one thread at a time, like its planner.
+  mutable std::vector<FreeBall> free_balls_;
+  mutable std::vector<Obstacle> obstacles_;
+  mutable std::int64_t memo_answers_ = 0;
 };
 
 }  // namespace arcnav

@@ -401,7 +401,7 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
   int chosen = -1;
   std::shared_ptr<const ForwardArcPrimitive> chosen_stop;
   for (int i : order) {
-    if (chosen >= 0 && (first_only || !options_.check_all_primitives)) break;
+    if (chosen >= 0 && (first_only || !(options_.check_all_primitives || details))) break;
     if (cost[i] > cost_bound) break;  // in cost order: every later one costs more
     const ForwardArcPrimitive& prim = library_[i].trajectory;
     ++out.candidates;

@@ -128,9 +128,12 @@ struct ForwardArcOptions {
   }();
   /// A stop is committed when the takeover state is this close to the goal [m].
   double goal_tolerance_m = 1.0;
-  /// Check every primitive (true: full diagnostics, the paper's behaviour) or only until the
-  /// first feasible one in cost order (false: same choice, fewer queries).
-  bool check_all_primitives = true;
+  /// Check every primitive (true: the paper evaluates the whole library) or only until the
+  /// first feasible one in cost order (false: the same choice, tested, with a fraction of the
+  /// queries). Rounds whose details are kept (KeepRoundDetails: replay pages, snapshots, the
+  /// ROS node's markers) check every primitive whatever this says, so that every candidate has
+  /// its verdict.
+  bool check_all_primitives = false;
   /// Recovery (arcnav's extension, not in the paper): when nothing is feasible and the
   /// takeover state is at rest, turn in place at this yaw rate [rad/s] (toward the goal's side
   /// first, then on in the same sense) so the camera sees new space; 0 disables. A turn in

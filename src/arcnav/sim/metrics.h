@@ -56,7 +56,7 @@ struct TrialMetrics {
   int rounds_no_feasible = 0;         ///< rounds that found nothing feasible (FoundNothingFeasible)
   int emergency_stops = 0;            ///< rounds whose status was kEmergencyStop
   int stops = 0;  ///< times the vehicle came to rest (< 0.1 m/s) away from the goal
-  double mean_feasible_fraction = 0.0;  ///< mean over rounds of feasible / evaluated
+  double mean_feasible_fraction = 0.0;  ///< mean over rounds of feasible / candidates checked
   double planner_ms_p50 = 0.0;
   double planner_ms_p99 = 0.0;
   double planner_ms_max = 0.0;

@@ -201,7 +201,7 @@ std::vector<Eigen::Vector3d> QueryPoints(const std::vector<DepthFrame>& frames, 
 // Runs history vs brute force on one random scene; returns the status histogram of Query.
 void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int frames_count,
                           int queries, std::map<QueryStatus, int>* histogram,
-                          std::map<int, int>* answering) {
+                          std::map<int, int>* answering, int* memo_answers) {
   std::mt19937_64 rng(seed);
   DepthHistoryOptions o;
   o.occlusion_margin_m = std::uniform_real_distribution<double>(0.0, 0.3)(rng);
@@ -276,17 +276,32 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
     }
     (*histogram)[want.status]++;
     (*answering)[want.index]++;
+    // Queries about p, as a trajectory's samples and the library's shared first metres make
+    // them: IsFree answers them from its memo (free balls, returns found) whenever it can, and
+    // must give the search's answer.
+    std::uniform_real_distribution<double> offset(-0.25, 0.25);
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d q = p + Eigen::Vector3d(offset(rng), offset(rng), offset(rng));
+      const double rq = k % 2 == 0 ? r : radius(rng);
+      const RefResult want_q = RefQuery(ref, o, q, rq);
+      const QueryStatus fast_q = history.IsFree(q, rq);
+      if (std::abs(want_q.distance - rq) > kTolM) ASSERT_EQ(fast_q, want_q.status) << "near p";
+      if (want_q.index >= 0 && want_q.distance < rq - kTolM) ASSERT_NE(fast_q, QueryStatus::kFree);
+    }
   }
+  *memo_answers += static_cast<int>(history.memo_answers());
 }
 
 TEST(DepthHistory, MatchesBruteForceOnSmallRandomScenes) {
   std::map<QueryStatus, int> histogram;
   std::map<int, int> answering;
+  int memo_answers = 0;
   // Sizes that are and are not multiples of the 4x4 leaf tiles, down to a single pixel.
   const int sizes[4][2] = {{48, 28}, {37, 23}, {13, 6}, {1, 1}};
   for (std::uint64_t seed = 1; seed <= 80; ++seed) {
     const int* wh = sizes[seed % 4];
-    CompareOnRandomScene(seed, SmallCamera(wh[0], wh[1]), 10, 300, &histogram, &answering);
+    CompareOnRandomScene(seed, SmallCamera(wh[0], wh[1]), 10, 300, &histogram, &answering,
+                         &memo_answers);
   }
   // The scenes must exercise every status and older answering frames, or the test is weak.
   for (QueryStatus s :
@@ -298,13 +313,16 @@ TEST(DepthHistory, MatchesBruteForceOnSmallRandomScenes) {
   for (const auto& [index, n] : answering) older += index >= 1 ? n : 0;
   EXPECT_GE(older, 500);
   EXPECT_GE(answering[-1], 500);
+  EXPECT_GE(memo_answers, 2000);  // of the 96 000 queries about the random points
 }
 
 TEST(DepthHistory, MatchesBruteForceOnFullSizeFrames) {
   std::map<QueryStatus, int> histogram;
   std::map<int, int> answering;
+  int memo_answers = 0;
   for (std::uint64_t seed = 100; seed < 103; ++seed) {
-    CompareOnRandomScene(seed, CameraIntrinsics{}, 3, 150, &histogram, &answering);
+    CompareOnRandomScene(seed, CameraIntrinsics{}, 3, 150, &histogram, &answering,
+                         &memo_answers);
   }
   EXPECT_GE(histogram[QueryStatus::kNearObstacle], 20);
   EXPECT_GE(histogram[QueryStatus::kFree], 20);
