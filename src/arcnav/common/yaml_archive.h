@@ -42,6 +42,10 @@ using EnumNames = std::vector<std::pair<E, std::string>>;
 /// Reads a struct from a YAML map; every key must be consumed by a Visit.
 class YamlReadArchive {
  public:
+  /// False: a Serialize that writes a key only in some cases (yaml_archive.h's kWrites) still
+  /// reads it always.
+  static constexpr bool kWrites = false;
+
   YamlReadArchive(const YAML::Node& node, std::string path);
 
   template <typename T>
@@ -114,6 +118,10 @@ class YamlReadArchive {
 /// write-through semantics alias nodes that share a handle).
 class YamlWriteArchive {
  public:
+  /// True: a Serialize may leave out a key that holds the value reproducing the behaviour from
+  /// before the key existed (so an old configuration's hash is kept); readers accept it always.
+  static constexpr bool kWrites = true;
+
   explicit YamlWriteArchive(YAML::Emitter* out) : out_(out) {}
 
   template <typename T>

@@ -12,7 +12,7 @@ set_source_files_properties(depth_camera.cc PROPERTIES COMPILE_OPTIONS
                             "-fno-math-errno;-fno-trapping-math")
 
 arcnav_add_test(scene_test
-  SOURCES test/scene_test.cc test/forest_test.cc test/depth_camera_test.cc
+  SOURCES test/scene_test.cc test/forest_test.cc test/depth_camera_test.cc test/capsule_test.cc
   DEPS arcnav::scene)
 arcnav_add_test(disaster_test SOURCES test/disaster_test.cc DEPS arcnav::scene)
 arcnav_add_test(scene_gltf_test SOURCES test/scene_gltf_test.cc DEPS arcnav::scene)

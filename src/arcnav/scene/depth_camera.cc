@@ -41,6 +41,13 @@ DepthCamera::DepthCamera(const DepthCameraOptions& options)
       }
     }
   }
+  // The inward normals of the four side planes of the view (through the optical centre and
+  // the outer pixel edges): p_C is in view iff n · p_C >= 0 for all four.
+  const double x_l = (-0.5 - k.cx_px) / k.fx_px, x_r = (k.width_px - 0.5 - k.cx_px) / k.fx_px;
+  const double y_t = (-0.5 - k.cy_px) / k.fy_px, y_b = (k.height_px - 0.5 - k.cy_px) / k.fy_px;
+  side_planes_C_ = {
+      Eigen::Vector3d(1.0, 0.0, -x_l).normalized(), Eigen::Vector3d(-1.0, 0.0, x_r).normalized(),
+      Eigen::Vector3d(0.0, 1.0, -y_t).normalized(), Eigen::Vector3d(0.0, -1.0, y_b).normalized()};
 }
 
 DepthFrame DepthCamera::Render(const Scene& scene, const Eigen::Isometry3d& X_WB,
@@ -54,6 +61,8 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr float kInfF = std::numeric_limits<float>::infinity();
+// Length of the pieces a capsule is cut into for its pixel rectangles [m].
+constexpr double kCapsulePieceM = 0.2;
 
 // The inclusive pixel rectangle that may see the box [lo, hi] (world frame); empty (u0 > u1)
 // when no part of the box lies in front of the camera within max range. The box is clipped
@@ -211,6 +220,40 @@ void DepthCamera::RenderInto(const Scene& scene, const Eigen::Isometry3d& X_WB, 
       row.base_y = y * c1[1] + c2[1];
       row.base_z = y * c1[2] + c2[2];
       CylinderRow(row, x_C, rect.u0, rect.u1, depth + static_cast<std::size_t>(v) * width);
+    }
+  }
+
+  // Capsules (branches), each culled by its bounding sphere against the view, then cut into
+  // pieces whose projected bounding rectangles are tested pixel by pixel in double precision
+  // (thin and oblique: one rectangle for a whole branch would hold mostly empty pixels).
+  if (!scene.capsules().empty()) {
+    const double max_range = k.max_range_m;
+    const Eigen::Vector3d d0 = R_WC.col(0), d1 = R_WC.col(1), d2 = R_WC.col(2);
+    for (const Capsule& c : scene.capsules()) {
+      const Eigen::Vector3d ab = c.b_W - c.a_W;
+      const double length = ab.norm();
+      const double bound = 0.5 * length + c.radius_m;
+      const Eigen::Vector3d mid_C = R_CW * (0.5 * (c.a_W + c.b_W) - p_WC);
+      if (mid_C.z() + bound < 0.0 || mid_C.z() - bound > max_range) continue;
+      bool outside = false;
+      for (const Eigen::Vector3d& plane : side_planes_C_) outside |= plane.dot(mid_C) < -bound;
+      if (outside) continue;
+      const int pieces = std::max(1, static_cast<int>(std::ceil(length / kCapsulePieceM)));
+      for (int j = 0; j < pieces; ++j) {
+        const Eigen::Vector3d a = c.a_W + (static_cast<double>(j) / pieces) * ab;
+        const Eigen::Vector3d b = c.a_W + (static_cast<double>(j + 1) / pieces) * ab;
+        const Eigen::Vector3d lo = a.cwiseMin(b).array() - c.radius_m;
+        const Eigen::Vector3d hi = a.cwiseMax(b).array() + c.radius_m;
+        const PixelRect rect = ProjectBox(lo, hi, R_CW, p_WC, k);
+        for (int v = rect.v0; v <= rect.v1; ++v) {
+          const Eigen::Vector3d base = static_cast<double>(y_C_of_v_[v]) * d1 + d2;
+          float* row = depth + static_cast<std::size_t>(v) * width;
+          for (int u = rect.u0; u <= rect.u1; ++u) {
+            const double t = RayCapsuleHit(c, p_WC, base + static_cast<double>(x_C_of_u_[u]) * d0);
+            if (t < row[u]) row[u] = static_cast<float>(t);
+          }
+        }
+      }
     }
   }
 

@@ -16,6 +16,8 @@
 //    box: a cylinder whose box lies behind the camera or beyond max range costs nothing, one
 //    whose box straddles the camera plane is tested over the whole image. A forest needs no
 //    BVH, and the per-pixel test is a branch-free loop the compiler vectorises;
+//  - each capsule (a branch) exactly in double precision (RayCapsuleHit), when its bounding
+//    sphere meets the view, over the projected boxes of 0.2 m pieces of it;
 //  - boxes and meshes with Embree 3: 4x4 pixel tiles traced as 16-ray packets (coherent
 //    context), each ray's far limit the nearest depth found so far, so the BVH culls whatever
 //    lies behind a trunk, under the ground or beyond the sensing range.
@@ -24,6 +26,7 @@
 // Thread-safety: Render is const and keeps its state on the stack; one DepthCamera may render
 // from several threads at once, also into the same Scene.
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -61,6 +64,8 @@ class DepthCamera {
   // (-1 for lanes past the image edge).
   std::vector<float> tile_x_C_, tile_y_C_;
   std::vector<int> tile_pixel_;
+  // Inward unit normals of the view's four side planes in C (capsule culling).
+  std::array<Eigen::Vector3d, 4> side_planes_C_;
 };
 
 }  // namespace arcnav

@@ -31,6 +31,17 @@ constexpr int kMaxForestPairs = 10'000;
 constexpr double kMaxForestTrunks = 2e6;
 }  // namespace
 
+void BranchOptions::Validate(const std::string& path) const {
+  CheckInRange(path + ".per_trunk", per_trunk, 0.0, 100.0);
+  CheckInRange(path + ".diameter_min_m", diameter_min_m, 1e-4, 1.0);
+  CheckInRange(path + ".diameter_max_m", diameter_max_m, diameter_min_m, 1.0);
+  CheckInRange(path + ".length_min_m", length_min_m, 0.0, 20.0);
+  CheckInRange(path + ".length_max_m", length_max_m, length_min_m, 20.0);
+  CheckInRange(path + ".z_min_m", z_min_m, 0.0, 1000.0);
+  CheckInRange(path + ".z_max_m", z_max_m, z_min_m, 1000.0);
+  CheckInRange(path + ".max_elevation_rad", max_elevation_rad, 0.0, 1.5);
+}
+
 void ForestOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".density_per_m2", density_per_m2, 0.0, 1.0);
   CheckPositive(path + ".trunk_diameter_m", trunk_diameter_m);
@@ -43,6 +54,10 @@ void ForestOptions::Validate(const std::string& path) const {
   CheckNonNegative(path + ".clear_radius_m", clear_radius_m);
   CheckPositive(path + ".altitude_m", altitude_m);
   CheckAtLeast(path + ".pair_count", pair_count, 1);
+  branches.Validate(path + ".branches");
+  ARCNAV_THROW_UNLESS(branches.per_trunk == 0.0 || branches.z_max_m <= trunk_height_m,
+                      path << ".branches.z_max_m (" << branches.z_max_m
+                           << ") must not exceed trunk_height_m (" << trunk_height_m << ")");
   // Bounds that keep the generator's counts and allocations finite: a forest 1e12 m long used
   // to be attempted until std::bad_alloc.
   CheckInRange(path + ".length_m", length_m, 0.0, kMaxForestExtentM);
@@ -91,6 +106,47 @@ std::vector<StartGoalPair> MakeStartGoalPairs(const ForestOptions& o) {
   }
   return pairs;
 }
+
+namespace {
+
+// The branches of BranchOptions, from their own stream of the seed. A branch that would come
+// within clear_radius_m of a start or goal is left out, its draws spent all the same, so the
+// others do not move.
+void AddBranches(const ForestOptions& o, std::uint64_t seed, Forest* forest) {
+  const BranchOptions& b = o.branches;
+  if (b.per_trunk <= 0.0) return;
+  std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
+                    0xB4A2C4E5u};
+  std::mt19937_64 rng(seq);
+  const auto uniform = [&](double lo, double hi) {
+    return lo + (hi - lo) * UniformFromBits(rng());
+  };
+  const double whole = std::floor(b.per_trunk), fraction = b.per_trunk - whole;
+  for (const Obstacle2d& trunk : forest->trunks) {
+    const int count = static_cast<int>(whole) + (UniformFromBits(rng()) < fraction ? 1 : 0);
+    for (int k = 0; k < count; ++k) {
+      const double z = uniform(b.z_min_m, b.z_max_m);
+      const double azimuth = uniform(0.0, 2.0 * std::numbers::pi);
+      const double elevation = uniform(-b.max_elevation_rad, b.max_elevation_rad);
+      const double length = uniform(b.length_min_m, b.length_max_m);
+      const double diameter = uniform(b.diameter_min_m, b.diameter_max_m);
+      const Eigen::Vector3d dir(std::cos(elevation) * std::cos(azimuth),
+                                std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
+      Capsule c;
+      c.a_W = Eigen::Vector3d(trunk.x_m, trunk.y_m, z);
+      c.b_W = c.a_W + (trunk.radius_m + length) * dir;
+      c.radius_m = 0.5 * diameter;
+      bool clear = true;
+      for (const StartGoalPair& p : forest->pairs) {
+        clear &= DistanceToCapsule(c, p.start_W) >= o.clear_radius_m &&
+                 DistanceToCapsule(c, p.goal_W) >= o.clear_radius_m;
+      }
+      if (clear) forest->branches.push_back(c);
+    }
+  }
+}
+
+}  // namespace
 
 Forest GenerateForest(const ForestOptions& o, std::uint64_t seed) {
   o.Validate();
@@ -176,6 +232,7 @@ Forest GenerateForest(const ForestOptions& o, std::uint64_t seed) {
     grid[static_cast<std::size_t>(cj * gx + ci)] = static_cast<int>(forest.trunks.size());
     forest.trunks.push_back({x, y, r_trunk});
   }
+  AddBranches(o, seed, &forest);
   return forest;
 }
 

@@ -17,6 +17,13 @@
 // comes within clear_radius_m of them). The measured density is therefore ρ over the free
 // area by construction, and uniform in expectation.
 //
+// Branches (thin obstacles, issue 18; the paper's hardware flights hit branches the D455 did
+// not report): optional, `branches.per_trunk` per trunk on average, each a capsule from a
+// point on the trunk's axis out through its surface, horizontal or oblique, 1–5 cm thick by
+// default and rooted between 0.5 and 3 m, around the flight altitude. They come from a second
+// random stream of the seed, so the trunks are the same with or without branches, and none
+// comes within clear_radius_m of a start or goal.
+//
 // Determinism: std::mt19937_64 seeded with the forest seed, uniforms built from its raw
 // 64-bit output (not std::uniform_real_distribution, whose output is
 // implementation-defined), so a seed gives the same forest on any machine and compiler.
@@ -26,6 +33,8 @@
 #include <vector>
 
 #include <Eigen/Geometry>
+
+#include "arcnav/scene/scene.h"
 
 namespace arcnav {
 
@@ -43,6 +52,39 @@ struct StartGoalPair {
   double start_yaw_rad = 0.0;
 };
 
+/// Branches on the forest's trunks (thin obstacles).
+struct BranchOptions {
+  /// Mean number of branches per trunk: each trunk gets floor(per_trunk) or one more (with
+  /// probability its fractional part). 0 = none, the paper's forest.
+  double per_trunk = 0.0;
+  /// Diameter, uniform in [min, max] [m]: 1–5 cm, what a D455 loses (docs/sensing.md).
+  double diameter_min_m = 0.01;
+  double diameter_max_m = 0.05;
+  /// Length beyond the trunk's surface, uniform in [min, max] [m].
+  double length_min_m = 0.5;
+  double length_max_m = 1.5;
+  /// Height of the root on the trunk's axis, uniform in [min, max] [m] (the forest's flight
+  /// altitude, 1.5 m, lies within).
+  double z_min_m = 0.5;
+  double z_max_m = 3.0;
+  /// Elevation from horizontal, uniform in [−max, max] [rad] (0: horizontal only); azimuth
+  /// uniform.
+  double max_elevation_rad = 0.6;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("per_trunk", &per_trunk);
+    a->Visit("diameter_min_m", &diameter_min_m);
+    a->Visit("diameter_max_m", &diameter_max_m);
+    a->Visit("length_min_m", &length_min_m);
+    a->Visit("length_max_m", &length_max_m);
+    a->Visit("z_min_m", &z_min_m);
+    a->Visit("z_max_m", &z_max_m);
+    a->Visit("max_elevation_rad", &max_elevation_rad);
+  }
+  void Validate(const std::string& path = "forest.branches") const;
+};
+
 /// Parameters of the forest and of the start–goal layout (also used by the `empty` scene).
 struct ForestOptions {
   double density_per_m2 = 0.1;     ///< ρ, trunks per m² of free area; the paper: 0.05–0.10
@@ -58,6 +100,7 @@ struct ForestOptions {
   double clear_radius_m = 2.0;    ///< no trunk surface within this of any start or goal
   double altitude_m = 1.5;        ///< start and goal height above the ground
   int pair_count = 10;            ///< start–goal pairs per forest seed, the paper: 10
+  BranchOptions branches;         ///< thin branches on the trunks (default: none)
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -72,6 +115,9 @@ struct ForestOptions {
     a->Visit("clear_radius_m", &clear_radius_m);
     a->Visit("altitude_m", &altitude_m);
     a->Visit("pair_count", &pair_count);
+    // Written only when there are branches, so a forest without them resolves to the document
+    // (and config_hash) it had before branches existed; always read.
+    if (!Archive::kWrites || branches.per_trunk > 0.0) a->Visit("branches", &branches);
   }
   /// Throws InputError naming the key (e.g. "forest.density_per_m2").
   void Validate(const std::string& path = "forest") const;
@@ -80,9 +126,10 @@ struct ForestOptions {
   double EffectiveMinSpacing() const;
 };
 
-/// A generated forest: trunk footprints and the start–goal pairs.
+/// A generated forest: trunk footprints, branches and the start–goal pairs.
 struct Forest {
   std::vector<Obstacle2d> trunks;
+  std::vector<Capsule> branches;
   std::vector<StartGoalPair> pairs;
   double free_area_m2 = 0.0;  ///< forest area minus the clear disks
 };

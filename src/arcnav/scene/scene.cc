@@ -154,9 +154,75 @@ void CylinderOccluded(const RTCOccludedFunctionNArguments* args) {
   }
 }
 
+// Capsules: the same three callbacks, on RayCapsuleHit.
+void CapsuleBounds(const RTCBoundsFunctionArguments* args) {
+  const auto& c = static_cast<const Capsule*>(args->geometryUserPtr)[args->primID];
+  const Eigen::Vector3d lo = c.a_W.cwiseMin(c.b_W).array() - c.radius_m;
+  const Eigen::Vector3d hi = c.a_W.cwiseMax(c.b_W).array() + c.radius_m;
+  RTCBounds* b = args->bounds_o;
+  b->lower_x = std::nextafter(static_cast<float>(lo.x()), -INFINITY);
+  b->lower_y = std::nextafter(static_cast<float>(lo.y()), -INFINITY);
+  b->lower_z = std::nextafter(static_cast<float>(lo.z()), -INFINITY);
+  b->upper_x = std::nextafter(static_cast<float>(hi.x()), INFINITY);
+  b->upper_y = std::nextafter(static_cast<float>(hi.y()), INFINITY);
+  b->upper_z = std::nextafter(static_cast<float>(hi.z()), INFINITY);
+}
+
+// The hit of ray i of a packet in [tnear, tfar), or +inf.
+double CapsuleHitInRange(const Capsule& c, RTCRayN* ray, unsigned n, unsigned i) {
+  const Eigen::Vector3d o(RTCRayN_org_x(ray, n, i), RTCRayN_org_y(ray, n, i),
+                          RTCRayN_org_z(ray, n, i));
+  const Eigen::Vector3d d(RTCRayN_dir_x(ray, n, i), RTCRayN_dir_y(ray, n, i),
+                          RTCRayN_dir_z(ray, n, i));
+  const double t = RayCapsuleHit(c, o, d);
+  return (t >= RTCRayN_tnear(ray, n, i) && t < RTCRayN_tfar(ray, n, i)) ? t : kInf;
+}
+
+void CapsuleIntersect(const RTCIntersectFunctionNArguments* args) {
+  const auto& c = static_cast<const Capsule*>(args->geometryUserPtr)[args->primID];
+  const unsigned n = args->N;
+  RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, n);
+  RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, n);
+  for (unsigned i = 0; i < n; ++i) {
+    if (args->valid[i] != -1) continue;
+    const double t = CapsuleHitInRange(c, ray, n, i);
+    if (std::isinf(t)) continue;
+    const Eigen::Vector3d p(RTCRayN_org_x(ray, n, i) + t * RTCRayN_dir_x(ray, n, i),
+                            RTCRayN_org_y(ray, n, i) + t * RTCRayN_dir_y(ray, n, i),
+                            RTCRayN_org_z(ray, n, i) + t * RTCRayN_dir_z(ray, n, i));
+    const Eigen::Vector3d ab = c.b_W - c.a_W;
+    const double s = std::clamp((p - c.a_W).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+    const Eigen::Vector3d ng = p - (c.a_W + s * ab);
+    RTCRayN_tfar(ray, n, i) = static_cast<float>(t);
+    RTCHitN_Ng_x(hit, n, i) = static_cast<float>(ng.x());
+    RTCHitN_Ng_y(hit, n, i) = static_cast<float>(ng.y());
+    RTCHitN_Ng_z(hit, n, i) = static_cast<float>(ng.z());
+    RTCHitN_u(hit, n, i) = 0.0f;
+    RTCHitN_v(hit, n, i) = 0.0f;
+    RTCHitN_primID(hit, n, i) = args->primID;
+    RTCHitN_geomID(hit, n, i) = args->geomID;
+    RTCHitN_instID(hit, n, i, 0) = args->context->instID[0];
+  }
+}
+
+void CapsuleOccluded(const RTCOccludedFunctionNArguments* args) {
+  const auto& c = static_cast<const Capsule*>(args->geometryUserPtr)[args->primID];
+  const unsigned n = args->N;
+  for (unsigned i = 0; i < n; ++i) {
+    if (args->valid[i] != -1) continue;
+    if (!std::isinf(CapsuleHitInRange(c, args->ray, n, i)))
+      RTCRayN_tfar(args->ray, n, i) = -INFINITY;
+  }
+}
+
+// Kinds of Embree geometry in the point-query scene (EmbreeScene::kind_of_geom); >= 0: the
+// index of a mesh geometry (a box's triangles or a mesh).
+constexpr int kCylinderGeometry = -1;
+constexpr int kCapsuleGeometry = -2;
+
 struct QueryState {
   const Scene* scene;
-  const std::vector<int>* kind_of_geom;  // -1 cylinders, else mesh geometry index
+  const std::vector<int>* kind_of_geom;  // kCylinderGeometry, kCapsuleGeometry or a mesh index
   const std::vector<const Scene::MeshGeom*>* meshes;
   const std::vector<int>* box_of_mesh;
   Eigen::Vector3d p_W;
@@ -169,6 +235,7 @@ struct Scene::EmbreeScene {
   RTCScene scene = nullptr;      // everything: point queries and whole-scene rendering
   RTCScene tri_scene = nullptr;  // boxes and meshes only, for the depth camera
   std::vector<CylinderPrim> cylinder_prims;
+  std::vector<Capsule> capsule_prims;  // a stable copy for the callbacks
   std::vector<int> kind_of_geom;
   std::vector<const MeshGeom*> mesh_ptrs;
   ~EmbreeScene() {
@@ -183,8 +250,10 @@ bool PointQueryCallback(RTCPointQueryFunctionArguments* args) {
   auto* s = static_cast<QueryState*>(args->userPtr);
   const int kind = (*s->kind_of_geom)[args->geomID];
   double d;
-  if (kind < 0) {
+  if (kind == kCylinderGeometry) {
     d = DistanceToCylinder(s->scene->cylinders()[args->primID], s->p_W);
+  } else if (kind == kCapsuleGeometry) {
+    d = DistanceToCapsule(s->scene->capsules()[args->primID], s->p_W);
   } else if (const int box = (*s->box_of_mesh)[kind]; box >= 0) {
     d = DistanceToBox(s->scene->boxes()[box], s->p_W);
   } else {
@@ -273,6 +342,42 @@ double DistanceToBox(const Box& box, const Eigen::Vector3d& p_W) {
   return d.cwiseMax(0.0).norm();
 }
 
+double DistanceToCapsule(const Capsule& c, const Eigen::Vector3d& p_W) {
+  const Eigen::Vector3d ab = c.b_W - c.a_W;
+  const double len2 = ab.squaredNorm();
+  const double s = len2 > 0.0 ? std::clamp((p_W - c.a_W).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return std::max((p_W - (c.a_W + s * ab)).norm() - c.radius_m, 0.0);
+}
+
+double RayCapsuleHit(const Capsule& c, const Eigen::Vector3d& o, const Eigen::Vector3d& dir) {
+  // Quílez's ray–capsule intersection, for a direction of any length.
+  if (DistanceToCapsule(c, o) == 0.0) return 0.0;
+  const Eigen::Vector3d ba = c.b_W - c.a_W, oa = o - c.a_W;
+  const double r2 = c.radius_m * c.radius_m;
+  const double baba = ba.dot(ba), bard = ba.dot(dir), baoa = ba.dot(oa);
+  const double dd = dir.dot(dir), rdoa = dir.dot(oa), oaoa = oa.dot(oa);
+  const double qa = baba * dd - bard * bard;
+  const double qb = baba * rdoa - baoa * bard;
+  const double qc = baba * oaoa - baoa * baoa - r2 * baba;
+  double y = 0.0;
+  if (qa > 1e-12 * baba * dd) {
+    const double h = qb * qb - qa * qc;
+    if (h < 0.0) return kInf;  // misses the infinite cylinder that holds the capsule
+    const double t = (-qb - std::sqrt(h)) / qa;
+    y = baoa + t * bard;
+    if (y > 0.0 && y < baba) return t >= 0.0 ? t : kInf;
+  } else {
+    y = bard > 0.0 ? -1.0 : baba + 1.0;  // along the axis: the end it meets first
+  }
+  // The sphere at the end the cylinder's hit lies beyond.
+  const Eigen::Vector3d oc = y <= 0.0 ? oa : Eigen::Vector3d(o - c.b_W);
+  const double b = dir.dot(oc), cc = oc.dot(oc) - r2;
+  const double h = b * b - dd * cc;
+  if (h < 0.0) return kInf;
+  const double t = (-b - std::sqrt(h)) / dd;
+  return t >= 0.0 ? t : kInf;
+}
+
 TriangleMesh LoadMesh(const std::string& path) {
   ARCNAV_THROW_UNLESS(std::filesystem::is_regular_file(path),
                       "mesh '" << path << "': file not found");
@@ -340,6 +445,16 @@ void Scene::AddCylinder(const Cylinder& c) {
   cylinders_.push_back(c);
   bounds_.extend(Eigen::Vector3d(c.x_m - c.radius_m, c.y_m - c.radius_m, c.z_min_m));
   bounds_.extend(Eigen::Vector3d(c.x_m + c.radius_m, c.y_m + c.radius_m, c.z_max_m));
+}
+
+void Scene::AddCapsule(const Capsule& c) {
+  CheckNotCommitted("AddCapsule");
+  CheckFiniteVector("capsule.a_W", c.a_W);
+  CheckFiniteVector("capsule.b_W", c.b_W);
+  CheckPositive("capsule.radius_m", c.radius_m);
+  capsules_.push_back(c);
+  bounds_.extend(Eigen::Vector3d(c.a_W.cwiseMin(c.b_W).array() - c.radius_m));
+  bounds_.extend(Eigen::Vector3d(c.a_W.cwiseMax(c.b_W).array() + c.radius_m));
 }
 
 void Scene::AddBox(const Box& box) {
@@ -435,7 +550,21 @@ void Scene::Commit() {
     const unsigned id = rtcAttachGeometry(es.scene, g);
     rtcReleaseGeometry(g);
     if (es.kind_of_geom.size() <= id) es.kind_of_geom.resize(id + 1, -1);
-    es.kind_of_geom[id] = -1;
+    es.kind_of_geom[id] = kCylinderGeometry;
+  }
+  if (!capsules_.empty()) {
+    es.capsule_prims = capsules_;
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
+    rtcSetGeometryUserPrimitiveCount(g, static_cast<unsigned>(es.capsule_prims.size()));
+    rtcSetGeometryUserData(g, es.capsule_prims.data());
+    rtcSetGeometryBoundsFunction(g, CapsuleBounds, nullptr);
+    rtcSetGeometryIntersectFunction(g, CapsuleIntersect);
+    rtcSetGeometryOccludedFunction(g, CapsuleOccluded);
+    rtcCommitGeometry(g);
+    const unsigned id = rtcAttachGeometry(es.scene, g);
+    rtcReleaseGeometry(g);
+    if (es.kind_of_geom.size() <= id) es.kind_of_geom.resize(id + 1, -1);
+    es.kind_of_geom[id] = kCapsuleGeometry;
   }
   for (std::size_t k = 0; k < mesh_geoms_.size(); ++k) {
     const MeshGeom& m = *mesh_geoms_[k];

@@ -6,6 +6,8 @@
 // Representation (all in the world frame W, z up, metres):
 //  - ground plane z = 0 (optional), the solid half-space z <= 0 for distance purposes;
 //  - cylinders: exact Embree user geometry (no tessellation), solid, with flat caps;
+//  - capsules (thin rods: branches): exact Embree user geometry, solid, a segment swept by a
+//    sphere;
 //  - boxes: 12 triangles each for rendering (exact: faces are planar), solid for distance;
 //  - meshes: triangles, treated as surfaces (unsigned distance, no inside).
 // One Embree BVH holds cylinders, boxes and meshes (point queries); a second one boxes and
@@ -38,6 +40,14 @@ struct Cylinder {
   double z_max_m = 10.0;
 };
 
+/// A solid capsule: the points within radius_m of the segment from a_W to b_W (a cylinder of
+/// any orientation with hemispherical ends): a branch (scene/forest.h).
+struct Capsule {
+  Eigen::Vector3d a_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d b_W = Eigen::Vector3d::UnitX();
+  double radius_m = 0.02;
+};
+
 /// A solid box: centre and orientation X_WO of its frame O, half extents along O's axes.
 /// An axis-aligned box has X_WO = a pure translation.
 struct Box {
@@ -64,6 +74,12 @@ Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Ve
 double DistanceToCylinder(const Cylinder& cyl, const Eigen::Vector3d& p_W);
 /// Distance from p_W to a solid box (0 inside).
 double DistanceToBox(const Box& box, const Eigen::Vector3d& p_W);
+/// Distance from p_W to a solid capsule (0 inside).
+double DistanceToCapsule(const Capsule& capsule, const Eigen::Vector3d& p_W);
+/// The ray parameter t >= 0 of the first point o + t·dir on the capsule (dir need not be unit
+/// length), 0 when o is inside, +infinity on a miss. Exact in double precision (the quadratic
+/// of the infinite cylinder, then the sphere at the nearer end).
+double RayCapsuleHit(const Capsule& capsule, const Eigen::Vector3d& o, const Eigen::Vector3d& dir);
 
 class Scene {
  public:
@@ -79,6 +95,8 @@ class Scene {
   void SetGroundPlane(bool enabled);
   void AddCylinder(const Cylinder& cylinder);
   void AddBox(const Box& box);
+  /// Throws InputError on a non-finite capsule or a non-positive radius.
+  void AddCapsule(const Capsule& capsule);
   /// Adds `mesh` placed at X_WM (its vertices are expressed in M). Throws on an empty mesh
   /// or an index out of range.
   void AddMesh(const TriangleMesh& mesh,
@@ -89,7 +107,7 @@ class Scene {
   // ---- Queries (after Commit; before it they throw InputError). Thread-safe. ----
 
   /// Exact Euclidean distance from p_W to the nearest occupied point: ground half-space
-  /// z <= 0, solid cylinders and boxes (0 inside them), mesh surfaces. +infinity for a
+  /// z <= 0, solid cylinders, capsules and boxes (0 inside them), mesh surfaces. +infinity for a
   /// scene with no geometry. Cost ~1 µs (Embree point query over the BVH, not a scan).
   double DistanceToSurface(const Eigen::Vector3d& p_W) const;
 
@@ -97,7 +115,7 @@ class Scene {
   /// (DistanceToSurface(p_W) <= radius_m).
   bool SphereIntersects(const Eigen::Vector3d& p_W, double radius_m) const;
 
-  /// Bounding box of the finite geometry (cylinders, boxes, meshes); empty if none. The
+  /// Bounding box of the finite geometry (cylinders, capsules, boxes, meshes); empty if none. The
   /// ground plane is unbounded and not included.
   Eigen::AlignedBox3d Bounds() const { return bounds_; }
 
@@ -105,16 +123,17 @@ class Scene {
   bool committed() const { return committed_; }
   const std::vector<Cylinder>& cylinders() const { return cylinders_; }
   const std::vector<Box>& boxes() const { return boxes_; }
+  const std::vector<Capsule>& capsules() const { return capsules_; }
   int mesh_count() const { return static_cast<int>(mesh_geoms_.size()); }
   std::size_t triangle_count() const;
   /// The meshes added with AddMesh, in W, in the order they were added (boxes excluded).
   std::vector<TriangleMesh> meshes_W() const;
 
-  /// The committed Embree scene (an RTCScene) of all geometry: cylinders as exact user
-  /// geometry, boxes and meshes as triangles. Throws before Commit().
+  /// The committed Embree scene (an RTCScene) of all geometry: cylinders and capsules as exact
+  /// user geometry, boxes and meshes as triangles. Throws before Commit().
   void* embree_scene() const;
   /// The committed Embree scene of the boxes and meshes alone, or nullptr when there are
-  /// none; the depth camera traces these and renders cylinders and ground itself.
+  /// none; the depth camera traces these and renders cylinders, capsules and ground itself.
   void* embree_triangle_scene() const;
 
   /// Per-geometry data the Embree callbacks read (public for the implementation's callbacks;
@@ -129,6 +148,7 @@ class Scene {
   bool committed_ = false;
   std::vector<Cylinder> cylinders_;
   std::vector<Box> boxes_;
+  std::vector<Capsule> capsules_;
   std::vector<std::unique_ptr<MeshGeom>> mesh_geoms_;  // boxes' triangles and meshes
   std::vector<int> box_of_mesh_geom_;                  // box index, or -1 for a mesh
   Eigen::AlignedBox3d bounds_;

@@ -50,6 +50,7 @@ SceneInstance MakeForestScene(const ForestOptions& options, std::uint64_t seed) 
   for (const Obstacle2d& t : forest.trunks) {
     s.scene.AddCylinder({t.x_m, t.y_m, t.radius_m, 0.0, options.trunk_height_m});
   }
+  for (const Capsule& c : forest.branches) s.scene.AddCapsule(c);
   s.scene.Commit();
   s.pairs = forest.pairs;
   s.obstacles = forest.trunks;
