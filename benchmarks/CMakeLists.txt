@@ -31,3 +31,7 @@ arcnav_add_benchmark(disaster_benchmark
 arcnav_add_benchmark(sim_benchmark
   SOURCES sim_benchmark.cc
   DEPS arcnav::sim)
+
+arcnav_add_benchmark(sensing_benchmark
+  SOURCES sensing_benchmark.cc
+  DEPS arcnav::sim)

@@ -6,9 +6,19 @@ arcnav_add_library(sim
     trial.cc
     flight.cc
     pair_check.cc
+    sensing.cc
   DEPS arcnav::planners arcnav::scene arcnav::vehicle nlohmann_json::nlohmann_json)
 
 arcnav_add_test(sim_test
   SOURCES test/trial_test.cc test/forward_arc_safety_test.cc test/guidance_trial_test.cc
     test/pair_check_test.cc
   DEPS arcnav::sim)
+
+arcnav_add_test(sensing_test SOURCES test/sensing_test.cc
+  DEPS arcnav::sim)
+
+# The measurements of docs/sensing.md (the fast model on planar walls and thin branches).
+add_executable(sensing_measure sensing_measure.cc)
+target_link_libraries(sensing_measure PRIVATE arcnav::sim)
+target_compile_options(sensing_measure PRIVATE ${ARCNAV_WARNINGS})
+set_target_properties(sensing_measure PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

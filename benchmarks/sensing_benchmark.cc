@@ -1,0 +1,93 @@
+// The sensor stage's cost per 424x240 frame on one core (docs/sensing.md): the fast stereo
+// model (sim/sensing.h: it must add <= 0.3 ms per frame) and the render of a forest with
+// branches (thin obstacles).
+//   taskset -c 1 build/benchmarks/sensing_benchmark --benchmark_repetitions=5
+//     --benchmark_report_aggregates_only=true   (one line)
+#include <map>
+
+#include <benchmark/benchmark.h>
+
+#include "arcnav/scene/depth_camera.h"
+#include "arcnav/scene/scene_registry.h"
+#include "arcnav/sim/sensing.h"
+
+namespace arcnav {
+namespace {
+
+const SceneInstance& Forest(double branches_per_trunk) {
+  static std::map<double, SceneInstance> scenes;
+  auto it = scenes.find(branches_per_trunk);
+  if (it == scenes.end()) {
+    SceneOptions o;
+    o.forest.density_per_m2 = 0.1;
+    o.forest.branches.per_trunk = branches_per_trunk;
+    it = scenes.emplace(branches_per_trunk, MakeScene("forest", o, 1)).first;
+  }
+  return it->second;
+}
+
+// Poses along the pairs' lines, 1 m apart, looking at the goals: every frame differs.
+std::vector<Eigen::Isometry3d> FlightPoses(const SceneInstance& s) {
+  std::vector<Eigen::Isometry3d> poses;
+  for (const StartGoalPair& p : s.pairs) {
+    for (double x = 0.0; x < 60.0; x += 1.0) {
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.translation() = p.start_W + Eigen::Vector3d(x, 0, 0);
+      if (s.scene.DistanceToSurface(X.translation()) > 0.5) poses.push_back(X);
+    }
+  }
+  return poses;
+}
+
+// The fast model on rendered forest frames (rendered once, outside the timing; each iteration
+// copies a frame, ≈ 20 µs, see BM_CopyFrame, and applies the model).
+void BM_FastStereoModel(benchmark::State& state) {
+  const SceneInstance& s = Forest(static_cast<double>(state.range(0)));
+  const DepthCamera camera;
+  std::vector<DepthFrame> frames;
+  for (const auto& X : FlightPoses(s)) {
+    if (frames.size() >= 64) break;
+    frames.push_back(camera.Render(s.scene, X, 0));
+  }
+  SensingOptions sensing;  // the defaults
+  StereoDepthModel model(sensing.depth, sensing.thin_structure, 1);
+  DepthFrame frame;
+  long long k = 0;
+  for (auto _ : state) {
+    frame = frames[k % frames.size()];
+    model.Apply(k++, &frame);
+    benchmark::DoNotOptimize(frame.depth_m.data());
+  }
+}
+BENCHMARK(BM_FastStereoModel)->Arg(0)->Unit(benchmark::kMicrosecond);
+
+void BM_CopyFrame(benchmark::State& state) {
+  const SceneInstance& s = Forest(0.0);
+  const DepthFrame rendered = DepthCamera().Render(s.scene, FlightPoses(s).front(), 0);
+  DepthFrame frame;
+  for (auto _ : state) {
+    frame = rendered;
+    benchmark::DoNotOptimize(frame.depth_m.data());
+  }
+}
+BENCHMARK(BM_CopyFrame)->Unit(benchmark::kMicrosecond);
+
+// Rendering the forest (ρ = 0.1) with Arg branches per trunk (0: today's forest).
+void BM_RenderForestWithBranches(benchmark::State& state) {
+  const SceneInstance& s = Forest(static_cast<double>(state.range(0)));
+  const DepthCamera camera;
+  const auto poses = FlightPoses(s);
+  DepthFrame frame;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    camera.RenderInto(s.scene, poses[i++ % poses.size()], 0, &frame);
+    benchmark::DoNotOptimize(frame.depth_m.data());
+  }
+  state.counters["branches"] = static_cast<double>(s.scene.capsules().size());
+}
+BENCHMARK(BM_RenderForestWithBranches)->Arg(0)->Arg(2)->Arg(5)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace arcnav
+
+BENCHMARK_MAIN();

@@ -1,0 +1,305 @@
+#pragma once
+// The simulator's sensor stage (docs/sensing.md; DESIGN §12): what a D455 and a VIO estimator
+// do to the perfect depth and pose the simulator knows.
+//
+//   sensing.mode: ideal       the rendered depth and the true state, unchanged (every result
+//                             before issue 18);
+//   sensing.mode: realistic   the fast models below, each part switchable:
+//     sensing.depth           stereo depth of a D455 from the rendered (ideal) depth: error
+//                             growing as z², disparity quantization, the occlusion band beside
+//                             the left edges of foreground objects, flying pixels at depth
+//                             edges, random dropouts, the disparity search range;
+//     sensing.thin_structure  what a window-based matcher loses: a foreground narrower than
+//                             the matching window at its range is replaced by the background
+//                             (or made invalid);
+//     sensing.odometry        VIO-like drift: scale error, yaw and position random walks in
+//                             distance and time, altitude steps while stopped, jitter, latency.
+//
+// Not here yet (issue 18): the high-fidelity check of the depth model (an IR stereo pair with a
+// projector pattern and OpenCV's semi-global matcher on the same frames).
+//
+// Determinism: every random number comes from `SensingSeed(seed, pair, run)` through counter
+// hashes (depth: one per frame index and pixel) and std::mt19937_64 streams (odometry) with
+// portable uniforms and Gaussians, so a trial's sensing is the same on any machine and at any
+// worker count, and the depth and odometry streams do not depend on each other.
+
+#include <cstdint>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "arcnav/common/odometry.h"
+#include "arcnav/common/time.h"
+#include "arcnav/common/yaml_archive.h"
+#include "arcnav/perception/depth_frame.h"
+#include "arcnav/vehicle/quadrotor.h"
+
+namespace arcnav {
+
+enum class SensingMode { kIdeal, kRealistic };
+const char* ToString(SensingMode mode);
+/// "ideal" or "realistic"; InputError naming `what` otherwise.
+SensingMode ParseSensingMode(const std::string& text, const std::string& what);
+
+/// The stereo depth model of a RealSense D455 (Intel's D4xx white papers; DESIGN §12). Works in
+/// disparity d = f·B / z [px] of the depth image's own intrinsics (f = fx).
+struct StereoDepthOptions {
+  /// Apply this part (with sensing.mode: realistic).
+  bool enabled = true;
+  /// Stereo baseline B [m]: the right imager sits B to the right (+x_C) of the depth (left)
+  /// imager. D455: 95 mm.
+  double baseline_m = 0.095;
+  /// RMS subpixel matching error s [px] of the disparity. Intel's RMS depth error is
+  /// z² · s / (f · B); s ≈ 0.08 px for a well-textured scene (0.05–0.1). 0 = no noise.
+  double subpixel_rms_px = 0.08;
+  /// Disparity step [px]: the D4xx report disparity in 1/32 px. 0 = no quantization.
+  double disparity_step_px = 0.03125;
+  /// The disparity search range [px]: nearer surfaces (d above this, z below f·B / this) have
+  /// no match and are invalid. The D4xx search 126 disparities (min-Z ≈ 0.16 m at 424×240,
+  /// below the camera's min_range_m, which applies as well).
+  double max_disparity_px = 126.0;
+  /// Invalid pixels where the right imager cannot see what the left one sees: the band beside
+  /// the left edge of a foreground object, f·B·(1/z_near − 1/z_far) px wide, and the image's
+  /// left strip whose match would lie left of the right image.
+  bool occlusion = true;
+  /// Probability that a pixel at a depth edge (a 4-neighbour whose disparity differs by more
+  /// than edge_jump_px) is a flying pixel: its disparity a uniform mix of its own and the
+  /// neighbour's, so its depth lies between foreground and background.
+  double flying_pixel_probability = 0.3;
+  /// Disparity jump [px] that makes a depth edge for flying pixels (1 px: 0.8 m behind a
+  /// surface at 4 m, 0.19 m at 2 m).
+  double edge_jump_px = 1.0;
+  /// Probability that a pixel drops out (invalid, 0) at range 0; it grows linearly in depth to
+  /// dropout_probability_at_max_range at the camera's max_range_m (the projector's dots fade
+  /// with distance, DESIGN §12).
+  double dropout_probability = 0.01;
+  double dropout_probability_at_max_range = 0.05;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("enabled", &enabled);
+    a->Visit("baseline_m", &baseline_m);
+    a->Visit("subpixel_rms_px", &subpixel_rms_px);
+    a->Visit("disparity_step_px", &disparity_step_px);
+    a->Visit("max_disparity_px", &max_disparity_px);
+    a->Visit("occlusion", &occlusion);
+    a->Visit("flying_pixel_probability", &flying_pixel_probability);
+    a->Visit("edge_jump_px", &edge_jump_px);
+    a->Visit("dropout_probability", &dropout_probability);
+    a->Visit("dropout_probability_at_max_range", &dropout_probability_at_max_range);
+  }
+  /// Throws InputError naming the key.
+  void Validate(const std::string& path = "sensing.depth") const;
+};
+
+/// What replaces a lost thin structure.
+enum class ThinReplacement {
+  kBackground,  ///< the matcher matches the background through it (the dangerous case)
+  kInvalid,     ///< the matcher reports nothing there
+};
+
+/// Thin structure: block and semi-global matchers aggregate costs over a window, so an object
+/// narrower than about the window at its range is lost (DESIGN §12: a 2 cm branch is ≈ 2 px
+/// wide at 2 m and 1 px at 4 m with f ≈ 212 px). Modelled as a morphological opening of the
+/// disparity image along rows and along columns with a flat window of min_width_px: a nearer
+/// structure narrower than min_width_px (in either direction) is replaced by the background
+/// around it; wider ones, ramps (the ground) and steps are kept exactly.
+struct ThinStructureOptions {
+  /// Apply this part (with sensing.mode: realistic).
+  bool enabled = true;
+  /// Foreground narrower than this many pixels is lost; 1 = nothing is lost. 3 px: a 7x7
+  /// census or SAD window keeps a structure that fills about half of it (docs/sensing.md has
+  /// the survival of 1-5 cm branches at 1-8 m under this model).
+  int min_width_px = 3;
+  /// What the lost pixels become.
+  ThinReplacement replacement = ThinReplacement::kBackground;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("enabled", &enabled);
+    a->Visit("min_width_px", &min_width_px);
+    a->VisitEnum("replacement", &replacement,
+                 EnumNames<ThinReplacement>{{ThinReplacement::kBackground, "background"},
+                                            {ThinReplacement::kInvalid, "invalid"}});
+  }
+  void Validate(const std::string& path = "sensing.thin_structure") const;
+};
+
+/// VIO-like odometry error (DESIGN §12: 0.5–2 % of the distance flown, yaw drift of a few
+/// degrees per minute, steps when features fail). The estimate is the truth seen through an
+/// error state (position error e_W, yaw error ψ) that evolves at every control tick with the
+/// true motion Δp over the tick (|Δp| = ds) and the time step dt:
+///   e ← e + (R_z(ψ) − I)·Δp + scale_error · Δp + w,  w ~ N(0, σ_m² ds + σ_s² dt) per axis
+///       (vertical: times vertical_factor);
+///   ψ ← ψ + N(0, σ_ψm² ds + σ_ψs² dt);
+///   while the true speed is below stop_speed_mps, an altitude step N(0, altitude_step_m²) is
+///   added to e_z at rate altitude_step_rate_hz (the paper's cave crash).
+/// The estimate of a true state: p̂ = p + e + jitter, R̂ = R_z(ψ + yaw jitter)·R,
+/// v̂ = R_z(ψ)·v + velocity jitter, body rates exact (the gyro); jitter is white, drawn anew at
+/// every control tick. The defaults give ≈ 0.85 m RMS after a straight 70 m flight at 3 m/s
+/// (1.2 % of the distance, most of it across the track from the yaw walk; sensing_test checks
+/// the statistics over many seeds).
+struct OdometryErrorOptions {
+  /// Apply this part (with sensing.mode: realistic).
+  bool enabled = true;
+  /// RMS of the per-flight scale error (a fraction of every displacement, along it).
+  double scale_error_rms = 0.005;
+  /// Position random walk per √m flown [m/√m] and per √s [m/√s], each horizontal axis.
+  double position_random_walk_m_per_sqrt_m = 0.03;
+  double position_random_walk_m_per_sqrt_s = 0.002;
+  /// The vertical axis' random walk is the horizontal one's times this.
+  double vertical_factor = 0.5;
+  /// Yaw random walk per √m flown and per √s [rad/√m, rad/√s] (0.003 rad/√s: 1.3° RMS after
+  /// a minute of hovering).
+  double yaw_random_walk_rad_per_sqrt_m = 0.001;
+  double yaw_random_walk_rad_per_sqrt_s = 0.003;
+  /// Altitude steps while stopped: the true speed below stop_speed_mps [m/s], steps at
+  /// altitude_step_rate_hz [1/s] of RMS altitude_step_m [m].
+  double stop_speed_mps = 0.2;
+  double altitude_step_rate_hz = 0.1;
+  double altitude_step_m = 0.15;
+  /// White noise on every estimate: position [m, per axis], yaw [rad], velocity [m/s, per
+  /// axis].
+  double jitter_position_m = 0.003;
+  double jitter_yaw_rad = 0.001;
+  double jitter_velocity_mps = 0.02;
+  /// Age of the odometry the planner (and the ROS bridge's odometry topic) gets [s]: at t it
+  /// receives the estimate of t − latency_s, stamped t − latency_s. The controller's estimate
+  /// is current (a flight controller propagates the estimate with its IMU); depth frames are
+  /// registered with the estimate at their own stamp.
+  double latency_s = 0.02;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("enabled", &enabled);
+    a->Visit("scale_error_rms", &scale_error_rms);
+    a->Visit("position_random_walk_m_per_sqrt_m", &position_random_walk_m_per_sqrt_m);
+    a->Visit("position_random_walk_m_per_sqrt_s", &position_random_walk_m_per_sqrt_s);
+    a->Visit("vertical_factor", &vertical_factor);
+    a->Visit("yaw_random_walk_rad_per_sqrt_m", &yaw_random_walk_rad_per_sqrt_m);
+    a->Visit("yaw_random_walk_rad_per_sqrt_s", &yaw_random_walk_rad_per_sqrt_s);
+    a->Visit("stop_speed_mps", &stop_speed_mps);
+    a->Visit("altitude_step_rate_hz", &altitude_step_rate_hz);
+    a->Visit("altitude_step_m", &altitude_step_m);
+    a->Visit("jitter_position_m", &jitter_position_m);
+    a->Visit("jitter_yaw_rad", &jitter_yaw_rad);
+    a->Visit("jitter_velocity_mps", &jitter_velocity_mps);
+    a->Visit("latency_s", &latency_s);
+  }
+  void Validate(const std::string& path = "sensing.odometry") const;
+};
+
+/// The `sensing:` section of a flight's configuration.
+struct SensingOptions {
+  /// ideal | realistic. `arcnav fly --sensing` (and a campaign's `sensing` axis) write this
+  /// key; a configuration that sets it to another value is an error naming both.
+  SensingMode mode = SensingMode::kIdeal;
+  StereoDepthOptions depth;
+  ThinStructureOptions thin_structure;
+  OdometryErrorOptions odometry;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->VisitEnum("mode", &mode,
+                 EnumNames<SensingMode>{{SensingMode::kIdeal, "ideal"},
+                                        {SensingMode::kRealistic, "realistic"}});
+    a->Visit("depth", &depth);
+    a->Visit("thin_structure", &thin_structure);
+    a->Visit("odometry", &odometry);
+  }
+  void Validate(const std::string& path = "sensing") const;
+
+  bool realistic() const { return mode == SensingMode::kRealistic; }
+  bool depth_model() const { return realistic() && (depth.enabled || thin_structure.enabled); }
+  bool odometry_model() const { return realistic() && odometry.enabled; }
+};
+
+/// The seed of a trial's sensing streams, from the flight's seed, pair and run (distinct from
+/// the start perturbation's stream of the same three).
+std::uint64_t SensingSeed(std::uint64_t seed, int pair, int run);
+
+/// The fast stereo model (StereoDepthOptions, ThinStructureOptions) applied to rendered frames.
+/// Costs ≲ 0.3 ms per 424×240 frame on one core (benchmarks/sensing_benchmark.cc). Not
+/// thread-safe (scratch buffers); one per simulator.
+class StereoDepthModel {
+ public:
+  /// Validates the options. `seed`: the trial's SensingSeed.
+  StereoDepthModel(const StereoDepthOptions& depth, const ThinStructureOptions& thin,
+                   std::uint64_t seed);
+
+  /// Replaces the ideal depth of `frame` (rendered, 0 = no return) with what the stereo camera
+  /// reports. `frame_index` selects the frame's random numbers (the k-th frame of a trial), so
+  /// frames do not depend on each other. The frame's intrinsics give f, cx and the range.
+  void Apply(long long frame_index, DepthFrame* frame);
+
+  const StereoDepthOptions& depth() const { return depth_; }
+  const ThinStructureOptions& thin() const { return thin_; }
+
+ private:
+  StereoDepthOptions depth_;
+  ThinStructureOptions thin_;
+  std::uint64_t seed_;
+  std::vector<float> disparity_, opened_, scratch_;
+  std::vector<std::uint8_t> invalid_;
+};
+
+/// Statistics of ‖p̂ − p‖ over a flight, sampled at every control tick.
+struct OdometryErrorStats {
+  double max_m = 0.0;
+  double mean_m = 0.0;
+  double final_m = 0.0;
+  long long samples = 0;
+};
+
+/// The VIO-like estimator of OdometryErrorOptions. Call Update at every control tick (strictly
+/// increasing times) with the true state; the estimate of any true state uses the error as of
+/// the latest update.
+class OdometryErrorModel {
+ public:
+  /// Validates the options; `seed`: the trial's SensingSeed; `start`: the true state at t = 0
+  /// (the estimate starts exact).
+  OdometryErrorModel(const OdometryErrorOptions& options, std::uint64_t seed,
+                     const QuadrotorState& start);
+
+  /// Advances the error state to `t_ns` along the true motion since the last update.
+  void Update(TimeNs t_ns, const QuadrotorState& truth);
+
+  /// The estimate of the true state `truth` (position, attitude, velocity; rates and rotor
+  /// thrusts exact).
+  QuadrotorState Estimate(const QuadrotorState& truth) const;
+  /// The estimated body pose of a true one.
+  Eigen::Isometry3d EstimatePose(const Eigen::Isometry3d& X_WB) const;
+  /// The odometry the planner gets at `now_ns`, the true state then being `truth`: the
+  /// estimate of latency_s ago, stamped then (before the first latency_s have passed, the
+  /// first update's); with no latency, the estimate of `truth` stamped now.
+  Odometry Observe(TimeNs now_ns, const QuadrotorState& truth) const;
+
+  const OdometryErrorStats& stats() const { return stats_; }
+  /// The current position error e_W [m] (without jitter) and yaw error ψ [rad].
+  const Eigen::Vector3d& position_error_W() const { return e_W_; }
+  double yaw_error_rad() const { return yaw_error_rad_; }
+  /// This flight's scale error (drawn at construction).
+  double scale_error() const { return scale_error_; }
+
+ private:
+  double Gaussian();
+
+  OdometryErrorOptions options_;
+  std::uint64_t rng_state_[4];  // xoshiro256** (portable, fast)
+  double scale_error_ = 0.0;
+  Eigen::Vector3d e_W_ = Eigen::Vector3d::Zero();
+  double yaw_error_rad_ = 0.0;
+  Eigen::Vector3d jitter_p_W_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d jitter_v_W_ = Eigen::Vector3d::Zero();
+  double jitter_yaw_rad_ = 0.0;
+  Eigen::Vector3d last_p_W_;
+  TimeNs last_t_ns_ = 0;
+  TimeNs latency_ns_ = 0;
+  std::deque<Odometry> history_;  // estimates at control ticks, for the latency
+  OdometryErrorStats stats_;
+  double error_sum_m_ = 0.0;
+};
+
+}  // namespace arcnav
