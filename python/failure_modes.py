@@ -3,10 +3,11 @@
 
   failure_modes.py RESULTS/trials.jsonl [--planner forward_arc] [--list] [--by-pair]
 
-Uses each trial's `failure_mode` (sim/trial.h: collision_while_committed, collision_at_rest,
-collision_tracking, stuck_no_feasible, no_progress, too_slow); trials recorded before that
-field existed are shown as "?". --list prints every failed trial; --by-pair one Markdown row per
-start-goal pair with a failed run (its runs and their modes).
+Uses each trial's `failure_mode` (sim/failure_mode.h: collision_while_committed,
+collision_at_rest, collision_tracking, collision_odometry_drift, stuck_no_feasible, no_progress,
+too_slow); trials recorded before that field existed are shown as "?". --list prints every
+failed trial; --by-pair one Markdown row per start-goal pair with a failed run (its runs and
+their modes).
 """
 import argparse
 import collections

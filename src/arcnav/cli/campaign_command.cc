@@ -72,13 +72,13 @@ void MergeInto(YAML::Node dst, const YAML::Node& src, const std::string& path) {
 }
 
 // The configuration document of one planner's trials. Precedence, lowest first: the
-// defaults, the --config file, the spec's overrides (`trial` and the planner's section),
-// the --set assignments (the command line has the last word).
+// defaults, the --config file, the spec's overrides (`trial`, `sensing` and the planner's
+// section), the --set assignments (the command line has the last word).
 YAML::Node PlannerDocument(const YAML::Node& file, const CampaignSpec& spec,
                            const std::string& planner, const std::vector<std::string>& sets) {
   YAML::Node doc = YAML::Clone(file);
   const YAML::Node overrides = spec.source["overrides"];
-  for (const std::string& section : {std::string("trial"), planner}) {
+  for (const std::string& section : {std::string("trial"), std::string("sensing"), planner}) {
     if (!overrides || !overrides[section] || overrides[section].IsNull()) continue;
     if (!doc[section] || !doc[section].IsMap()) doc[section] = YAML::Node(YAML::NodeType::Map);
     MergeInto(doc[section], overrides[section], "overrides." + section);
@@ -124,8 +124,10 @@ void Run(const CampaignArgs& args) {
   std::map<std::string, int> pair_counts;
   options.resolve = [&](const TrialSpec& t) {
     std::ostringstream key;
-    key << t.request.planner << '|' << t.request.scene << '|' << ExactNumber(t.request.density_per_m2) << '|'
-        << ExactNumber(t.request.speed_mps) << '|' << t.request.seed;
+    key << t.request.planner << '|' << t.request.scene << '|'
+        << ExactNumber(t.request.density_per_m2) << '|' << ExactNumber(t.request.speed_mps) << '|'
+        << t.request.seed << '|' << t.request.sensing << '|'
+        << (t.request.branches_per_trunk ? ExactNumber(*t.request.branches_per_trunk) : "-");
     auto it = hashes.find(key.str());
     if (it == hashes.end()) {
       const ResolvedFlight r = ResolveFlight(RequestOf(t, documents.at(t.request.planner)));

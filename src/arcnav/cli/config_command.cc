@@ -18,6 +18,7 @@ void AddConfigCommand(CLI::App* app) {
     std::string section;
     CLI::Option* speed = nullptr;
     CLI::Option* density = nullptr;
+    CLI::Option* sensing = nullptr;
   };
   auto args = std::make_shared<Args>();
   auto* cmd = app->add_subcommand("config", "Print the resolved, validated configuration");
@@ -30,6 +31,10 @@ void AddConfigCommand(CLI::App* app) {
       cmd->add_option("--density", args->request.density_per_m2, "Forest density [trunks/m^2]")
           ->capture_default_str();
   cmd->add_option("--seed", args->request.seed, "Scene and planner seed")->capture_default_str();
+  args->sensing = cmd->add_option("--sensing", args->request.sensing,
+                                  "ideal or realistic (only realistic sensing has a sensing "
+                                  "section: ideal uses none of it)")
+                      ->capture_default_str();
   cmd->add_option("--config", args->config_file, "YAML configuration");
   cmd->add_option("--set", args->sets, "Override: section.key=value (repeatable)");
   cmd->add_option("--section", args->section, "Print only this section");
@@ -39,7 +44,8 @@ void AddConfigCommand(CLI::App* app) {
                                                   : LoadYamlFile(args->config_file);
     for (const auto& s : args->sets) ApplyOverride(&config, s);
     request.config = config;
-    request = AdoptConfiguredValues(request, args->speed->count() > 0, args->density->count() > 0);
+    request = AdoptConfiguredValues(request, args->speed->count() > 0, args->density->count() > 0,
+                                    args->sensing->count() > 0);
     const ResolvedFlight r = ResolveFlight(request);
     // yaml-cpp assignment rebinds the referenced node, so never assign into r.document.
     YAML::Node only(YAML::NodeType::Map);

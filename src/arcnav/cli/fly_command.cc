@@ -22,6 +22,9 @@ struct FlyArgs {
   FlightRequest request;
   CLI::Option* speed = nullptr;
   CLI::Option* density = nullptr;
+  CLI::Option* sensing = nullptr;
+  CLI::Option* branches = nullptr;
+  double branches_per_trunk = 0.0;
   std::string config_file;
   std::vector<std::string> sets;
   std::string out = "out/fly";
@@ -37,7 +40,9 @@ void Run(const FlyArgs& args) {
   for (const auto& s : args.sets) ApplyOverride(&config, s);
   const bool snapshots = args.snapshot_every > 0;
   request.config = config;
-  request = AdoptConfiguredValues(request, args.speed->count() > 0, args.density->count() > 0);
+  if (args.branches->count() > 0) request.branches_per_trunk = args.branches_per_trunk;
+  request = AdoptConfiguredValues(request, args.speed->count() > 0, args.density->count() > 0,
+                                  args.sensing->count() > 0);
   std::filesystem::create_directories(args.out);
   const std::string snapshot_dir = args.out + "/snapshots";
   if (snapshots) std::filesystem::create_directories(snapshot_dir);
@@ -120,6 +125,13 @@ void AddFlyCommand(CLI::App* app) {
   args->density =
       cmd->add_option("--density", args->request.density_per_m2, "Forest density [trunks/m^2]")
           ->capture_default_str();
+  args->branches = cmd->add_option("--branches", args->branches_per_trunk,
+                                   "Forest branches per trunk (thin obstacles; default: the "
+                                   "configuration's scene.forest.branches.per_trunk, 0)");
+  args->sensing = cmd->add_option("--sensing", args->request.sensing,
+                                  "ideal (perfect depth and odometry) or realistic (the D455 "
+                                  "stereo and VIO drift models, section sensing: docs/sensing.md)")
+                      ->capture_default_str();
   cmd->add_option("--pair", args->request.pair, "Start-goal pair index")->capture_default_str();
   cmd->add_option("--run", args->request.run, "Repetition (> 0 perturbs the start)")
       ->capture_default_str();
@@ -129,7 +141,8 @@ void AddFlyCommand(CLI::App* app) {
       ->capture_default_str();
   cmd->add_option("--seed", args->request.seed, "Scene and planner seed")->capture_default_str();
   cmd->add_option("--config", args->config_file,
-                  "YAML configuration (sections: trial, vehicle, camera, scene, <planner>)");
+                  "YAML configuration (sections: trial, vehicle, camera, scene, sensing, "
+                  "<planner>)");
   cmd->add_option("--set", args->sets, "Override: section.key=value (repeatable)");
   cmd->add_option("--out", args->out, "Output directory")->capture_default_str();
   cmd->add_flag("!--no-plot", args->plot, "Skip the picture");

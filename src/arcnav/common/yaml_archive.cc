@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <type_traits>
 
 namespace arcnav {
 namespace {
@@ -175,8 +176,8 @@ void CheckSections(const YAML::Node& document, const std::set<std::string>& know
                    const std::string& what) {
   const std::string prefix = what.empty() ? "" : what + ": ";
   if (!document.IsDefined() || document.IsNull()) return;
-  ARCNAV_THROW_UNLESS(document.IsMap(),
-                      (what.empty() ? "configuration" : what) << ": expected a map of sections");
+  ARCNAV_THROW_UNLESS(document.IsMap(), (what.empty() ? "configuration" : what)
+                                            << ": expected a map of sections");
   for (const auto& kv : document) {
     const std::string key = kv.first.as<std::string>();
     if (known.count(key) == 0) {
@@ -236,13 +237,14 @@ YAML::Node WithFlagValueImpl(const YAML::Node& section, const std::string& path,
                                                     << describe(*part));
   }
   if (const auto set = FindDottedKey(section, key)) {
-    ARCNAV_THROW_UNLESS(set->IsScalar(), full(key)
-                                             << ": expected a number, got " << describe(*set));
+    constexpr const char* kind = std::is_same_v<T, std::string> ? "a value" : "a number";
+    ARCNAV_THROW_UNLESS(set->IsScalar(),
+                        full(key) << ": expected " << kind << ", got " << describe(*set));
     T given{};
     try {
       given = set->as<T>();
     } catch (const YAML::Exception&) {
-      throw InputError(full(key) + ": cannot read '" + set->Scalar() + "' as a number");
+      throw InputError(full(key) + ": cannot read '" + set->Scalar() + "' as " + kind);
     }
     std::ostringstream shown;
     shown << value;
@@ -266,6 +268,11 @@ YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, con
 YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, const std::string& key,
                          std::uint64_t value, const std::string& source) {
   return WithFlagValueImpl(section, path, key, value, std::to_string(value), source);
+}
+
+YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, const std::string& key,
+                         const std::string& value, const std::string& source) {
+  return WithFlagValueImpl(section, path, key, value, value, source);
 }
 
 std::string ExactNumber(double value) {

@@ -235,6 +235,9 @@ YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, con
                          double value, const std::string& source);
 YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, const std::string& key,
                          std::uint64_t value, const std::string& source);
+/// The same for a text value (e.g. --sensing writing sensing.mode).
+YAML::Node WithFlagValue(const YAML::Node& section, const std::string& path, const std::string& key,
+                         const std::string& value, const std::string& source);
 
 /// Stable text of a node (sorted keys) and its 64-bit FNV-1a hash as 16 hex digits, for
 /// `config_hash` in results.

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -80,7 +81,8 @@ std::string FormatNumber(double x) {
 }  // namespace
 
 CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
-  CheckKeys(node, what, {"name", "planners", "scenes", "speeds_mps", "runs", "overrides"});
+  CheckKeys(node, what,
+            {"name", "planners", "scenes", "speeds_mps", "runs", "overrides", "sensing"});
   CampaignSpec spec;
   spec.source = node;
   spec.name = node["name"] ? ReadScalar<std::string>(node["name"], what + ".name") : "campaign";
@@ -92,12 +94,24 @@ CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
   for (double v : speeds) {
     ARCNAV_THROW_UNLESS(v > 0.0 && v <= 20.0, what << ".speeds_mps: " << v << " not in (0, 20]");
   }
+  // The sensor stage (sim/sensing.h): ideal unless the spec lists others.
+  std::vector<std::string> sensings{"ideal"};
+  if (node["sensing"]) {
+    sensings = ReadList<std::string>(node["sensing"], what + ".sensing");
+    std::set<std::string> seen;
+    for (const auto& m : sensings) {
+      ARCNAV_THROW_UNLESS(m == "ideal" || m == "realistic",
+                          what << ".sensing: '" << m << "' is not one of {ideal, realistic}");
+      ARCNAV_THROW_UNLESS(seen.insert(m).second, what << ".sensing: '" << m << "' twice");
+    }
+  }
   int runs = 1;
   if (node["runs"]) runs = ReadScalar<int>(node["runs"], what + ".runs");
   ARCNAV_THROW_UNLESS(runs >= 1, what << ".runs: must be >= 1, got " << runs);
   const YAML::Node overrides = node["overrides"];
   if (overrides) {
-    CheckKeys(overrides, what + ".overrides", {"forward_arc", "rappids", "florence", "trial"});
+    CheckKeys(overrides, what + ".overrides",
+              {"forward_arc", "rappids", "florence", "trial", "sensing"});
   }
   const YAML::Node scenes = node["scenes"];
   ARCNAV_THROW_UNLESS(scenes.IsSequence() && scenes.size() > 0,
@@ -107,7 +121,7 @@ CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
   for (std::size_t s = 0; s < scenes.size(); ++s) {
     const std::string path = what + ".scenes[" + std::to_string(s) + "]";
     const YAML::Node sc = scenes[s];
-    CheckKeys(sc, path, {"name", "densities_per_m2", "seeds", "pairs"});
+    CheckKeys(sc, path, {"name", "densities_per_m2", "branches_per_trunk", "seeds", "pairs"});
     ARCNAV_THROW_UNLESS(sc["name"], path << ".name: required");
     const std::string scene = ReadScalar<std::string>(sc["name"], path + ".name");
     std::vector<double> densities{0.0};
@@ -126,6 +140,19 @@ CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
           !sc["densities_per_m2"],
           path << ".densities_per_m2: only a forest has densities (scene '" << scene << "')");
     }
+    // Branches (thin obstacles) per trunk: a forest axis; absent, the configuration's value.
+    std::vector<std::optional<double>> branch_counts{std::nullopt};
+    if (sc["branches_per_trunk"]) {
+      ARCNAV_THROW_UNLESS(scene == "forest", path << ".branches_per_trunk: only a forest has "
+                                                     "branches (scene '"
+                                                  << scene << "')");
+      branch_counts.clear();
+      for (double b : ReadList<double>(sc["branches_per_trunk"], path + ".branches_per_trunk")) {
+        ARCNAV_THROW_UNLESS(b >= 0.0 && b <= 100.0,
+                            path << ".branches_per_trunk: " << b << " not in [0, 100]");
+        branch_counts.push_back(b);
+      }
+    }
     std::vector<std::uint64_t> seeds{1};
     if (sc["seeds"]) seeds = ReadList<std::uint64_t>(sc["seeds"], path + ".seeds");
     std::vector<int> pairs;
@@ -140,38 +167,51 @@ CampaignSpec LoadCampaignSpec(const YAML::Node& node, const std::string& what) {
       pairs = ReadList<int>(sc["pairs"], path + ".pairs");
       for (int p : pairs) ARCNAV_THROW_UNLESS(p >= 0, path << ".pairs: " << p << " is negative");
     }
-    expanded += static_cast<double>(densities.size()) * speeds.size() * planners.size() *
-                seeds.size() * pairs.size() * runs;
+    expanded += static_cast<double>(densities.size()) * branch_counts.size() * speeds.size() *
+                planners.size() * sensings.size() * seeds.size() * pairs.size() * runs;
     ARCNAV_THROW_UNLESS(expanded <= kMaxCampaignTrials,
                         what << ": expands to " << expanded << " trials or more, above the limit "
                              << kMaxCampaignTrials << " (split it into several campaigns)");
     for (double d : densities) {
-      for (double v : speeds) {
-        for (const auto& planner : planners) {
-          for (std::uint64_t seed : seeds) {
-            for (int pair : pairs) {
-              for (int run = 0; run < runs; ++run) {
-                TrialSpec t;
-                t.request.planner = planner;
-                t.request.scene = scene;
-                t.request.density_per_m2 = d;
-                t.request.speed_mps = v;
-                t.request.seed = seed;
-                t.request.sources = {"the campaign's speeds_mps", "the campaign's densities_per_m2",
-                                     "the campaign's seeds"};
-                t.request.pair = pair;
-                t.request.run = run;
-                t.origin = path;
-                if (overrides && overrides[planner]) t.overrides = overrides[planner];
-                std::ostringstream id;
-                id << scene;
-                if (d > 0.0) id << "/d" << FormatNumber(d);
-                id << "/v" << FormatNumber(v) << "/" << planner << "/s" << seed << "/p" << pair
-                   << "/r" << run;
-                t.trial_id = id.str();
-                ARCNAV_THROW_UNLESS(ids.insert(t.trial_id).second,
-                                    what << ": duplicate trial " << t.trial_id);
-                spec.trials.push_back(std::move(t));
+      for (const std::optional<double>& branches : branch_counts) {
+        for (double v : speeds) {
+          for (const auto& planner : planners) {
+            for (const std::string& sensing : sensings) {
+              for (std::uint64_t seed : seeds) {
+                for (int pair : pairs) {
+                  for (int run = 0; run < runs; ++run) {
+                    TrialSpec t;
+                    t.request.planner = planner;
+                    t.request.scene = scene;
+                    t.request.density_per_m2 = d;
+                    t.request.branches_per_trunk = branches;
+                    t.request.speed_mps = v;
+                    t.request.seed = seed;
+                    t.request.sensing = sensing;
+                    t.request.sources = {"the campaign's speeds_mps",
+                                         "the campaign's densities_per_m2", "the campaign's seeds",
+                                         "the campaign's sensing",
+                                         "the campaign's branches_per_trunk"};
+                    t.request.pair = pair;
+                    t.request.run = run;
+                    t.origin = path;
+                    if (overrides && overrides[planner]) t.overrides = overrides[planner];
+                    // scene[/dD][/bB]/vV/PLANNER[/SENSING]/sS/pP/rR: the segments of the axes a
+                    // spec may leave out (branches, non-ideal sensing) only when present, so the
+                    // ids of older specs are unchanged.
+                    std::ostringstream id;
+                    id << scene;
+                    if (d > 0.0) id << "/d" << FormatNumber(d);
+                    if (branches) id << "/b" << FormatNumber(*branches);
+                    id << "/v" << FormatNumber(v) << "/" << planner;
+                    if (sensing != "ideal") id << "/" << sensing;
+                    id << "/s" << seed << "/p" << pair << "/r" << run;
+                    t.trial_id = id.str();
+                    ARCNAV_THROW_UNLESS(ids.insert(t.trial_id).second,
+                                        what << ": duplicate trial " << t.trial_id);
+                    spec.trials.push_back(std::move(t));
+                  }
+                }
               }
             }
           }
@@ -305,6 +345,8 @@ nlohmann::json ErrorRecord(const TrialSpec& t, const std::string& message, bool 
   r["seed"] = t.request.seed;
   r["pair"] = t.request.pair;
   r["run"] = t.request.run;
+  r["sensing"] = t.request.sensing;
+  r["branches_per_trunk"] = t.request.branches_per_trunk.value_or(0.0);
   r["git_rev"] = git_rev;
   return r;
 }

@@ -27,7 +27,7 @@ namespace arcnav {
 
 /// One trial of a campaign: everything needed to run it, nothing machine-dependent.
 struct TrialSpec {
-  std::string trial_id;  ///< stable: planner/scene/density/speed/seed/pair/run
+  std::string trial_id;  ///< stable: scene/density/branches/speed/planner/sensing/seed/pair/run
   /// The flight (sim/flight_request.h, the type `arcnav fly` and the ROS bridge use too):
   /// planner, scene, forest density (0 for other scenes), speed, seed, pair, run, and sources
   /// that name the spec's keys in messages. Its configuration document is left null: the
@@ -43,10 +43,14 @@ struct TrialSpec {
 ///   scenes:                      # each: a name, forest densities (forests), seeds, pairs
 ///     - {name: forest, densities_per_m2: [0.05, 0.075, 0.10], seeds: [1, 2, 3, 4, 5], pairs: 10}
 ///   speeds_mps: [2, 3, 4, 5]
+///   sensing: [ideal, realistic]  # optional: the sensor stage (sim/sensing.h), default ideal
 ///   runs: 1
-///   overrides: {forward_arc: {collision_radius_m: 0.6}}   # per planner, optional
+///   overrides: {forward_arc: {collision_radius_m: 0.6}}   # per planner, trial, sensing
 /// A forest scene needs densities_per_m2 (an empty forest is the scene "empty"); other scenes
-/// must not have them. At most kMaxCampaignTrials trials.
+/// must not have them. A forest may have branches_per_trunk: [0, 2, 4] (thin obstacles,
+/// scene.forest.branches.per_trunk). Trial ids are scene[/dD][/bB]/vV/PLANNER[/SENSING]/sS/pP/rR,
+/// the b segment only when the spec gives branches and SENSING only when not ideal (so the ids
+/// of specs without these axes are what they were). At most kMaxCampaignTrials trials.
 struct CampaignSpec {
   std::string name;
   std::vector<TrialSpec> trials;  ///< expanded, in a fixed order

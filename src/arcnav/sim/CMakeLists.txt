@@ -14,7 +14,7 @@ arcnav_add_test(sim_test
     test/pair_check_test.cc
   DEPS arcnav::sim)
 
-arcnav_add_test(sensing_test SOURCES test/sensing_test.cc
+arcnav_add_test(sensing_test SOURCES test/sensing_test.cc test/sensing_flight_test.cc
   DEPS arcnav::sim)
 
 # The measurements of docs/sensing.md (the fast model on planar walls and thin branches).

@@ -18,9 +18,12 @@ void FailureClassifier::GoalDistance(TimeNs t_ns, double distance_m) {
 }
 
 std::string FailureClassifier::Collision(double reference_clearance_m, double tracking_error_m,
-                                         double reference_speed_mps) const {
+                                         double reference_speed_mps,
+                                         double estimate_tracking_error_m) const {
   if (reference_clearance_m > 0.0 && tracking_error_m > rules_.tracking_error_m) {
-    return "collision_tracking";
+    const bool estimate_on_reference =
+        estimate_tracking_error_m >= 0.0 && estimate_tracking_error_m <= rules_.tracking_error_m;
+    return estimate_on_reference ? "collision_odometry_drift" : "collision_tracking";
   }
   if (reference_speed_mps < rules_.rest_speed_mps) return "collision_at_rest";
   return "collision_while_committed";

@@ -6,6 +6,9 @@
 //                              planner committed space that was not free;
 //   collision_at_rest          the same with the reference at rest (hover, turn in place);
 //   collision_tracking         the reference was clear, the vehicle left it;
+//   collision_odometry_drift   the reference was clear and the vehicle's estimate was on it,
+//                              the truth was not: the odometry's error (sensing.odometry) put
+//                              the vehicle there;
 //   stuck_no_feasible          timeout, most rounds of the last seconds found nothing feasible;
 //   no_progress                timeout, the goal came hardly nearer lately (oscillating,
 //                              orbiting, turning in place with plans);
@@ -48,10 +51,11 @@ class FailureClassifier {
   void GoalDistance(TimeNs t_ns, double distance_m);
 
   /// The mode of a collision: the reference's clearance (distance to the surface minus the
-  /// vehicle radius) [m], the vehicle's distance from the reference [m] and the reference's
-  /// speed [m/s] at that instant.
+  /// vehicle radius) [m], the vehicle's distance from the reference [m], the reference's
+  /// speed [m/s] at that instant, and the distance of the vehicle's *estimated* position from
+  /// the reference [m] (negative: the estimate is the truth, ideal odometry).
   std::string Collision(double reference_clearance_m, double tracking_error_m,
-                        double reference_speed_mps) const;
+                        double reference_speed_mps, double estimate_tracking_error_m = -1.0) const;
   /// The mode of a timeout at t_end_ns with the vehicle goal_distance_m from the goal.
   std::string Timeout(TimeNs t_end_ns, double goal_distance_m) const;
 

@@ -38,12 +38,13 @@ PlannerInputs PlannerInputsOf(const FlightRequest& request, const ResolvedFlight
 }  // namespace
 
 void CheckConfigDocument(const YAML::Node& document) {
-  std::set<std::string> known{"trial", "vehicle", "camera", "scene"};
+  std::set<std::string> known{"trial", "vehicle", "camera", "scene", "sensing"};
   for (const auto& p : PlannerNames()) known.insert(p);
   CheckSections(document, known);
 }
 
-FlightRequest AdoptConfiguredValues(FlightRequest request, bool speed_given, bool density_given) {
+FlightRequest AdoptConfiguredValues(FlightRequest request, bool speed_given, bool density_given,
+                                    bool sensing_given) {
   if (!request.config.IsDefined() || !request.config.IsMap()) return request;
   const YAML::Node planner = Section(request.config, request.planner);
   if (!speed_given) {
@@ -57,6 +58,11 @@ FlightRequest AdoptConfiguredValues(FlightRequest request, bool speed_given, boo
   if (!density_given && request.scene == "forest") {
     if (auto v = ReadDottedKey<double>(Section(request.config, "scene"), "forest.density_per_m2")) {
       request.density_per_m2 = *v;
+    }
+  }
+  if (!sensing_given) {
+    if (auto v = ReadDottedKey<std::string>(Section(request.config, "sensing"), "mode")) {
+      request.sensing = *v;
     }
   }
   return request;
@@ -78,7 +84,19 @@ ResolvedFlight ResolveFlight(const FlightRequest& request) {
     scene_node = WithFlagValue(scene_node, "scene", "forest.density_per_m2", request.density_per_m2,
                                request.sources.density);
   }
+  if (request.branches_per_trunk) {
+    ARCNAV_THROW_UNLESS(request.scene == "forest", request.sources.branches
+                                                       << ": only a forest has branches (scene '"
+                                                       << request.scene << "')");
+    scene_node = WithFlagValue(scene_node, "scene", "forest.branches.per_trunk",
+                               *request.branches_per_trunk, request.sources.branches);
+  }
   r.scene = LoadOptions<SceneOptions>(scene_node, "scene");
+  ParseSensingMode(request.sensing, request.sources.sensing);
+  r.sensing =
+      LoadOptions<SensingOptions>(WithFlagValue(Section(request.config, "sensing"), "sensing",
+                                                "mode", request.sensing, request.sources.sensing),
+                                  "sensing");
   r.planner_options = ResolvePlannerSection(
       request.planner, Section(request.config, request.planner), PlannerInputsOf(request, r));
   YAML::Node document(YAML::NodeType::Map);
@@ -86,6 +104,7 @@ ResolvedFlight ResolveFlight(const FlightRequest& request) {
   document["vehicle"] = SaveOptions(r.vehicle);
   document["camera"] = SaveOptions(r.camera);
   document["scene"] = SaveOptions(r.scene);
+  if (r.sensing.realistic()) document["sensing"] = SaveOptions(r.sensing);
   document[request.planner] = r.planner_options;
   r.document.reset(document);  // rebind the handle (operator= would write through)
   r.config_hash = HashHex(CanonicalYaml(r.document));
@@ -124,9 +143,17 @@ std::unique_ptr<PreparedFlight> PrepareFlight(const FlightRequest& request) {
   setup.goal_W = out->pair.goal_W;
   setup.speed_mps = request.speed_mps;
   setup.trial = out->resolved.trial;
+  setup.sensing = out->resolved.sensing;
+  setup.sensing_seed = SensingSeed(request.seed, request.pair, request.run);
   std::ostringstream d;
   d << request.scene;
-  if (request.scene == "forest") d << " (density " << request.density_per_m2 << ")";
+  if (request.scene == "forest") {
+    d << " (density " << request.density_per_m2;
+    const double branches = out->resolved.scene.forest.branches.per_trunk;
+    if (branches > 0.0) d << ", " << branches << " branches per trunk";
+    d << ")";
+  }
+  if (out->resolved.sensing.realistic()) d << ", realistic sensing";
   d << " seed " << request.seed << " pair " << request.pair;
   if (request.run > 0) d << " run " << request.run;
   d << ": (" << out->pair.start_W.x() << ", " << out->pair.start_W.y() << ") -> ("
@@ -183,7 +210,15 @@ nlohmann::json ResultJson(const FlightRequest& request, const FlightOutput& outp
   if (m.outcome == TrialOutcome::kCollision) {
     j["collision_reference_clearance_m"] = output.trial.collision_reference_clearance_m;
     j["collision_tracking_error_m"] = output.trial.collision_tracking_error_m;
+    j["collision_odometry_error_m"] = output.trial.collision_odometry_error_m;
   }
+  // The sensor stage (sim/sensing.h): which, and the odometry's error ‖p̂ − p‖ (0: ideal).
+  j["sensing"] = ToString(output.resolved.sensing.mode);
+  j["branches_per_trunk"] =
+      request.scene == "forest" ? output.resolved.scene.forest.branches.per_trunk : 0.0;
+  j["max_odometry_error_m"] = output.trial.odometry_error.max_m;
+  j["mean_odometry_error_m"] = output.trial.odometry_error.mean_m;
+  j["final_odometry_drift_m"] = output.trial.odometry_error.final_m;
   j["frames"] = output.trial.frames;
   j["planner"] = request.planner;
   j["scene"] = request.scene;
@@ -212,14 +247,15 @@ void WriteTrajectoryCsv(const std::string& path, const TrialResult& result) {
   ARCNAV_THROW_UNLESS(f != nullptr, path << ": cannot write");
   std::fprintf(f,
                "t_s,px,py,pz,ref_px,ref_py,ref_pz,vx,vy,vz,ref_vx,ref_vy,ref_vz,roll,pitch,yaw,"
-               "ref_yaw\n");
+               "ref_yaw,est_px,est_py,est_pz,est_yaw\n");
   for (const TrialSample& s : result.trajectory) {
     std::fprintf(f,
                  "%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,"
-                 "%.5f\n",
+                 "%.5f,%.5f,%.5f,%.5f,%.5f\n",
                  s.t_s, s.p_WB.x(), s.p_WB.y(), s.p_WB.z(), s.p_ref_W.x(), s.p_ref_W.y(),
                  s.p_ref_W.z(), s.v_WB.x(), s.v_WB.y(), s.v_WB.z(), s.v_ref_W.x(), s.v_ref_W.y(),
-                 s.v_ref_W.z(), s.rpy_rad.x(), s.rpy_rad.y(), s.rpy_rad.z(), s.yaw_ref_rad);
+                 s.v_ref_W.z(), s.rpy_rad.x(), s.rpy_rad.y(), s.rpy_rad.z(), s.yaw_ref_rad,
+                 s.p_est_W.x(), s.p_est_W.y(), s.p_est_W.z(), s.yaw_est_rad);
   }
   std::fclose(f);
 }

@@ -9,12 +9,18 @@
 //   vehicle:     VehicleParams         (vehicle/controller.h; radius_m is the vehicle's size)
 //   camera:      DepthCameraOptions    (perception/depth_camera_options.h)
 //   scene:       SceneOptions          (scene/scene_registry.h)
+//   sensing:     SensingOptions        (sim/sensing.h; mode ideal | realistic and its models)
 //   forward_arc: ForwardArcOptions     (planning/forward_arc_planner.h), and one per planner
 //
-// The request's own values (speed, forest density, seed) are the flight's: they are written
-// into the keys that hold them (forward_arc.library.speed_mps, scene.forest.density_per_m2,
-// rappids.seed, ...). A document that sets one of those keys to another value is an error
-// naming the key and the flag, never silently overridden.
+// The request's own values (speed, forest density, branches, sensing, seed) are the flight's:
+// they are written into the keys that hold them (forward_arc.library.speed_mps,
+// scene.forest.density_per_m2, scene.forest.branches.per_trunk, sensing.mode, rappids.seed,
+// ...). A document that sets one of those keys to another value is an error naming the key and
+// the flag, never silently overridden.
+//
+// The resolved document holds a `sensing` section only for realistic sensing, and a forest's
+// `branches` only when it has some: nothing in them is used otherwise, so an ideal flight
+// without branches keeps the document and config_hash it had before either existed.
 
 #include <cstdint>
 #include <string>
@@ -35,19 +41,22 @@ struct ResolvedFlight {
   VehicleParams vehicle;
   DepthCameraOptions camera;
   SceneOptions scene;
+  SensingOptions sensing;
   YAML::Node planner_options;  ///< resolved section of the requested planner
   YAML::Node document;         ///< everything above as one document
   std::string config_hash;     ///< hash of `document`
 };
 
-/// For a request whose speed or forest density was not given explicitly (`*_given` false: the
-/// flag was left at its default): the value its configuration document sets, if it sets one
-/// (forward_arc.library.speed_mps and the baselines' speed_mps, scene.forest.density_per_m2).
+/// For a request whose speed, forest density or sensing was not given explicitly (`*_given`
+/// false: the flag was left at its default): the value its configuration document sets, if it
+/// sets one (forward_arc.library.speed_mps and the baselines' speed_mps,
+/// scene.forest.density_per_m2, sensing.mode).
 /// So `--set forward_arc.library.speed_mps=5` alone flies at 5 m/s; with `--speed 4` as well it
 /// is an error (ResolveFlight). The seed is not adopted: it also lays out the scene, so a
 /// planner section's seed (rappids.seed) must agree with --seed. A value that does not read as
 /// a number is left for ResolveFlight to report.
-FlightRequest AdoptConfiguredValues(FlightRequest request, bool speed_given, bool density_given);
+FlightRequest AdoptConfiguredValues(FlightRequest request, bool speed_given, bool density_given,
+                                    bool sensing_given = true);
 
 /// Validates the document and the request. Throws InputError naming the key.
 ResolvedFlight ResolveFlight(const FlightRequest& request);
@@ -88,7 +97,9 @@ FlightOutput Fly(const FlightRequest& request, const TrialObservers& observers =
 nlohmann::json ResultJson(const FlightRequest& request, const FlightOutput& output);
 const std::vector<std::string>& WallClockKeys();
 
-/// trajectory.csv: t_s, actual and reference position and velocity, attitude.
+/// trajectory.csv: t_s, actual and reference position and velocity, attitude, then (last, so
+/// readers of the first 17 columns are unaffected) the estimated position and yaw
+/// (est_px, est_py, est_pz, est_yaw: the truth with ideal sensing).
 void WriteTrajectoryCsv(const std::string& path, const TrialResult& result);
 
 /// The configuration's top-level sections and their known keys, for error messages: the

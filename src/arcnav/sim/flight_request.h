@@ -5,6 +5,7 @@
 // header: it needs no simulator code.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include <yaml-cpp/yaml.h>
@@ -16,6 +17,8 @@ struct RequestSources {
   std::string speed = "--speed";
   std::string density = "--density";
   std::string seed = "--seed";
+  std::string sensing = "--sensing";
+  std::string branches = "--branches";
 };
 
 struct FlightRequest {
@@ -26,7 +29,13 @@ struct FlightRequest {
   double speed_mps = 3.0;
   std::string planner = "forward_arc";
   std::uint64_t seed = 1;  ///< scene layout and planner random streams
-  YAML::Node config;       ///< the configuration document (may be null)
+  /// The sensor stage, "ideal" or "realistic" (sim/sensing.h): written into sensing.mode, a
+  /// configuration that sets it otherwise is an error naming both.
+  std::string sensing = "ideal";
+  /// Forests only: branches per trunk (scene.forest.branches.per_trunk) when given; unset
+  /// leaves the configuration's value (default 0, no branches).
+  std::optional<double> branches_per_trunk;
+  YAML::Node config;  ///< the configuration document (may be null)
   RequestSources sources;
 };
 

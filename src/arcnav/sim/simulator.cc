@@ -36,6 +36,7 @@ const SimulatorSetup& Checked(const SimulatorSetup& setup) {
   setup.trial.Validate();
   setup.vehicle.Validate();
   setup.camera.Validate();
+  setup.sensing.Validate();
   const TimeNs tick_ns = setup.vehicle.quadrotor.physics_period_ns();
   const TimeNs control_ns = setup.vehicle.outer_period_ns();
   ARCNAV_THROW_UNLESS(control_ns % tick_ns == 0,
@@ -68,12 +69,31 @@ Simulator::Simulator(const SimulatorSetup& setup)
   const double distance_m = (setup_.goal_W - setup_.start_W).norm();
   time_limit_s_ = setup_.trial.TimeLimit_s(distance_m, setup_.speed_mps);
   limit_ns_ = FromSeconds(time_limit_s_);
+  if (setup_.sensing.depth_model()) {
+    depth_model_ = std::make_unique<StereoDepthModel>(
+        setup_.sensing.depth, setup_.sensing.thin_structure, setup_.sensing_seed);
+  }
+  if (setup_.sensing.odometry_model()) {
+    odometry_model_ = std::make_unique<OdometryErrorModel>(setup_.sensing.odometry,
+                                                           setup_.sensing_seed, quad_.state());
+  }
+}
+
+Odometry Simulator::CurrentOdometry() const {
+  if (!odometry_model_) return ToOdometry(quad_.state(), t_);
+  return odometry_model_->Observe(t_, quad_.state());
+}
+
+QuadrotorState Simulator::EstimatedState() const {
+  return odometry_model_ ? odometry_model_->Estimate(quad_.state()) : quad_.state();
 }
 
 DepthFrame Simulator::RenderFrame() {
   const QuadrotorState& s = quad_.state();
   const Eigen::Isometry3d X_WB = Eigen::Translation3d(s.p_WB) * s.q_WB;
   DepthFrame frame = camera_.Render(*setup_.scene, X_WB, t_);
+  if (odometry_model_) frame.X_WC = odometry_model_->EstimatePose(X_WB) * camera_.X_BC();
+  if (depth_model_) depth_model_->Apply(frame_k_, &frame);
   next_frame_ = CeilToTick(EventTime(++frame_k_, setup_.camera.rate_hz), tick_ns_);
   return frame;
 }
@@ -90,7 +110,12 @@ void Simulator::Step(const FlatState& reference) {
     ARCNAV_THROW_UNLESS(reference.AllFinite(),
                         "simulator: non-finite reference at t=" << ToSeconds(t_) << " s");
     reference_ = reference;
-    controller_.UpdateOuter(state, reference_);
+    if (odometry_model_) {
+      odometry_model_->Update(t_, state);
+      controller_.UpdateOuter(odometry_model_->Estimate(state), reference_);
+    } else {
+      controller_.UpdateOuter(state, reference_);
+    }
     metrics_.AddReferenceSample(ToSeconds(t_), reference_);
     next_control_ += control_ns_;
   }
@@ -103,6 +128,14 @@ void Simulator::Step(const FlatState& reference) {
     s.v_ref_W = reference_.v_W;
     s.rpy_rad = RollPitchYaw(state.q_WB);
     s.yaw_ref_rad = reference_.yaw;
+    if (odometry_model_) {
+      const QuadrotorState estimate = odometry_model_->Estimate(state);
+      s.p_est_W = estimate.p_WB;
+      s.yaw_est_rad = RollPitchYaw(estimate.q_WB).z();
+    } else {
+      s.p_est_W = s.p_WB;
+      s.yaw_est_rad = s.rpy_rad.z();
+    }
     trajectory_.push_back(s);
     next_record_ += record_ns_;
   }
@@ -124,8 +157,15 @@ void Simulator::Judge() {
     outcome_ = TrialOutcome::kCollision;
     collision_reference_clearance_m_ = setup_.scene->DistanceToSurface(reference_.p_W) - radius;
     collision_tracking_error_m_ = (after.p_WB - reference_.p_W).norm();
-    failure_mode_ = failures_.Collision(collision_reference_clearance_m_,
-                                        collision_tracking_error_m_, reference_.v_W.norm());
+    double estimate_tracking_error_m = -1.0;  // ideal odometry: the estimate is the truth
+    if (odometry_model_) {
+      const Eigen::Vector3d p_est_W = odometry_model_->Estimate(after).p_WB;
+      estimate_tracking_error_m = (p_est_W - reference_.p_W).norm();
+      collision_odometry_error_m_ = (p_est_W - after.p_WB).norm();
+    }
+    failure_mode_ =
+        failures_.Collision(collision_reference_clearance_m_, collision_tracking_error_m_,
+                            reference_.v_W.norm(), estimate_tracking_error_m);
   } else if (goal_distance_m < setup_.trial.goal_tolerance_m) {
     outcome_ = TrialOutcome::kSuccess;
   } else if (t_ >= limit_ns_) {
@@ -143,6 +183,8 @@ SimulatorResult Simulator::Result() const {
   r.failure_mode = failure_mode_;
   r.collision_reference_clearance_m = collision_reference_clearance_m_;
   r.collision_tracking_error_m = collision_tracking_error_m_;
+  if (odometry_model_) r.odometry_error = odometry_model_->stats();
+  r.collision_odometry_error_m = collision_odometry_error_m_;
   return r;
 }
 

@@ -18,7 +18,18 @@
 // Collisions are judged with the vehicle's radius (vehicle.radius_m) against the scene's exact
 // distance query; success is within trial.goal_tolerance_m of the goal; timeout at the time
 // limit.
+//
+// The sensor stage (sim/sensing.h, setup.sensing): with sensing.mode realistic, each frame is
+// rendered from the true pose and then passed through the stereo depth model, and the vehicle
+// is flown on an estimate: the frame's X_WC is the estimated camera pose at its stamp, the
+// odometry is the (delayed) estimate and the controller's outer loop tracks the reference
+// with the estimated state (its rate loop with the true body rates: the gyro). Collisions,
+// success and every metric are judged on the truth. With sensing.mode ideal nothing of this
+// runs: frames, odometry and the controller's input are the truth, as before the stage
+// existed.
 
+#include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,6 +43,7 @@
 #include "arcnav/scene/scene.h"
 #include "arcnav/sim/failure_mode.h"
 #include "arcnav/sim/metrics.h"
+#include "arcnav/sim/sensing.h"
 #include "arcnav/vehicle/controller.h"
 #include "arcnav/vehicle/quadrotor.h"
 
@@ -66,6 +78,9 @@ struct TrialSample {
   Eigen::Vector3d p_WB, v_WB, p_ref_W, v_ref_W;
   Eigen::Vector3d rpy_rad;  ///< roll, pitch, yaw of B in W (ZYX)
   double yaw_ref_rad = 0.0;
+  /// The vehicle's estimate of its position and yaw (the truth with ideal sensing).
+  Eigen::Vector3d p_est_W = Eigen::Vector3d::Zero();
+  double yaw_est_rad = 0.0;
 };
 
 /// What a simulated flight flies: a committed scene, a camera, a vehicle, start and goal.
@@ -78,6 +93,8 @@ struct SimulatorSetup {
   Eigen::Vector3d goal_W = Eigen::Vector3d::Zero();
   double speed_mps = 3.0;  ///< the commanded cruise speed, for the time limit
   TrialOptions trial;
+  SensingOptions sensing;          ///< the sensor stage (ideal: none)
+  std::uint64_t sensing_seed = 0;  ///< SensingSeed(seed, pair, run) of the flight
 };
 
 /// How a simulated flight ended.
@@ -92,6 +109,9 @@ struct SimulatorResult {
   /// vehicle radius) [m] and ‖p_WB − p_ref‖ [m] at that instant; 0 otherwise.
   double collision_reference_clearance_m = 0.0;
   double collision_tracking_error_m = 0.0;
+  /// ‖p̂ − p‖ over the flight (all 0 with ideal odometry) and at the collision.
+  OdometryErrorStats odometry_error;
+  double collision_odometry_error_m = 0.0;
 };
 
 class Simulator {
@@ -109,13 +129,21 @@ class Simulator {
 
   /// A camera frame is due at this tick.
   bool FrameDue() const { return t_ >= next_frame_; }
-  /// The camera's frame of the vehicle's true pose now; the camera clock moves to its next
-  /// frame. Pre-condition: FrameDue().
+  /// The camera's frame of the vehicle's true pose now, through the sensor stage (its depth
+  /// sensed, its X_WC the estimated pose); the camera clock moves to its next frame.
+  /// Pre-condition: FrameDue().
   DepthFrame RenderFrame();
   /// The controller runs at this tick: Step() will use its reference.
   bool ControlDue() const { return t_ >= next_control_; }
-  /// The true state as odometry, stamped now.
-  Odometry CurrentOdometry() const { return ToOdometry(quad_.state(), t_); }
+  /// The odometry a planner gets now: the estimate (sensing.odometry; latency_s old, stamped
+  /// then), or the true state stamped now with ideal odometry.
+  Odometry CurrentOdometry() const;
+  /// The true state as odometry, stamped now (ground truth, e.g. for the ROS bridge's
+  /// sim/ground_truth topic).
+  Odometry TrueOdometry() const { return ToOdometry(quad_.state(), t_); }
+  /// The state the controller flies on: the estimate of the true state now (the truth with
+  /// ideal odometry).
+  QuadrotorState EstimatedState() const;
 
   /// A planning round at this tick, for the failure classifier and the metrics.
   void RecordRound(const PlanDiagnostics& diagnostics);
@@ -137,6 +165,8 @@ class Simulator {
 
   SimulatorSetup setup_;
   DepthCamera camera_;
+  std::unique_ptr<StereoDepthModel> depth_model_;       // null: ideal depth
+  std::unique_ptr<OdometryErrorModel> odometry_model_;  // null: ideal odometry
   Quadrotor quad_;
   CascadedController controller_;
   MetricsRecorder metrics_;
@@ -152,6 +182,7 @@ class Simulator {
   std::string failure_mode_;
   double collision_reference_clearance_m_ = 0.0;
   double collision_tracking_error_m_ = 0.0;
+  double collision_odometry_error_m_ = 0.0;
 };
 
 }  // namespace arcnav

@@ -79,8 +79,66 @@ TEST(Campaign, ExpansionIsDeterministicWithStableIds) {
   EXPECT_EQ(ids.size(), a.trials.size());
   EXPECT_EQ(a.trials.front().trial_id, "forest/d0.05/v2/forward_arc/s1/p0/r0");
   EXPECT_TRUE(a.trials.front().overrides["collision_radius_m"]);
-  EXPECT_FALSE(a.trials[2 * 3 * 2].overrides.IsDefined() && a.trials[12].request.planner == "rappids" &&
-               a.trials[12].overrides.IsMap());
+  EXPECT_FALSE(a.trials[2 * 3 * 2].overrides.IsDefined() &&
+               a.trials[12].request.planner == "rappids" && a.trials[12].overrides.IsMap());
+}
+
+TEST(Campaign, SensingAndBranchAxesExpandIntoTheirOwnTrials) {
+  const auto spec = LoadCampaignSpec(ParseYaml(R"(
+planners: [forward_arc]
+scenes:
+  - {name: forest, densities_per_m2: [0.1], branches_per_trunk: [0, 3], pairs: 2}
+  - {name: cave1, pairs: 1}
+speeds_mps: [3]
+sensing: [ideal, realistic]
+overrides: {sensing: {odometry: {enabled: false}}}
+)",
+                                               "spec"),
+                                     "spec");
+  // forest: 2 branch counts x 2 sensings x 2 pairs = 8; cave1: 2 sensings.
+  ASSERT_EQ(spec.trials.size(), 10u);
+  std::set<std::string> ids;
+  for (const TrialSpec& t : spec.trials) ids.insert(t.trial_id);
+  EXPECT_EQ(ids.size(), spec.trials.size());
+  // The new segments appear only for the axes a spec gives: ideal trials keep the old form.
+  EXPECT_TRUE(ids.count("forest/d0.1/b0/v3/forward_arc/s1/p0/r0"));
+  EXPECT_TRUE(ids.count("forest/d0.1/b3/v3/forward_arc/realistic/s1/p1/r0"));
+  EXPECT_TRUE(ids.count("cave1/v3/forward_arc/s1/p0/r0"));
+  EXPECT_TRUE(ids.count("cave1/v3/forward_arc/realistic/s1/p0/r0"));
+  for (const TrialSpec& t : spec.trials) {
+    EXPECT_EQ(t.request.sensing,
+              t.trial_id.find("/realistic/") != std::string::npos ? "realistic" : "ideal");
+    EXPECT_EQ(t.request.sources.sensing, "the campaign's sensing");
+    if (t.request.scene == "forest") {
+      ASSERT_TRUE(t.request.branches_per_trunk);
+      EXPECT_EQ(*t.request.branches_per_trunk,
+                t.trial_id.find("/b3/") != std::string::npos ? 3.0 : 0.0);
+    } else {
+      EXPECT_FALSE(t.request.branches_per_trunk);
+    }
+  }
+  // Without the axes nothing changes: the ids of kSpec are those it always had.
+  const auto plain = LoadCampaignSpec(ParseYaml(kSpec, "spec"), "spec");
+  for (const TrialSpec& t : plain.trials) {
+    EXPECT_EQ(t.request.sensing, "ideal");
+    EXPECT_FALSE(t.request.branches_per_trunk);
+  }
+  // Errors name the key.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"scenes: [{name: cave1}]\nsensing: [perfect]", "s.sensing: 'perfect' is not one of"},
+      {"scenes: [{name: cave1}]\nsensing: [ideal, ideal]", "s.sensing: 'ideal' twice"},
+      {"scenes: [{name: cave1, branches_per_trunk: [2]}]",
+       "s.scenes[0].branches_per_trunk: only a forest"},
+      {"scenes: [{name: forest, densities_per_m2: [0.1], branches_per_trunk: [-1]}]",
+       "s.scenes[0].branches_per_trunk: -1 not in [0, 100]"},
+      {"scenes: [{name: cave1}]\noverrides: {camera: {}}", "s.overrides.camera: unknown key"},
+  };
+  for (const auto& [text, expect] : cases) {
+    EXPECT_THAT(
+        [&] { LoadCampaignSpec(ParseYaml("planners: [a]\nspeeds_mps: [1]\n" + text, "s"), "s"); },
+        ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(expect)))
+        << text;
+  }
 }
 
 TEST(Campaign, SpecErrorsNameTheKey) {
@@ -222,7 +280,8 @@ TEST(Campaign, ErrorTrialsAreRecordedInFullAndRunAgainOnResume) {
   const CampaignSummary first = RunCampaign(spec, dir, failing, options);
   int expected_errors = 0;
   for (const auto& t : spec.trials)
-    expected_errors += t.request.planner == "rappids" || (t.request.scene == "empty" && t.request.run == 1);
+    expected_errors +=
+        t.request.planner == "rappids" || (t.request.scene == "empty" && t.request.run == 1);
   EXPECT_EQ(first.failed, expected_errors);
   EXPECT_EQ(first.errors.size(), static_cast<std::size_t>(expected_errors));
   int input = 0, internal = 0;
