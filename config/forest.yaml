@@ -12,3 +12,12 @@ forest:
   clear_radius_m: 2.0      # no trunk surface this close to a start or goal
   altitude_m: 1.5          # start and goal height
   pair_count: 10           # start-goal pairs per forest seed
+  branches:                # thin obstacles on the trunks (docs/sensing.md); none by default
+    per_trunk: 0.0         # mean branches per trunk (`arcnav fly --branches`, a campaign's branches_per_trunk)
+    diameter_min_m: 0.01   # diameter uniform in [min, max]: 1-5 cm
+    diameter_max_m: 0.05
+    length_min_m: 0.5      # length beyond the trunk's surface, uniform in [min, max]
+    length_max_m: 1.5
+    z_min_m: 0.5           # root height on the trunk's axis, uniform in [min, max]
+    z_max_m: 3.0
+    max_elevation_rad: 0.6 # elevation from horizontal, uniform in [-max, max]; azimuth uniform

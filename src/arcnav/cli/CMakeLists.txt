@@ -45,6 +45,15 @@ if(TARGET campaign_command_test)
   target_compile_definitions(campaign_command_test PRIVATE ARCNAV_BINARY="$<TARGET_FILE:arcnav>")
 endif()
 
+# `arcnav scene --sensing` and `arcnav fly --sensing` (needs the arcnav binary).
+arcnav_add_test(sensing_command_test
+  SOURCES test/sensing_command_test.cc
+  DEPS arcnav::common nlohmann_json::nlohmann_json)
+if(TARGET sensing_command_test)
+  add_dependencies(sensing_command_test arcnav)
+  target_compile_definitions(sensing_command_test PRIVATE ARCNAV_BINARY="$<TARGET_FILE:arcnav>")
+endif()
+
 arcnav_add_test(scene_files_test
   SOURCES test/scene_files_test.cc scene_files.cc
   DEPS arcnav::scene)

@@ -1,6 +1,9 @@
-// `arcnav scene NAME [--density R] [--seed S] --out DIR`: builds a named scene and writes
-// what it holds — pairs.csv, obstacles.csv (forests), depth.png (16-bit millimetres, from
-// the first start looking at its goal), depth_preview.png (false colour) and topdown.png.
+// `arcnav scene NAME [--density R] [--seed S] [--sensing ideal|realistic] --out DIR`: builds a
+// named scene and writes what it holds — pairs.csv, obstacles.csv (forests), depth.png (16-bit
+// millimetres, 0 = no return, from the first start looking at its goal), depth_preview.png
+// (false colour) and topdown.png. With --sensing realistic, depth.png is the frame the stereo
+// model (sim/sensing.h, the --config file's `sensing:` section) makes of the rendered one, and
+// depth_ideal.png (with depth_ideal_preview.png) is the rendered frame itself.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -20,6 +23,7 @@
 #include "arcnav/scene/depth_camera.h"
 #include "arcnav/scene/depth_png.h"
 #include "arcnav/scene/scene_registry.h"
+#include "arcnav/sim/sensing.h"
 
 namespace arcnav::cli {
 namespace {
@@ -30,14 +34,25 @@ struct SceneArgs {
   std::string config;
   double density = -1.0;
   std::uint64_t seed = 1;
+  std::string sensing = "ideal";
 };
 
 void Run(const SceneArgs& args) {
   namespace fs = std::filesystem;
   SceneOptions options;
+  SensingOptions sensing;
+  sensing.mode = ParseSensingMode(args.sensing, "--sensing");
   if (!args.config.empty()) {
     const YAML::Node root = LoadYamlFile(args.config);
     options = LoadOptions<SceneOptions>(root["scene"] ? root["scene"] : root, "scene");
+    if (root["sensing"]) {
+      const SensingMode mode = sensing.mode;
+      sensing = LoadOptions<SensingOptions>(root["sensing"], "sensing");
+      ARCNAV_THROW_UNLESS(!root["sensing"]["mode"] || sensing.mode == mode,
+                          args.config << ": sensing.mode (" << ToString(sensing.mode)
+                                      << ") conflicts with --sensing (" << args.sensing << ")");
+      sensing.mode = mode;
+    }
   }
   if (args.density >= 0.0) options.forest.density_per_m2 = args.density;
   options.Validate();
@@ -54,11 +69,21 @@ void Run(const SceneArgs& args) {
     X_WB.linear() =
         Eigen::AngleAxisd(std::atan2(to_goal.y(), to_goal.x()), Eigen::Vector3d::UnitZ())
             .toRotationMatrix();
-    const DepthFrame f = DepthCamera().Render(s.scene, X_WB, 0);
+    const DepthFrame ideal = DepthCamera().Render(s.scene, X_WB, 0);
+    DepthFrame f = ideal;
+    if (sensing.depth_model()) {
+      // The first frame of pair 0, run 0 of a flight with this seed.
+      StereoDepthModel(sensing.depth, sensing.thin_structure, SensingSeed(args.seed, 0, 0))
+          .Apply(0, &f);
+      WriteDepthPngMillimetres(args.out + "/depth_ideal.png", ideal);
+      WriteDepthPreviewPng(args.out + "/depth_ideal_preview.png", ideal);
+      spdlog::info("ideal depth frame from pair 0: {} of {} pixels with a return",
+                   ideal.CountValid(), ideal.depth_m.size());
+    }
     WriteDepthPngMillimetres(args.out + "/depth.png", f);
     WriteDepthPreviewPng(args.out + "/depth_preview.png", f);
-    spdlog::info("depth frame from pair 0: {} of {} pixels with a return", f.CountValid(),
-                 f.depth_m.size());
+    spdlog::info("{} depth frame from pair 0: {} of {} pixels with a return",
+                 ToString(sensing.mode), f.CountValid(), f.depth_m.size());
   }
 
   plot.insert(plot.end(), {"--out", args.out + "/topdown.png", "--title",
@@ -79,8 +104,12 @@ void AddSceneCommand(CLI::App* app) {
   cmd->add_option("name", args->name, "scene name (forest, empty, ...)")->required();
   cmd->add_option("--density", args->density, "forest density rho [trunks/m^2]");
   cmd->add_option("--seed", args->seed, "scene seed")->capture_default_str();
+  cmd->add_option("--sensing", args->sensing,
+                  "ideal, or realistic: depth.png is the D455 stereo model's frame and "
+                  "depth_ideal.png the rendered one (docs/sensing.md)")
+      ->capture_default_str();
   cmd->add_option("--config", args->config,
-                  "YAML with the scene options (e.g. config/forest.yaml)");
+                  "YAML with the scene options (e.g. config/forest.yaml) and a sensing: section");
   cmd->add_option("--out", args->out, "output directory")->required();
   cmd->callback([args] { Run(*args); });
 }

@@ -439,6 +439,15 @@ TEST(SensingOptions, LoadsValidatesAndNamesTheKey) {
   EXPECT_THROW(ParseSensingMode("noisy", "--sensing"), InputError);
 }
 
+TEST(SensingOptions, TheShippedFileHoldsTheDefaults) {
+  const YAML::Node file = LoadYamlFile(std::string(ARCNAV_SOURCE_DIR) + "/config/sensing.yaml");
+  ASSERT_TRUE(file["sensing"]);
+  EXPECT_FALSE(file["sensing"]["mode"]) << "the flag's key: a file passed with --config must "
+                                           "not fix it";
+  const SensingOptions loaded = LoadOptions<SensingOptions>(file["sensing"], "sensing");
+  EXPECT_EQ(CanonicalYaml(SaveOptions(loaded)), CanonicalYaml(SaveOptions(SensingOptions{})));
+}
+
 // ---- odometry ----
 
 // A straight flight along +x at `speed` for `distance_m`, control ticks of 10 ms: the final
