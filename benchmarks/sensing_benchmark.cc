@@ -40,9 +40,11 @@ std::vector<Eigen::Isometry3d> FlightPoses(const SceneInstance& s) {
 }
 
 // The fast model on rendered forest frames (rendered once, outside the timing; each iteration
-// copies a frame, ≈ 20 µs, see BM_CopyFrame, and applies the model).
+// copies a frame, ≈ 5 µs, see BM_CopyFrame, and applies the model). Arg: 0 every part at its
+// defaults; 1 without thin structure; 2 without flying pixels; 3 without occlusion; 4 noise,
+// quantization and dropouts alone; 5 thin structure alone.
 void BM_FastStereoModel(benchmark::State& state) {
-  const SceneInstance& s = Forest(static_cast<double>(state.range(0)));
+  const SceneInstance& s = Forest(0.0);
   const DepthCamera camera;
   std::vector<DepthFrame> frames;
   for (const auto& X : FlightPoses(s)) {
@@ -50,6 +52,12 @@ void BM_FastStereoModel(benchmark::State& state) {
     frames.push_back(camera.Render(s.scene, X, 0));
   }
   SensingOptions sensing;  // the defaults
+  const int parts = static_cast<int>(state.range(0));
+  if (parts == 1) sensing.thin_structure.enabled = false;
+  if (parts == 2 || parts == 4) sensing.depth.flying_pixel_probability = 0.0;
+  if (parts == 3 || parts == 4) sensing.depth.occlusion = false;
+  if (parts == 4) sensing.thin_structure.enabled = false;
+  if (parts == 5) sensing.depth.enabled = false;
   StereoDepthModel model(sensing.depth, sensing.thin_structure, 1);
   DepthFrame frame;
   long long k = 0;
@@ -59,7 +67,7 @@ void BM_FastStereoModel(benchmark::State& state) {
     benchmark::DoNotOptimize(frame.depth_m.data());
   }
 }
-BENCHMARK(BM_FastStereoModel)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FastStereoModel)->DenseRange(0, 5)->Unit(benchmark::kMicrosecond);
 
 void BM_CopyFrame(benchmark::State& state) {
   const SceneInstance& s = Forest(0.0);

@@ -9,6 +9,11 @@ arcnav_add_library(sim
     sensing.cc
   DEPS arcnav::planners arcnav::scene arcnav::vehicle nlohmann_json::nlohmann_json)
 
+# The stereo model's passes are branch-free loops over rows; these let GCC vectorise them (as
+# for the depth camera, scene/CMakeLists.txt).
+set_source_files_properties(sensing.cc PROPERTIES COMPILE_OPTIONS
+                            "-fno-math-errno;-fno-trapping-math")
+
 arcnav_add_test(sim_test
   SOURCES test/trial_test.cc test/forward_arc_safety_test.cc test/guidance_trial_test.cc
     test/pair_check_test.cc

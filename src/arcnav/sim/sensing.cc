@@ -36,50 +36,82 @@ inline std::uint32_t Hash32(std::uint32_t x) {
 
 double UnitUniform(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
 
-// Φ⁻¹((k + 1/2) / 4096) for k = 0..4095, scaled to unit RMS: a standard normal draw from 12
-// random bits. Truncated at ±3.5σ, which a depth error model does not miss.
-constexpr int kGaussianBits = 12;
-const std::array<float, 1 << kGaussianBits>& GaussianTable() {
-  static const std::array<float, 1 << kGaussianBits> table = [] {
-    std::array<float, 1 << kGaussianBits> t{};
-    constexpr int n = 1 << kGaussianBits;
-    std::array<double, n> x{};
-    double sum_sq = 0.0;
-    for (int k = 0; k < n; ++k) {
-      const double p = (k + 0.5) / n;
-      // Invert Φ(x) = erfc(−x/√2)/2 by bisection (monotone, exact to double precision).
-      double lo = -10.0, hi = 10.0;
-      for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (0.5 * std::erfc(-mid / std::numbers::sqrt2) < p ? lo : hi) = mid;
-      }
-      x[k] = 0.5 * (lo + hi);
-      sum_sq += x[k] * x[k];
-    }
-    const double scale = 1.0 / std::sqrt(sum_sq / n);
-    for (int k = 0; k < n; ++k) t[k] = static_cast<float>(x[k] * scale);
-    return t;
-  }();
-  return table;
+// A unit-RMS, zero-mean draw from the four bytes of a hash: an Irwin–Hall sum of four
+// uniforms, close to a Gaussian (bounded at ±3.45σ, kurtosis 2.7 instead of 3) and made of
+// shifts, masks and adds only, so the noise pass vectorises (a table lookup would be a gather,
+// which is slow on CPUs with the gather data sampling mitigation).
+inline float UnitNoise(std::uint32_t h) {
+  // A byte is uniform on 0..255: mean 127.5, variance (256² − 1) / 12; four of them.
+  constexpr float kScale = 0.0067658f;  // 1 / sqrt(4 · 5461.25)
+  const std::uint32_t sum = (h & 0xFFu) + ((h >> 8) & 0xFFu) + ((h >> 16) & 0xFFu) + (h >> 24);
+  return (static_cast<float>(static_cast<int>(sum)) - 510.0f) * kScale;
 }
 
 inline Eigen::Matrix3d YawRotation(double yaw) {
   return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 }
 
-// One line (stride `step` between its n samples) of a flat-window erosion then dilation of
-// width w (a morphological opening): out[i] = max_{j<w} min_{l<w} in[clamp(i - j + l)].
-// Removes peaks narrower than w, keeps plateaus at least w wide, ramps and steps exactly.
-void OpenLine(const float* in, int n, std::ptrdiff_t step, int w, float* tmp, float* out) {
-  for (int i = 0; i < n; ++i) {
-    float e = in[i * step];
-    for (int l = 1; l < w; ++l) e = std::min(e, in[std::min(i + l, n - 1) * step]);
-    tmp[i] = e;
+// The passes of the stereo model over one image row, each a branch-free loop over contiguous
+// floats that the compiler vectorises. The model streams the image row by row through them, so
+// that its working set stays in the caches (one pass per step over whole images was bound by
+// memory traffic).
+
+// A flat-window opening (erosion, then dilation, width w) of one line of n samples:
+// out[i] = max_{j<w} min_{l<w} a[clamp(i - j + l)]. Removes peaks narrower than w, keeps
+// plateaus at least w wide, ramps and steps exactly. `e` (n samples) holds the erosion.
+inline void OpenLine(const float* a, int n, int w, float* e, float* out) {
+  for (int u = 0; u < n; ++u) e[u] = a[u];
+  for (int l = 1; l < w; ++l) {
+    const int inner = std::max(n - l, 0);
+    for (int u = 0; u < inner; ++u) e[u] = std::min(e[u], a[u + l]);
+    for (int u = inner; u < n; ++u) e[u] = std::min(e[u], a[n - 1]);
   }
-  for (int i = 0; i < n; ++i) {
-    float o = tmp[i];
-    for (int j = 1; j < w; ++j) o = std::max(o, tmp[std::max(i - j, 0)]);
-    out[i * step] = o;
+  for (int u = 0; u < n; ++u) out[u] = e[u];
+  for (int j = 1; j < w; ++j) {
+    const int lead = std::min(j, n);
+    for (int u = 0; u < lead; ++u) out[u] = std::max(out[u], e[0]);
+    for (int u = lead; u < n; ++u) out[u] = std::max(out[u], e[u - j]);
+  }
+}
+
+// Noise, quantization, the search range, dropouts and the range limits of one row: z[u] from
+// the disparity d[u] of pixel i0 + u.
+struct NoisePass {
+  float sigma, step, inv_step, max_d, p0, dp_per_m, min_z, max_z, fB;
+  std::uint32_t key_noise, key_dropout;
+};
+
+template <bool kQuantize>
+inline void NoiseRowImpl(const NoisePass& p, const float* d, const float* invalid, int n,
+                         std::uint32_t i0, float* z) {
+  const NoisePass q = p;  // locals: no aliasing with the arrays
+  for (int u = 0; u < n; ++u) {
+    const std::uint32_t i = i0 + static_cast<std::uint32_t>(u);
+    const std::uint32_t h = Hash32(i ^ q.key_noise);
+    const std::uint32_t g = Hash32(i ^ q.key_dropout);
+    const bool had_return = d[u] > 0.0f;
+    float di = d[u] + q.sigma * UnitNoise(h);
+    // Round to the nearest step (an int conversion: nearbyint is a library call without
+    // SSE4.1); a disparity that rounds to 0 or below is invalid anyway.
+    if constexpr (kQuantize) {
+      di = static_cast<float>(static_cast<int>(di * q.inv_step + 0.5f)) * q.step;
+    }
+    const float zi = q.fB / (di > 0.0f ? di : 1.0f);
+    const float p_drop = q.p0 + q.dp_per_m * zi;
+    const float u01 = static_cast<float>(static_cast<int>(g >> 8)) * 0x1.0p-24f;
+    // Bitwise &: no short-circuit branches, so the loop vectorises.
+    const bool ok = (invalid[u] == 0.0f) & had_return & (di > 0.0f) & (di <= q.max_d) &
+                    (zi >= q.min_z) & (zi <= q.max_z) & (u01 >= p_drop);
+    z[u] = ok ? zi : 0.0f;
+  }
+}
+
+inline void NoiseRow(const NoisePass& q, const float* d, const float* invalid, int n,
+                     std::uint32_t i0, float* z) {
+  if (q.step > 0.0f) {
+    NoiseRowImpl<true>(q, d, invalid, n, i0, z);
+  } else {
+    NoiseRowImpl<false>(q, d, invalid, n, i0, z);
   }
 }
 
@@ -155,137 +187,186 @@ StereoDepthModel::StereoDepthModel(const StereoDepthOptions& depth,
     : depth_(depth), thin_(thin), seed_(SplitMix64(seed ^ 0xD3E97F1A2B3C4D5EULL)) {
   depth_.Validate();
   thin_.Validate();
-  GaussianTable();  // built once, before any frame
 }
 
-void StereoDepthModel::Apply(long long frame_index, DepthFrame* frame) {
+namespace {
+
+// The model's passes (StereoDepthModel::Apply), cloned for AVX2: eight lanes and native 32-bit
+// multiplies for the hashes. Every pass is elementwise or a running minimum, and GCC's "avx2"
+// target has no FMA, so both clones compute the same bits on any machine.
+__attribute__((target_clones("avx2", "default"))) void ApplyStereoModel(
+    const StereoDepthOptions& depth, const ThinStructureOptions& thin, std::uint64_t seed,
+    long long frame_index, DepthFrame* frame, std::vector<float>* disparity,
+    std::vector<float>* opened, std::vector<float>* scratch, std::vector<float>* invalid_mask) {
   const CameraIntrinsics& k = frame->intrinsics;
   const int width = k.width_px, height = k.height_px;
   const std::size_t n = static_cast<std::size_t>(width) * height;
   ARCNAV_THROW_UNLESS(frame->depth_m.size() == n, "StereoDepthModel: frame size "
                                                       << frame->depth_m.size() << " != " << width
                                                       << "x" << height);
-  disparity_.resize(n);
-  opened_.resize(n);
-  invalid_.assign(n, 0);
-  scratch_.resize(static_cast<std::size_t>(std::max(width, height)));
+  const std::size_t W = static_cast<std::size_t>(width);
+  disparity->resize(n);
+  opened->resize(n);
+  scratch->resize(n + 4 * W);
+  invalid_mask->resize(n);
   float* z = frame->depth_m.data();
-  float* d = disparity_.data();
-  std::uint8_t* invalid = invalid_.data();
-  const float fB = static_cast<float>(k.fx_px * depth_.baseline_m);
+  float* d = disparity->data();
+  float* o = opened->data();
+  float* e_col = scratch->data();  // the column erosion, whole rows
+  float* row_a = e_col + n;        // four row buffers
+  float* row_b = row_a + W;
+  float* row_c = row_b + W;
+  float* row_d = row_c + W;
+  float* invalid = invalid_mask->data();
+  const float fB = static_cast<float>(k.fx_px * depth.baseline_m);
+  const float min_z = static_cast<float>(k.min_range_m), max_z = static_cast<float>(k.max_range_m);
 
   // Disparity of the rendered (true) surface; 0 where nothing was rendered (no return).
-  for (std::size_t i = 0; i < n; ++i) d[i] = z[i] > 0.0f ? fB / z[i] : 0.0f;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float zi = z[i];
+    const float q = fB / (zi > 0.0f ? zi : 1.0f);
+    d[i] = zi > 0.0f ? q : 0.0f;
+  }
 
-  if (depth_.enabled && depth_.occlusion) {
+  if (depth.enabled && depth.occlusion) {
     // A pixel at column u with disparity d is matched at u − d in the right image. Scanning
     // right to left, m is the least u' − d' of the pixels to its right: when u − d > m a
     // nearer surface to its right hides it from the right imager (the band left of a
     // foreground's left edge is f·B·(1/z_near − 1/z_far) px wide), and u − d < 0 falls left of
-    // the right image.
-    for (int v = 0; v < height; ++v) {
-      const float* row = d + static_cast<std::size_t>(v) * width;
-      std::uint8_t* out = invalid + static_cast<std::size_t>(v) * width;
-      float m = std::numeric_limits<float>::infinity();
+    // the right image. Eight rows at a time: eight independent running minima.
+    constexpr int kRows = 8;
+    for (int v0 = 0; v0 < height; v0 += kRows) {
+      const int rows = std::min(kRows, height - v0);
+      float m[kRows];
+      for (float& x : m) x = std::numeric_limits<float>::infinity();
+      const std::size_t base = static_cast<std::size_t>(v0) * W;
       for (int u = width - 1; u >= 0; --u) {
-        const float x = static_cast<float>(u) - row[u];
-        out[u] = static_cast<std::uint8_t>(row[u] > 0.0f && (x > m || x < 0.0f));
-        m = std::min(m, x);
+        const float fu = static_cast<float>(u);
+        for (int r = 0; r < rows; ++r) {
+          const std::size_t i = base + static_cast<std::size_t>(r) * W + u;
+          const float x = fu - d[i];
+          invalid[i] = (d[i] > 0.0f) & ((x > m[r]) | (x < 0.0f)) ? 1.0f : 0.0f;
+          m[r] = std::min(m[r], x);
+        }
       }
     }
+  } else {
+    std::fill(invalid, invalid + n, 0.0f);
   }
 
   // Thin structure: open along rows, then along columns; what the opening lowered by more than
-  // the tolerance is lost.
-  if (thin_.enabled && thin_.min_width_px > 1) {
-    const int w = thin_.min_width_px;
-    std::copy(d, d + n, opened_.data());
-    float* o = opened_.data();
+  // the tolerance is lost (replaced by the opening: the background around it).
+  if (thin.enabled && thin.min_width_px > 1) {
+    const int w = thin.min_width_px;
+    for (int v = 0; v < height; ++v) OpenLine(d + v * W, width, w, row_a, o + v * W);
+    const float to_invalid = thin.replacement == ThinReplacement::kInvalid ? 1.0f : 0.0f;
     for (int v = 0; v < height; ++v) {
-      float* row = o + static_cast<std::size_t>(v) * width;
-      OpenLine(row, width, 1, w, scratch_.data(), row);
-    }
-    for (int u = 0; u < width; ++u) OpenLine(o + u, height, width, w, scratch_.data(), o + u);
-    const bool to_invalid = thin_.replacement == ThinReplacement::kInvalid;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (d[i] - o[i] > kThinToleranceDisparityPx) {
-        if (to_invalid) invalid[i] = 1;
-        d[i] = o[i];
+      // Erosion of row v over rows v..v+w−1 (clamped), then dilation over the erosions of rows
+      // v−w+1..v (computed already), then the loss test against row v's own disparity.
+      float* e = e_col + v * W;
+      const float* a = o + v * W;
+      for (int u = 0; u < width; ++u) e[u] = a[u];
+      for (int l = 1; l < w; ++l) {
+        const float* b = o + std::min(v + l, height - 1) * W;
+        for (int u = 0; u < width; ++u) e[u] = std::min(e[u], b[u]);
+      }
+      float* opened_row = row_b;
+      for (int u = 0; u < width; ++u) opened_row[u] = e[u];
+      for (int j = 1; j < w; ++j) {
+        const float* b = e_col + std::max(v - j, 0) * W;
+        for (int u = 0; u < width; ++u) opened_row[u] = std::max(opened_row[u], b[u]);
+      }
+      float* dv = d + v * W;
+      float* iv = invalid + v * W;
+      for (int u = 0; u < width; ++u) {
+        const float lost = dv[u] - opened_row[u] > kThinToleranceDisparityPx ? 1.0f : 0.0f;
+        iv[u] = std::max(iv[u], lost * to_invalid);
+        dv[u] += lost * (opened_row[u] - dv[u]);
       }
     }
   }
 
-  if (!depth_.enabled) {
+  if (!depth.enabled) {
     for (std::size_t i = 0; i < n; ++i) {
-      const float zi = (invalid[i] || d[i] <= 0.0f) ? 0.0f : fB / d[i];
-      z[i] = (zi >= k.min_range_m && zi <= k.max_range_m) ? zi : 0.0f;
+      const float zi = fB / (d[i] > 0.0f ? d[i] : 1.0f);
+      const bool ok = (invalid[i] == 0.0f) & (d[i] > 0.0f) & (zi >= min_z) & (zi <= max_z);
+      z[i] = ok ? zi : 0.0f;
     }
     return;
   }
 
-  const std::uint64_t key = SplitMix64(seed_ ^ SplitMix64(static_cast<std::uint64_t>(frame_index)));
-  const std::uint32_t key_pixel = static_cast<std::uint32_t>(key);
+  const std::uint64_t key = SplitMix64(seed ^ SplitMix64(static_cast<std::uint64_t>(frame_index)));
+  NoisePass q;
+  q.sigma = static_cast<float>(depth.subpixel_rms_px);
+  q.step = static_cast<float>(depth.disparity_step_px);
+  q.inv_step = q.step > 0.0f ? 1.0f / q.step : 0.0f;
+  q.max_d = static_cast<float>(depth.max_disparity_px);
+  q.p0 = static_cast<float>(depth.dropout_probability);
+  q.dp_per_m = static_cast<float>(
+      (depth.dropout_probability_at_max_range - depth.dropout_probability) / k.max_range_m);
+  q.min_z = min_z;
+  q.max_z = max_z;
+  q.fB = fB;
+  q.key_noise = static_cast<std::uint32_t>(key);
+  q.key_dropout = static_cast<std::uint32_t>(SplitMix64(key));
   const std::uint32_t key_flying = static_cast<std::uint32_t>(key >> 32);
 
   // Flying pixels: a pixel whose disparity differs from a 4-neighbour's (both with a return)
-  // by more than the edge jump takes, with the given probability, a uniform mix of the two.
-  // `opened_` holds the disparities before mixing, so neighbours are read unmixed.
-  if (depth_.flying_pixel_probability > 0.0) {
-    std::copy(d, d + n, opened_.data());
-    const float* before = opened_.data();
-    const float jump = static_cast<float>(depth_.edge_jump_px);
-    const std::uint32_t threshold =
-        static_cast<std::uint32_t>(std::min(depth_.flying_pixel_probability, 1.0) * 4294967295.0);
-    for (int v = 0; v < height; ++v) {
+  // by more than the edge jump takes, with the given probability, a uniform mix of the two
+  // (the neighbour of the largest difference; a neighbour outside the image is the pixel
+  // itself: no difference). Then the noise, row by row; `d` is read unmixed throughout.
+  const bool flying = depth.flying_pixel_probability > 0.0;
+  const float jump = static_cast<float>(depth.edge_jump_px);
+  const std::uint32_t threshold =
+      static_cast<std::uint32_t>(std::min(depth.flying_pixel_probability, 1.0) * 4294967295.0);
+  for (int v = 0; v < height; ++v) {
+    const float* c = d + v * W;
+    const float* row = c;
+    if (flying) {
+      const float* up = v > 0 ? c - W : c;
+      const float* down = v + 1 < height ? c + W : c;
+      float* best = row_a;
+      float* other = row_b;
+      const auto consider = [](float di, float dj, float* b, float* x) {
+        const float diff = std::abs(dj - di);
+        const bool take = (dj > 0.0f) & (diff > *b);
+        *b = take ? diff : *b;
+        *x = take ? dj : *x;
+      };
+      const auto at = [&](int u, int left, int right) {
+        const float di = c[u];
+        float b = 0.0f, x = di;
+        consider(di, c[left], &b, &x);
+        consider(di, c[right], &b, &x);
+        consider(di, up[u], &b, &x);
+        consider(di, down[u], &b, &x);
+        best[u] = di > 0.0f ? b : 0.0f;
+        other[u] = x;
+      };
+      at(0, 0, std::min(1, width - 1));
+      for (int u = 1; u + 1 < width; ++u) at(u, u - 1, u + 1);
+      if (width > 1) at(width - 1, width - 2, width - 1);
+      // The mix, branch-free (a draw for every pixel; only those beyond the jump use it).
+      float* mixed = row_c;
+      const std::uint32_t i0 = static_cast<std::uint32_t>(v * W);
       for (int u = 0; u < width; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * width + u;
-        const float di = before[i];
-        if (di <= 0.0f) continue;
-        float best = 0.0f, other = di;
-        const auto consider = [&](std::size_t j) {
-          const float dj = before[j];
-          const float diff = std::abs(dj - di);
-          if (dj > 0.0f && diff > best) {
-            best = diff;
-            other = dj;
-          }
-        };
-        if (u > 0) consider(i - 1);
-        if (u + 1 < width) consider(i + 1);
-        if (v > 0) consider(i - width);
-        if (v + 1 < height) consider(i + width);
-        if (best <= jump) continue;
-        const std::uint32_t h = Hash32(static_cast<std::uint32_t>(i) ^ key_flying);
-        if (Hash32(h) > threshold) continue;
-        const float t = static_cast<float>(h >> 8) * 0x1.0p-24f;
-        d[i] = di + t * (other - di);
+        const std::uint32_t h = Hash32((i0 + static_cast<std::uint32_t>(u)) ^ key_flying);
+        const bool fly = (best[u] > jump) & (Hash32(h) <= threshold);
+        const float t = static_cast<float>(static_cast<int>(h >> 8)) * 0x1.0p-24f;
+        mixed[u] = fly ? c[u] + t * (other[u] - c[u]) : c[u];
       }
+      row = mixed;
     }
+    NoiseRow(q, row, invalid + v * W, width, static_cast<std::uint32_t>(v * W), z + v * W);
   }
+  (void)row_d;
+}
 
-  // Noise, quantization, search range, dropouts, range limits.
-  const auto& gauss = GaussianTable();
-  const float sigma = static_cast<float>(depth_.subpixel_rms_px);
-  const float step = static_cast<float>(depth_.disparity_step_px);
-  const float inv_step = step > 0.0f ? 1.0f / step : 0.0f;
-  const float max_d = static_cast<float>(depth_.max_disparity_px);
-  const float p0 = static_cast<float>(depth_.dropout_probability);
-  const float dp_per_m = static_cast<float>(
-      (depth_.dropout_probability_at_max_range - depth_.dropout_probability) / k.max_range_m);
-  const float min_z = static_cast<float>(k.min_range_m), max_z = static_cast<float>(k.max_range_m);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t h = Hash32(static_cast<std::uint32_t>(i) ^ key_pixel);
-    float di = d[i] + sigma * gauss[h >> (32 - kGaussianBits)];
-    // Round to the nearest step (an int conversion: nearbyint is a library call without
-    // SSE4.1); a disparity that rounds to 0 or below is invalid anyway.
-    if (step > 0.0f) di = static_cast<float>(static_cast<int>(di * inv_step + 0.5f)) * step;
-    const float zi = fB / di;
-    const float p_drop = p0 + dp_per_m * zi;
-    const float u01 = static_cast<float>(h & 0xFFFFFu) * 0x1.0p-20f;
-    const bool ok = invalid[i] == 0 && d[i] > 0.0f && di > 0.0f && di <= max_d && zi >= min_z &&
-                    zi <= max_z && u01 >= p_drop;
-    z[i] = ok ? zi : 0.0f;
-  }
+}  // namespace
+
+void StereoDepthModel::Apply(long long frame_index, DepthFrame* frame) {
+  ApplyStereoModel(depth_, thin_, seed_, frame_index, frame, &disparity_, &opened_, &scratch_,
+                   &invalid_);
 }
 
 // ---- The odometry error model -------------------------------------------------------------

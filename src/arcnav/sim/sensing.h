@@ -19,9 +19,10 @@
 // projector pattern and OpenCV's semi-global matcher on the same frames).
 //
 // Determinism: every random number comes from `SensingSeed(seed, pair, run)` through counter
-// hashes (depth: one per frame index and pixel) and std::mt19937_64 streams (odometry) with
-// portable uniforms and Gaussians, so a trial's sensing is the same on any machine and at any
-// worker count, and the depth and odometry streams do not depend on each other.
+// hashes (depth: per frame index and pixel; the depth noise an Irwin–Hall sum of four uniform
+// bytes, unit RMS) and a xoshiro256** stream (odometry) with portable uniforms and Gaussians,
+// so a trial's sensing is the same on any machine and at any worker count, and the depth and
+// odometry streams do not depend on each other.
 
 #include <cstdint>
 #include <deque>
@@ -221,8 +222,9 @@ struct SensingOptions {
 std::uint64_t SensingSeed(std::uint64_t seed, int pair, int run);
 
 /// The fast stereo model (StereoDepthOptions, ThinStructureOptions) applied to rendered frames.
-/// Costs ≲ 0.3 ms per 424×240 frame on one core (benchmarks/sensing_benchmark.cc). Not
-/// thread-safe (scratch buffers); one per simulator.
+/// Costs ≈ 0.4 ms per 424×240 frame on one core (benchmarks/sensing_benchmark.cc; the passes
+/// stream row by row and vectorise, with an AVX2 clone). Not thread-safe (scratch buffers);
+/// one per simulator.
 class StereoDepthModel {
  public:
   /// Validates the options. `seed`: the trial's SensingSeed.
@@ -242,7 +244,7 @@ class StereoDepthModel {
   ThinStructureOptions thin_;
   std::uint64_t seed_;
   std::vector<float> disparity_, opened_, scratch_;
-  std::vector<std::uint8_t> invalid_;
+  std::vector<float> invalid_;  // 1 = invalid (a float mask: the passes vectorise over floats)
 };
 
 /// Statistics of ‖p̂ − p‖ over a flight, sampled at every control tick.

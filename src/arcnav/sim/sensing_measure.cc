@@ -187,7 +187,7 @@ void Planar(const Args& a) {
 // a wall 3 m behind it; the fraction of its pixels (ideal depth on the branch) whose sensed
 // depth is within max(0.1 m, 5 % of the range) of the ideal.
 struct Survival {
-  long on = 0, kept = 0, background = 0;
+  long on = 0, kept = 0, background = 0, invalid = 0;
 };
 
 Survival Count(const DepthFrame& sensed, const DepthFrame& ideal, double range) {
@@ -199,7 +199,8 @@ Survival Count(const DepthFrame& sensed, const DepthFrame& ideal, double range) 
     ++s.on;
     const float z = sensed.depth_m[i];
     if (z > 0.0f && std::abs(z - z0) <= tol) ++s.kept;
-    if (z > range + 1.5) ++s.background;
+    if (z > range + 1.0) ++s.background;
+    if (z <= 0.0f) ++s.invalid;
   }
   return s;
 }
@@ -209,12 +210,13 @@ void Thin(const Args& a) {
   const DepthCameraOptions camera;
   std::printf(
       "Branch survival: a capsule across the view (vertical and horizontal, 4 m long) "
-      "at the range, a wall 3 m behind; kept = sensed within max(0.1 m, 5 %%) of the "
-      "branch; bg = reported at the wall's depth. %d frames each.\n\n",
+      "at the range, a wall 1.5 m behind; kept = sensed within max(0.1 m, 5 %%) of the "
+      "branch; background = reported at the wall's depth; invalid = 0. Shares of the pixels "
+      "the ideal render puts on the branch, %d frames each.\n\n",
       a.frames);
   std::printf(
-      "| diameter [cm] | range [m] | width [px] | kept | background |\n"
-      "|---|---|---|---|---|\n");
+      "| diameter [cm] | range [m] | width [px] | kept | background | invalid |\n"
+      "|---|---|---|---|---|---|\n");
   for (const double d : {0.01, 0.02, 0.03, 0.05}) {
     for (const double z : {1.0, 2.0, 4.0, 6.0, 8.0}) {
       Survival fs;
@@ -223,7 +225,7 @@ void Thin(const Args& a) {
         Scene scene;
         scene.SetGroundPlane(false);
         Box wall;
-        wall.X_WO.translation() = Eigen::Vector3d(z + 3.0 + 1.0, 0.0, 1.5);
+        wall.X_WO.translation() = Eigen::Vector3d(z + 1.5 + 1.0, 0.0, 1.5);
         wall.half_extents_m = Eigen::Vector3d(1.0, 100.0, 100.0);
         scene.AddBox(wall);
         Capsule c;
@@ -241,10 +243,17 @@ void Thin(const Args& a) {
         fast.Apply(i, &sensed);
         const Survival f1 = Count(sensed, ideal, z);
         fs.on += f1.on, fs.kept += f1.kept, fs.background += f1.background;
+        fs.invalid += f1.invalid;
       }
-      const auto pct = [](long x, long n) { return n > 0 ? 100.0 * x / n : NAN; };
-      std::printf("| %.0f | %.0f | %.1f | %.0f %% | %.0f %% |\n", d * 100, z,
-                  camera.intrinsics.fx_px * d / z, pct(fs.kept, fs.on), pct(fs.background, fs.on));
+      if (fs.on == 0) {
+        std::printf("| %.0f | %.0f | %.1f | not rendered (between pixel centres) | | |\n", d * 100,
+                    z, camera.intrinsics.fx_px * d / z);
+        continue;
+      }
+      const auto pct = [&](long x) { return 100.0 * x / fs.on; };
+      std::printf("| %.0f | %.0f | %.1f | %.0f %% | %.0f %% | %.0f %% |\n", d * 100, z,
+                  camera.intrinsics.fx_px * d / z, pct(fs.kept), pct(fs.background),
+                  pct(fs.invalid));
     }
   }
 }
