@@ -285,8 +285,12 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
       const double rq = k % 2 == 0 ? r : radius(rng);
       const RefResult want_q = RefQuery(ref, o, q, rq);
       const QueryStatus fast_q = history.IsFree(q, rq);
-      if (std::abs(want_q.distance - rq) > kTolM) ASSERT_EQ(fast_q, want_q.status) << "near p";
-      if (want_q.index >= 0 && want_q.distance < rq - kTolM) ASSERT_NE(fast_q, QueryStatus::kFree);
+      if (std::abs(want_q.distance - rq) > kTolM) {
+        ASSERT_EQ(fast_q, want_q.status) << "near p";
+      }
+      if (want_q.index >= 0 && want_q.distance < rq - kTolM) {
+        ASSERT_NE(fast_q, QueryStatus::kFree);
+      }
     }
   }
   *memo_answers += static_cast<int>(history.memo_answers());

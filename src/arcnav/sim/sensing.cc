@@ -1,0 +1,475 @@
+#include "arcnav/sim/sensing.h"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "arcnav/common/check.h"
+#include "arcnav/common/yaml_archive.h"
+
+namespace arcnav {
+namespace {
+
+// A disparity drop below this [px] left by the opening is the curvature of a smooth surface (a
+// trunk's rounded front), not a lost structure: such pixels keep their own disparity.
+constexpr float kThinToleranceDisparityPx = 0.25f;
+
+std::uint64_t SplitMix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ULL;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
+
+// A 32-bit integer hash with good avalanche (Wellons' lowbias32): one per pixel and frame.
+inline std::uint32_t Hash32(std::uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352dU;
+  x ^= x >> 15;
+  x *= 0x846ca68bU;
+  x ^= x >> 16;
+  return x;
+}
+
+double UnitUniform(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
+
+// A unit-RMS, zero-mean draw from the four bytes of a hash: an Irwin–Hall sum of four
+// uniforms, close to a Gaussian (bounded at ±3.45σ, kurtosis 2.7 instead of 3) and made of
+// shifts, masks and adds only, so the noise pass vectorises (a table lookup would be a gather,
+// which is slow on CPUs with the gather data sampling mitigation).
+inline float UnitNoise(std::uint32_t h) {
+  // A byte is uniform on 0..255: mean 127.5, variance (256² − 1) / 12; four of them.
+  constexpr float kScale = 0.0067658f;  // 1 / sqrt(4 · 5461.25)
+  const std::uint32_t sum = (h & 0xFFu) + ((h >> 8) & 0xFFu) + ((h >> 16) & 0xFFu) + (h >> 24);
+  return (static_cast<float>(static_cast<int>(sum)) - 510.0f) * kScale;
+}
+
+inline Eigen::Matrix3d YawRotation(double yaw) {
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+// The passes of the stereo model over one image row, each a branch-free loop over contiguous
+// floats that the compiler vectorises. The model streams the image row by row through them, so
+// that its working set stays in the caches (one pass per step over whole images was bound by
+// memory traffic).
+
+// A flat-window opening (erosion, then dilation, width w) of one line of n samples:
+// out[i] = max_{j<w} min_{l<w} a[clamp(i - j + l)]. Removes peaks narrower than w, keeps
+// plateaus at least w wide, ramps and steps exactly. `e` (n samples) holds the erosion.
+inline void OpenLine(const float* a, int n, int w, float* e, float* out) {
+  for (int u = 0; u < n; ++u) e[u] = a[u];
+  for (int l = 1; l < w; ++l) {
+    const int inner = std::max(n - l, 0);
+    for (int u = 0; u < inner; ++u) e[u] = std::min(e[u], a[u + l]);
+    for (int u = inner; u < n; ++u) e[u] = std::min(e[u], a[n - 1]);
+  }
+  for (int u = 0; u < n; ++u) out[u] = e[u];
+  for (int j = 1; j < w; ++j) {
+    const int lead = std::min(j, n);
+    for (int u = 0; u < lead; ++u) out[u] = std::max(out[u], e[0]);
+    for (int u = lead; u < n; ++u) out[u] = std::max(out[u], e[u - j]);
+  }
+}
+
+// Noise, quantization, the search range, dropouts and the range limits of one row: z[u] from
+// the disparity d[u] of pixel i0 + u.
+struct NoisePass {
+  float sigma, step, inv_step, max_d, p0, dp_per_m, min_z, max_z, fB;
+  std::uint32_t key_noise, key_dropout;
+};
+
+template <bool kQuantize>
+inline void NoiseRowImpl(const NoisePass& p, const float* d, const float* invalid, int n,
+                         std::uint32_t i0, float* z) {
+  const NoisePass q = p;  // locals: no aliasing with the arrays
+  for (int u = 0; u < n; ++u) {
+    const std::uint32_t i = i0 + static_cast<std::uint32_t>(u);
+    const std::uint32_t h = Hash32(i ^ q.key_noise);
+    const std::uint32_t g = Hash32(i ^ q.key_dropout);
+    const bool had_return = d[u] > 0.0f;
+    float di = d[u] + q.sigma * UnitNoise(h);
+    // Round to the nearest step (an int conversion: nearbyint is a library call without
+    // SSE4.1); a disparity that rounds to 0 or below is invalid anyway.
+    if constexpr (kQuantize) {
+      di = static_cast<float>(static_cast<int>(di * q.inv_step + 0.5f)) * q.step;
+    }
+    const float zi = q.fB / (di > 0.0f ? di : 1.0f);
+    const float p_drop = q.p0 + q.dp_per_m * zi;
+    const float u01 = static_cast<float>(static_cast<int>(g >> 8)) * 0x1.0p-24f;
+    // Bitwise &: no short-circuit branches, so the loop vectorises.
+    const bool ok = (invalid[u] == 0.0f) & had_return & (di > 0.0f) & (di <= q.max_d) &
+                    (zi >= q.min_z) & (zi <= q.max_z) & (u01 >= p_drop);
+    z[u] = ok ? zi : 0.0f;
+  }
+}
+
+inline void NoiseRow(const NoisePass& q, const float* d, const float* invalid, int n,
+                     std::uint32_t i0, float* z) {
+  if (q.step > 0.0f) {
+    NoiseRowImpl<true>(q, d, invalid, n, i0, z);
+  } else {
+    NoiseRowImpl<false>(q, d, invalid, n, i0, z);
+  }
+}
+
+}  // namespace
+
+const char* ToString(SensingMode mode) {
+  return mode == SensingMode::kRealistic ? "realistic" : "ideal";
+}
+
+SensingMode ParseSensingMode(const std::string& text, const std::string& what) {
+  if (text == "ideal") return SensingMode::kIdeal;
+  if (text == "realistic") return SensingMode::kRealistic;
+  throw InputError(what + ": '" + text + "' is not one of {ideal, realistic}");
+}
+
+void StereoDepthOptions::Validate(const std::string& path) const {
+  CheckInRange(path + ".baseline_m", baseline_m, 1e-3, 1.0);
+  CheckInRange(path + ".subpixel_rms_px", subpixel_rms_px, 0.0, 5.0);
+  CheckInRange(path + ".disparity_step_px", disparity_step_px, 0.0, 1.0);
+  CheckInRange(path + ".max_disparity_px", max_disparity_px, 1.0, 1e4);
+  CheckInRange(path + ".flying_pixel_probability", flying_pixel_probability, 0.0, 1.0);
+  CheckInRange(path + ".edge_jump_px", edge_jump_px, 0.0, 1e4);
+  CheckInRange(path + ".dropout_probability", dropout_probability, 0.0, 1.0);
+  CheckInRange(path + ".dropout_probability_at_max_range", dropout_probability_at_max_range, 0.0,
+               1.0);
+}
+
+void ThinStructureOptions::Validate(const std::string& path) const {
+  ARCNAV_THROW_UNLESS(min_width_px >= 1 && min_width_px <= 32,
+                      path << ".min_width_px: must be in [1, 32], got " << min_width_px);
+  ARCNAV_THROW_UNLESS(
+      replacement == ThinReplacement::kBackground || replacement == ThinReplacement::kInvalid,
+      path << ".replacement: unknown value");
+}
+
+void OdometryErrorOptions::Validate(const std::string& path) const {
+  CheckInRange(path + ".scale_error_rms", scale_error_rms, 0.0, 0.5);
+  CheckInRange(path + ".position_random_walk_m_per_sqrt_m", position_random_walk_m_per_sqrt_m, 0.0,
+               10.0);
+  CheckInRange(path + ".position_random_walk_m_per_sqrt_s", position_random_walk_m_per_sqrt_s, 0.0,
+               10.0);
+  CheckInRange(path + ".vertical_factor", vertical_factor, 0.0, 100.0);
+  CheckInRange(path + ".yaw_random_walk_rad_per_sqrt_m", yaw_random_walk_rad_per_sqrt_m, 0.0, 1.0);
+  CheckInRange(path + ".yaw_random_walk_rad_per_sqrt_s", yaw_random_walk_rad_per_sqrt_s, 0.0, 1.0);
+  CheckInRange(path + ".stop_speed_mps", stop_speed_mps, 0.0, 10.0);
+  CheckInRange(path + ".altitude_step_rate_hz", altitude_step_rate_hz, 0.0, 100.0);
+  CheckInRange(path + ".altitude_step_m", altitude_step_m, 0.0, 100.0);
+  CheckInRange(path + ".jitter_position_m", jitter_position_m, 0.0, 10.0);
+  CheckInRange(path + ".jitter_yaw_rad", jitter_yaw_rad, 0.0, 1.0);
+  CheckInRange(path + ".jitter_velocity_mps", jitter_velocity_mps, 0.0, 10.0);
+  CheckInRange(path + ".latency_s", latency_s, 0.0, 1.0);
+}
+
+void SensingOptions::Validate(const std::string& path) const {
+  ARCNAV_THROW_UNLESS(mode == SensingMode::kIdeal || mode == SensingMode::kRealistic,
+                      path << ".mode: unknown value");
+  depth.Validate(path + ".depth");
+  thin_structure.Validate(path + ".thin_structure");
+  odometry.Validate(path + ".odometry");
+}
+
+std::uint64_t SensingSeed(std::uint64_t seed, int pair, int run) {
+  // A fixed tag keeps this stream apart from the start perturbation's (same three inputs).
+  std::uint64_t h = SplitMix64(seed ^ 0x5E4517A6DEC0DE18ULL);
+  h = SplitMix64(h ^ static_cast<std::uint64_t>(static_cast<std::uint32_t>(pair)));
+  return SplitMix64(h ^ (static_cast<std::uint64_t>(static_cast<std::uint32_t>(run)) << 32));
+}
+
+// ---- The stereo depth model ---------------------------------------------------------------
+
+StereoDepthModel::StereoDepthModel(const StereoDepthOptions& depth,
+                                   const ThinStructureOptions& thin, std::uint64_t seed)
+    : depth_(depth), thin_(thin), seed_(SplitMix64(seed ^ 0xD3E97F1A2B3C4D5EULL)) {
+  depth_.Validate();
+  thin_.Validate();
+}
+
+namespace {
+
+// The model's passes (StereoDepthModel::Apply), cloned for AVX2: eight lanes and native 32-bit
+// multiplies for the hashes. Every pass is elementwise or a running minimum, and GCC's "avx2"
+// target has no FMA, so both clones compute the same bits on any machine.
+__attribute__((target_clones("avx2", "default"))) void ApplyStereoModel(
+    const StereoDepthOptions& depth, const ThinStructureOptions& thin, std::uint64_t seed,
+    long long frame_index, DepthFrame* frame, std::vector<float>* disparity,
+    std::vector<float>* opened, std::vector<float>* scratch, std::vector<float>* invalid_mask) {
+  const CameraIntrinsics& k = frame->intrinsics;
+  const int width = k.width_px, height = k.height_px;
+  const std::size_t n = static_cast<std::size_t>(width) * height;
+  ARCNAV_THROW_UNLESS(frame->depth_m.size() == n, "StereoDepthModel: frame size "
+                                                      << frame->depth_m.size() << " != " << width
+                                                      << "x" << height);
+  const std::size_t W = static_cast<std::size_t>(width);
+  disparity->resize(n);
+  opened->resize(n);
+  scratch->resize(n + 4 * W);
+  invalid_mask->resize(n);
+  float* z = frame->depth_m.data();
+  float* d = disparity->data();
+  float* o = opened->data();
+  float* e_col = scratch->data();  // the column erosion, whole rows
+  float* row_a = e_col + n;        // four row buffers
+  float* row_b = row_a + W;
+  float* row_c = row_b + W;
+  float* row_d = row_c + W;
+  float* invalid = invalid_mask->data();
+  const float fB = static_cast<float>(k.fx_px * depth.baseline_m);
+  const float min_z = static_cast<float>(k.min_range_m), max_z = static_cast<float>(k.max_range_m);
+
+  // Disparity of the rendered (true) surface; 0 where nothing was rendered (no return).
+  for (std::size_t i = 0; i < n; ++i) {
+    const float zi = z[i];
+    const float q = fB / (zi > 0.0f ? zi : 1.0f);
+    d[i] = zi > 0.0f ? q : 0.0f;
+  }
+
+  if (depth.enabled && depth.occlusion) {
+    // A pixel at column u with disparity d is matched at u − d in the right image. Scanning
+    // right to left, m is the least u' − d' of the pixels to its right: when u − d > m a
+    // nearer surface to its right hides it from the right imager (the band left of a
+    // foreground's left edge is f·B·(1/z_near − 1/z_far) px wide), and u − d < 0 falls left of
+    // the right image. Eight rows at a time: eight independent running minima.
+    constexpr int kRows = 8;
+    for (int v0 = 0; v0 < height; v0 += kRows) {
+      const int rows = std::min(kRows, height - v0);
+      float m[kRows];
+      for (float& x : m) x = std::numeric_limits<float>::infinity();
+      const std::size_t base = static_cast<std::size_t>(v0) * W;
+      for (int u = width - 1; u >= 0; --u) {
+        const float fu = static_cast<float>(u);
+        for (int r = 0; r < rows; ++r) {
+          const std::size_t i = base + static_cast<std::size_t>(r) * W + u;
+          const float x = fu - d[i];
+          invalid[i] = (d[i] > 0.0f) & ((x > m[r]) | (x < 0.0f)) ? 1.0f : 0.0f;
+          m[r] = std::min(m[r], x);
+        }
+      }
+    }
+  } else {
+    std::fill(invalid, invalid + n, 0.0f);
+  }
+
+  // Thin structure: open along rows, then along columns; what the opening lowered by more than
+  // the tolerance is lost (replaced by the opening: the background around it).
+  if (thin.enabled && thin.min_width_px > 1) {
+    const int w = thin.min_width_px;
+    for (int v = 0; v < height; ++v) OpenLine(d + v * W, width, w, row_a, o + v * W);
+    const float to_invalid = thin.replacement == ThinReplacement::kInvalid ? 1.0f : 0.0f;
+    for (int v = 0; v < height; ++v) {
+      // Erosion of row v over rows v..v+w−1 (clamped), then dilation over the erosions of rows
+      // v−w+1..v (computed already), then the loss test against row v's own disparity.
+      float* e = e_col + v * W;
+      const float* a = o + v * W;
+      for (int u = 0; u < width; ++u) e[u] = a[u];
+      for (int l = 1; l < w; ++l) {
+        const float* b = o + std::min(v + l, height - 1) * W;
+        for (int u = 0; u < width; ++u) e[u] = std::min(e[u], b[u]);
+      }
+      float* opened_row = row_b;
+      for (int u = 0; u < width; ++u) opened_row[u] = e[u];
+      for (int j = 1; j < w; ++j) {
+        const float* b = e_col + std::max(v - j, 0) * W;
+        for (int u = 0; u < width; ++u) opened_row[u] = std::max(opened_row[u], b[u]);
+      }
+      float* dv = d + v * W;
+      float* iv = invalid + v * W;
+      for (int u = 0; u < width; ++u) {
+        const float lost = dv[u] - opened_row[u] > kThinToleranceDisparityPx ? 1.0f : 0.0f;
+        iv[u] = std::max(iv[u], lost * to_invalid);
+        dv[u] += lost * (opened_row[u] - dv[u]);
+      }
+    }
+  }
+
+  if (!depth.enabled) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const float zi = fB / (d[i] > 0.0f ? d[i] : 1.0f);
+      const bool ok = (invalid[i] == 0.0f) & (d[i] > 0.0f) & (zi >= min_z) & (zi <= max_z);
+      z[i] = ok ? zi : 0.0f;
+    }
+    return;
+  }
+
+  const std::uint64_t key = SplitMix64(seed ^ SplitMix64(static_cast<std::uint64_t>(frame_index)));
+  NoisePass q;
+  q.sigma = static_cast<float>(depth.subpixel_rms_px);
+  q.step = static_cast<float>(depth.disparity_step_px);
+  q.inv_step = q.step > 0.0f ? 1.0f / q.step : 0.0f;
+  q.max_d = static_cast<float>(depth.max_disparity_px);
+  q.p0 = static_cast<float>(depth.dropout_probability);
+  q.dp_per_m = static_cast<float>(
+      (depth.dropout_probability_at_max_range - depth.dropout_probability) / k.max_range_m);
+  q.min_z = min_z;
+  q.max_z = max_z;
+  q.fB = fB;
+  q.key_noise = static_cast<std::uint32_t>(key);
+  q.key_dropout = static_cast<std::uint32_t>(SplitMix64(key));
+  const std::uint32_t key_flying = static_cast<std::uint32_t>(key >> 32);
+
+  // Flying pixels: a pixel whose disparity differs from a 4-neighbour's (both with a return)
+  // by more than the edge jump takes, with the given probability, a uniform mix of the two
+  // (the neighbour of the largest difference; a neighbour outside the image is the pixel
+  // itself: no difference). Then the noise, row by row; `d` is read unmixed throughout.
+  const bool flying = depth.flying_pixel_probability > 0.0;
+  const float jump = static_cast<float>(depth.edge_jump_px);
+  const std::uint32_t threshold =
+      static_cast<std::uint32_t>(std::min(depth.flying_pixel_probability, 1.0) * 4294967295.0);
+  for (int v = 0; v < height; ++v) {
+    const float* c = d + v * W;
+    const float* row = c;
+    if (flying) {
+      const float* up = v > 0 ? c - W : c;
+      const float* down = v + 1 < height ? c + W : c;
+      float* best = row_a;
+      float* other = row_b;
+      const auto consider = [](float di, float dj, float* b, float* x) {
+        const float diff = std::abs(dj - di);
+        const bool take = (dj > 0.0f) & (diff > *b);
+        *b = take ? diff : *b;
+        *x = take ? dj : *x;
+      };
+      const auto at = [&](int u, int left, int right) {
+        const float di = c[u];
+        float b = 0.0f, x = di;
+        consider(di, c[left], &b, &x);
+        consider(di, c[right], &b, &x);
+        consider(di, up[u], &b, &x);
+        consider(di, down[u], &b, &x);
+        best[u] = di > 0.0f ? b : 0.0f;
+        other[u] = x;
+      };
+      at(0, 0, std::min(1, width - 1));
+      for (int u = 1; u + 1 < width; ++u) at(u, u - 1, u + 1);
+      if (width > 1) at(width - 1, width - 2, width - 1);
+      // The mix, branch-free (a draw for every pixel; only those beyond the jump use it).
+      float* mixed = row_c;
+      const std::uint32_t i0 = static_cast<std::uint32_t>(v * W);
+      for (int u = 0; u < width; ++u) {
+        const std::uint32_t h = Hash32((i0 + static_cast<std::uint32_t>(u)) ^ key_flying);
+        const bool fly = (best[u] > jump) & (Hash32(h) <= threshold);
+        const float t = static_cast<float>(static_cast<int>(h >> 8)) * 0x1.0p-24f;
+        mixed[u] = fly ? c[u] + t * (other[u] - c[u]) : c[u];
+      }
+      row = mixed;
+    }
+    NoiseRow(q, row, invalid + v * W, width, static_cast<std::uint32_t>(v * W), z + v * W);
+  }
+  (void)row_d;
+}
+
+}  // namespace
+
+void StereoDepthModel::Apply(long long frame_index, DepthFrame* frame) {
+  ApplyStereoModel(depth_, thin_, seed_, frame_index, frame, &disparity_, &opened_, &scratch_,
+                   &invalid_);
+}
+
+// ---- The odometry error model -------------------------------------------------------------
+
+OdometryErrorModel::OdometryErrorModel(const OdometryErrorOptions& options, std::uint64_t seed,
+                                       const QuadrotorState& start)
+    : options_(options), last_p_W_(start.p_WB), latency_ns_(FromSeconds(options.latency_s)) {
+  options_.Validate();
+  std::uint64_t s = seed ^ 0x0D0E7A1C5EEDULL;
+  for (auto& word : rng_state_) word = s = SplitMix64(s);
+  scale_error_ = options_.scale_error_rms * Gaussian();
+}
+
+double OdometryErrorModel::Gaussian() {
+  // xoshiro256** (Blackman and Vigna), then Box–Muller on two portable uniforms.
+  const auto next = [this]() {
+    std::uint64_t* s = rng_state_;
+    const std::uint64_t result = std::rotl(s[1] * 5, 7) * 9;
+    const std::uint64_t t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = std::rotl(s[3], 45);
+    return result;
+  };
+  const double u1 = 1.0 - UnitUniform(next());  // (0, 1]
+  const double u2 = UnitUniform(next());
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
+void OdometryErrorModel::Update(TimeNs t_ns, const QuadrotorState& truth) {
+  ARCNAV_THROW_UNLESS(t_ns >= last_t_ns_, "odometry model: time went backwards");
+  const OdometryErrorOptions& o = options_;
+  const double dt = ToSeconds(t_ns - last_t_ns_);
+  const Eigen::Vector3d dp = truth.p_WB - last_p_W_;
+  const double ds = dp.norm();
+  // The same number of draws at every update, whatever the branches below take.
+  double g[12];
+  for (double& x : g) x = Gaussian();
+  const double walk_h =
+      std::sqrt(o.position_random_walk_m_per_sqrt_m * o.position_random_walk_m_per_sqrt_m * ds +
+                o.position_random_walk_m_per_sqrt_s * o.position_random_walk_m_per_sqrt_s * dt);
+  e_W_ += (YawRotation(yaw_error_rad_) - Eigen::Matrix3d::Identity()) * dp + scale_error_ * dp;
+  e_W_ += walk_h * Eigen::Vector3d(g[0], g[1], o.vertical_factor * g[2]);
+  yaw_error_rad_ +=
+      std::sqrt(o.yaw_random_walk_rad_per_sqrt_m * o.yaw_random_walk_rad_per_sqrt_m * ds +
+                o.yaw_random_walk_rad_per_sqrt_s * o.yaw_random_walk_rad_per_sqrt_s * dt) *
+      g[3];
+  // An altitude step while stopped: probability rate·dt this tick (a Poisson process for
+  // dt ≪ 1 / rate), from a uniform made of a Gaussian draw's CDF.
+  if (truth.v_WB.norm() < o.stop_speed_mps && o.altitude_step_rate_hz > 0.0) {
+    const double u = 0.5 * std::erfc(-g[4] / std::numbers::sqrt2);
+    if (u < o.altitude_step_rate_hz * dt) e_W_.z() += o.altitude_step_m * g[5];
+  }
+  jitter_p_W_ = o.jitter_position_m * Eigen::Vector3d(g[6], g[7], g[8]);
+  jitter_v_W_ = o.jitter_velocity_mps * Eigen::Vector3d(g[9], g[10], g[11]);
+  jitter_yaw_rad_ = o.jitter_yaw_rad * Gaussian();
+  last_t_ns_ = t_ns;
+  last_p_W_ = truth.p_WB;
+
+  const double error_m = (e_W_ + jitter_p_W_).norm();
+  stats_.max_m = std::max(stats_.max_m, error_m);
+  error_sum_m_ += error_m;
+  ++stats_.samples;
+  stats_.mean_m = error_sum_m_ / static_cast<double>(stats_.samples);
+  stats_.final_m = error_m;
+
+  if (latency_ns_ > 0) {
+    history_.push_back(ToOdometry(Estimate(truth), t_ns));
+    while (history_.size() >= 2 && history_[1].stamp_ns <= t_ns - latency_ns_) {
+      history_.pop_front();
+    }
+  }
+}
+
+QuadrotorState OdometryErrorModel::Estimate(const QuadrotorState& truth) const {
+  QuadrotorState s = truth;
+  s.p_WB = truth.p_WB + e_W_ + jitter_p_W_;
+  s.v_WB = (1.0 + scale_error_) * (YawRotation(yaw_error_rad_) * truth.v_WB) + jitter_v_W_;
+  s.q_WB = Eigen::Quaterniond(
+               Eigen::AngleAxisd(yaw_error_rad_ + jitter_yaw_rad_, Eigen::Vector3d::UnitZ())) *
+           truth.q_WB;
+  s.q_WB.normalize();
+  return s;
+}
+
+Eigen::Isometry3d OdometryErrorModel::EstimatePose(const Eigen::Isometry3d& X_WB) const {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = YawRotation(yaw_error_rad_ + jitter_yaw_rad_) * X_WB.linear();
+  X.translation() = X_WB.translation() + e_W_ + jitter_p_W_;
+  return X;
+}
+
+Odometry OdometryErrorModel::Observe(TimeNs now_ns, const QuadrotorState& truth) const {
+  if (latency_ns_ == 0 || history_.empty()) return ToOdometry(Estimate(truth), now_ns);
+  const TimeNs wanted = now_ns - latency_ns_;
+  const Odometry* best = &history_.front();
+  for (const Odometry& o : history_) {
+    if (o.stamp_ns <= wanted) best = &o;
+  }
+  return *best;
+}
+
+}  // namespace arcnav
