@@ -17,7 +17,7 @@ int EffectiveDegree(std::span<const double> c) {
   return n;
 }
 
-void QuadraticRoots(double c0, double c1, double c2, double a, double b, std::vector<double>* out) {
+void QuadraticRoots(double c0, double c1, double c2, double a, double b, PolynomialRoots* out) {
   const double disc = c1 * c1 - 4.0 * c2 * c0;
   if (disc < 0.0) return;
   const double s = std::sqrt(disc);
@@ -53,10 +53,10 @@ double EvaluatePolynomial(std::span<const double> c, double t) {
   return r;
 }
 
-std::vector<double> RealRootsInInterval(std::span<const double> c, double a, double b) {
+PolynomialRoots RealRootsInInterval(std::span<const double> c, double a, double b) {
   assert(a <= b);
   assert(c.size() <= kMaxPolynomialDegree + 1);
-  std::vector<double> roots;
+  PolynomialRoots roots;
   const int n = EffectiveDegree(c);
   if (n == 0) return roots;
   if (n == 1) {
@@ -70,19 +70,19 @@ std::vector<double> RealRootsInInterval(std::span<const double> c, double a, dou
   }
   std::array<double, kMaxPolynomialDegree> d{};
   for (int k = 1; k <= n; ++k) d[k - 1] = k * c[k];
-  const std::vector<double> critical =
-      RealRootsInInterval(std::span<const double>(d.data(), n), a, b);
-  std::vector<double> knots;
-  knots.reserve(critical.size() + 2);
-  knots.push_back(a);
+  const PolynomialRoots critical = RealRootsInInterval(std::span<const double>(d.data(), n), a, b);
+  // The interval's ends and the critical points between them.
+  std::array<double, kMaxPolynomialDegree + 1> knots;
+  std::size_t n_knots = 0;
+  knots[n_knots++] = a;
   for (double x : critical) {
-    if (x > knots.back()) knots.push_back(x);
+    if (x > knots[n_knots - 1]) knots[n_knots++] = x;
   }
-  if (b > knots.back()) knots.push_back(b);
+  if (b > knots[n_knots - 1]) knots[n_knots++] = b;
   const std::span<const double> p(c.data(), n + 1);
   double f_prev = EvaluatePolynomial(p, knots[0]);
   if (f_prev == 0.0) roots.push_back(knots[0]);
-  for (std::size_t i = 1; i < knots.size(); ++i) {
+  for (std::size_t i = 1; i < n_knots; ++i) {
     const double f = EvaluatePolynomial(p, knots[i]);
     if (f == 0.0) {
       roots.push_back(knots[i]);

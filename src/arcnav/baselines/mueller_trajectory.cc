@@ -8,7 +8,7 @@
 namespace arcnav {
 namespace {
 
-constexpr int kYawTableSize = 65;
+constexpr int kYawKnots = 65;
 
 // Factorial-weighted derivative of t^k: d^order/dt^order t^k = k!/(k−order)! t^(k−order).
 double FallingFactorial(int k, int order) {
@@ -84,7 +84,6 @@ MuellerTrajectory::MuellerTrajectory(const FlatState& start, const MuellerEndSta
     c_(i, 4) = k.beta / 24.0;
     c_(i, 5) = k.alpha / 120.0;
   }
-  BuildYawTable();
 }
 
 MuellerTrajectory MuellerTrajectory::ToRest(const FlatState& start, const Eigen::Vector3d& p_end_W,
@@ -102,7 +101,6 @@ MuellerTrajectory MuellerTrajectory::Hold(const Eigen::Vector3d& p_W, double yaw
   MuellerTrajectory t;
   t.c_.col(0) = p_W;
   t.yaw_.yaw_start = yaw;
-  t.held_yaw_.assign(1, yaw);
   return t;
 }
 
@@ -138,24 +136,21 @@ double MuellerTrajectory::MuellerCost() const {
   return duration_s_ > 0.0 ? JerkCostIntegral() / duration_s_ : 0.0;
 }
 
-void MuellerTrajectory::BuildYawTable() {
-  held_yaw_.assign(kYawTableSize, yaw_.yaw_start);
-  double held = yaw_.yaw_start;
-  for (int k = 0; k < kYawTableSize; ++k) {
-    const double t = duration_s_ * k / (kYawTableSize - 1);
-    const Eigen::Vector3d v = Derivative(1, t);
-    if (std::hypot(v.x(), v.y()) >= yaw_.yaw_min_speed_mps && v.head<2>().norm() > 0.0) {
-      held = std::atan2(v.y(), v.x());
-    }
-    held_yaw_[k] = held;
-  }
-}
-
+// The held heading at t: the velocity's heading at the last knot t_k = k·T/(N−1) ≤ t where the
+// horizontal speed reached the threshold, else the start yaw. Computed on demand, walking the
+// knots back from t, rather than tabulated when the trajectory is built: planners build many
+// trajectories they never evaluate (RAPPIDS checks tens per round and commits one), and the
+// held heading is only needed where the speed is below the threshold.
 double MuellerTrajectory::HeldYaw(double t) const {
-  if (held_yaw_.size() <= 1 || duration_s_ <= 0.0)
-    return held_yaw_.empty() ? yaw_.yaw_start : held_yaw_[0];
-  const double s = std::clamp(t / duration_s_, 0.0, 1.0) * (kYawTableSize - 1);
-  return held_yaw_[static_cast<std::size_t>(std::floor(s))];
+  if (duration_s_ <= 0.0) return yaw_.yaw_start;
+  const double s = std::clamp(t / duration_s_, 0.0, 1.0) * (kYawKnots - 1);
+  for (int k = static_cast<int>(std::floor(s)); k >= 0; --k) {
+    const Eigen::Vector3d v = Derivative(1, duration_s_ * k / (kYawKnots - 1));
+    if (std::hypot(v.x(), v.y()) >= yaw_.yaw_min_speed_mps && v.head<2>().norm() > 0.0) {
+      return std::atan2(v.y(), v.x());
+    }
+  }
+  return yaw_.yaw_start;
 }
 
 FlatState MuellerTrajectory::Evaluate(double t_s) const {

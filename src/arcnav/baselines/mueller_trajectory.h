@@ -19,10 +19,12 @@
 // Yaw is not part of Mueller's primitive. This class adds the velocity-tracking rule the
 // paper used for its comparison: yaw = atan2(v_y, v_x) while the horizontal speed is at
 // least `yaw_min_speed_mps`; below it the last tracked heading is held (the start yaw until
-// the speed first reaches the threshold).
+// the speed first reaches the threshold), looked up at 65 uniform knots over [0, T].
+//
+// A trajectory is its coefficients, duration and yaw rule: building one costs a few closed
+// forms, so planners may build many and keep one.
 
 #include <optional>
-#include <vector>
 
 #include <Eigen/Core>
 
@@ -96,15 +98,13 @@ class MuellerTrajectory final : public Trajectory {
   const YawRule& yaw_rule() const { return yaw_; }
 
  private:
-  void BuildYawTable();
+  // The heading held at t_s when the speed is below the threshold: that of the last knot
+  // t_k = k·T/64 ≤ t_s whose horizontal speed reached it, else the start yaw.
   double HeldYaw(double t_s) const;
 
   Eigen::Matrix<double, 3, 6> c_ = Eigen::Matrix<double, 3, 6>::Zero();
   double duration_s_ = 0.0;
   YawRule yaw_;
-  // Held heading at uniform knots t_k = k·T/(N−1): the yaw of the last time ≤ t_k with
-  // speed above the threshold (or the start yaw).
-  std::vector<double> held_yaw_;
 };
 
 }  // namespace arcnav

@@ -300,7 +300,7 @@ bool PyramidPartitioner::IsCollisionFree(const CameraPolynomial& poly) {
       // Keep only the part at depth >= d_min (one crossing: the section is monotonic).
       std::array<double, 6> shifted = z;
       shifted[0] -= d_min;
-      const std::vector<double> cross = RealRootsInInterval(shifted, t_a, t_b);
+      const PolynomialRoots cross = RealRootsInInterval(shifted, t_a, t_b);
       const double t_c = cross.empty() ? (za < zb ? t_a : t_b) : cross.front();
       if (za < zb)
         t_a = t_c;

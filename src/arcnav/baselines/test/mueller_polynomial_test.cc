@@ -42,7 +42,7 @@ TEST(MuellerPolynomial, FindsKnownSimpleRoots) {
     for (double r : roots) {
       if (r >= a && r <= b) expected.push_back(r);
     }
-    const std::vector<double> found = RealRootsInInterval(c, a, b);
+    const PolynomialRoots found = RealRootsInInterval(c, a, b);
     ASSERT_EQ(found.size(), expected.size()) << "trial " << trial;
     for (std::size_t i = 0; i < found.size(); ++i) EXPECT_NEAR(found[i], expected[i], 1e-8);
   }
@@ -76,7 +76,7 @@ TEST(MuellerPolynomial, DegenerateInputs) {
   const std::vector<double> constant{1.0};
   EXPECT_TRUE(RealRootsInInterval(constant, 0.0, 1.0).empty());
   const std::vector<double> leading_zero{-0.25, 0.0, 1.0, 0.0, 0.0};  // t^2 − 1/4
-  const std::vector<double> r = RealRootsInInterval(leading_zero, -1.0, 1.0);
+  const PolynomialRoots r = RealRootsInInterval(leading_zero, -1.0, 1.0);
   ASSERT_EQ(r.size(), 2u);
   EXPECT_NEAR(r[0], -0.5, 1e-12);
   EXPECT_NEAR(r[1], 0.5, 1e-12);
