@@ -26,6 +26,8 @@ std::array<double, 6> Dot(const Eigen::Vector3d& n, const Eigen::Matrix<double, 
 
 // Tolerance on margins so that a pyramid grown at a point contains it exactly at the base.
 constexpr double kMarginSlack = 1e-9;
+// Block size of the minimum tables [px].
+constexpr int kBlockPx = 16;
 
 }  // namespace
 
@@ -80,61 +82,87 @@ void PyramidPartitioner::Reset(const DepthFrame& frame) {
   containment_checks_ = pyramids_grown_ = grow_failures_ = 0;
 }
 
-// Built on the first pyramid growth, not per frame: rounds that grow none (goal reached, or
-// every examined candidate input-infeasible) skip the ≈ 0.5 ms.
+// Built on the first footprint test, not per frame: rounds that test none (goal reached, or
+// every examined candidate rejected by its limits) skip it.
 void PyramidPartitioner::BuildTables() const {
   if (tables_built_) return;
   tables_built_ = true;
-  // The level buffers are reused from frame to frame (resize keeps their storage): fresh
-  // allocations of these ≈ 7 MB page-fault every frame, which cost ≈ 5 ms here.
   const CameraIntrinsics& k = frame_->intrinsics;
   const int w = k.width_px, h = k.height_px;
-  const std::size_t size = static_cast<std::size_t>(w) * h;
-  const int row_levels = std::bit_width(static_cast<unsigned>(w));
-  const int col_levels = std::bit_width(static_cast<unsigned>(h));
-  row_min_.resize(row_levels);
-  col_min_.resize(col_levels);
-  for (auto& level : row_min_) level.resize(size);
-  for (auto& level : col_min_) level.resize(size);
+  const int nu = (w + kBlockPx - 1) / kBlockPx, nv = (h + kBlockPx - 1) / kBlockPx;
+  // resize keeps the storage from frame to frame.
+  depth_.resize(static_cast<std::size_t>(w) * h);
+  row_blocks_.resize(static_cast<std::size_t>(nu) * h);
+  col_blocks_.resize(static_cast<std::size_t>(nv) * w);
+  const float no_return =
+      options_.no_return_is_free ? static_cast<float>(k.max_range_m) : 0.0f;
+  const float* in = frame_->depth_m.data();
+  for (std::size_t i = 0; i < depth_.size(); ++i) depth_[i] = in[i] > 0.0f ? in[i] : no_return;
   for (int v = 0; v < h; ++v) {
-    for (int u = 0; u < w; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * w + u;
-      row_min_[0][i] = col_min_[0][i] = EffectiveDepth(u, v);
+    const float* row = depth_.data() + static_cast<std::size_t>(v) * w;
+    for (int b = 0; b < nu; ++b) {
+      float m = row[b * kBlockPx];
+      for (int u = b * kBlockPx + 1; u < std::min((b + 1) * kBlockPx, w); ++u) {
+        m = std::min(m, row[u]);
+      }
+      row_blocks_[static_cast<std::size_t>(v) * nu + b] = m;
     }
   }
-  for (int l = 1; l < row_levels; ++l) {
-    const std::vector<float>& prev = row_min_[l - 1];
-    std::vector<float>& next = row_min_[l];
-    const int half = 1 << (l - 1);
-    for (int v = 0; v < h; ++v) {
-      const std::size_t r = static_cast<std::size_t>(v) * w;
-      for (int u = 0; u + (1 << l) <= w; ++u)
-        next[r + u] = std::min(prev[r + u], prev[r + u + half]);
-    }
-  }
-  for (int l = 1; l < col_levels; ++l) {
-    const std::vector<float>& prev = col_min_[l - 1];
-    std::vector<float>& next = col_min_[l];
-    const std::size_t half = static_cast<std::size_t>(1 << (l - 1)) * w;
-    for (int v = 0; v + (1 << l) <= h; ++v) {
-      const std::size_t r = static_cast<std::size_t>(v) * w;
-      for (int u = 0; u < w; ++u) next[r + u] = std::min(prev[r + u], prev[r + u + half]);
+  for (int b = 0; b < nv; ++b) {
+    float* out = col_blocks_.data() + static_cast<std::size_t>(b) * w;
+    std::copy_n(depth_.data() + static_cast<std::size_t>(b) * kBlockPx * w, w, out);
+    for (int v = b * kBlockPx + 1; v < std::min((b + 1) * kBlockPx, h); ++v) {
+      const float* row = depth_.data() + static_cast<std::size_t>(v) * w;
+      for (int u = 0; u < w; ++u) out[u] = std::min(out[u], row[u]);
     }
   }
 }
 
-float PyramidPartitioner::RowMin(int v, int u0, int u1) const {
-  const int l = std::bit_width(static_cast<unsigned>(u1 - u0 + 1)) - 1;
-  const std::vector<float>& t = row_min_[l];
-  const std::size_t r = static_cast<std::size_t>(v) * frame_->intrinsics.width_px;
-  return std::min(t[r + u0], t[r + u1 - (1 << l) + 1]);
+bool PyramidPartitioner::RowFree(int v, int u0, int u1, float base) const {
+  const int w = frame_->intrinsics.width_px;
+  const float* row = depth_.data() + static_cast<std::size_t>(v) * w;
+  const int b0 = u0 / kBlockPx, b1 = u1 / kBlockPx;
+  if (b1 - b0 <= 1) {
+    for (int u = u0; u <= u1; ++u) {
+      if (row[u] < base) return false;
+    }
+    return true;
+  }
+  for (int u = u0; u < (b0 + 1) * kBlockPx; ++u) {
+    if (row[u] < base) return false;
+  }
+  const int nu = (w + kBlockPx - 1) / kBlockPx;
+  const float* blocks = row_blocks_.data() + static_cast<std::size_t>(v) * nu;
+  for (int b = b0 + 1; b < b1; ++b) {
+    if (blocks[b] < base) return false;
+  }
+  for (int u = b1 * kBlockPx; u <= u1; ++u) {
+    if (row[u] < base) return false;
+  }
+  return true;
 }
 
-float PyramidPartitioner::ColMin(int u, int v0, int v1) const {
-  const int l = std::bit_width(static_cast<unsigned>(v1 - v0 + 1)) - 1;
-  const std::vector<float>& t = col_min_[l];
+bool PyramidPartitioner::ColFree(int u, int v0, int v1, float base) const {
   const std::size_t w = frame_->intrinsics.width_px;
-  return std::min(t[v0 * w + u], t[(v1 - (1 << l) + 1) * w + u]);
+  const float* col = depth_.data() + u;
+  const int b0 = v0 / kBlockPx, b1 = v1 / kBlockPx;
+  if (b1 - b0 <= 1) {
+    for (int v = v0; v <= v1; ++v) {
+      if (col[v * w] < base) return false;
+    }
+    return true;
+  }
+  for (int v = v0; v < (b0 + 1) * kBlockPx; ++v) {
+    if (col[v * w] < base) return false;
+  }
+  const float* blocks = col_blocks_.data() + u;
+  for (int b = b0 + 1; b < b1; ++b) {
+    if (blocks[b * w] < base) return false;
+  }
+  for (int v = b1 * kBlockPx; v <= v1; ++v) {
+    if (col[v * w] < base) return false;
+  }
+  return true;
 }
 
 float PyramidPartitioner::EffectiveDepth(int u, int v) const {
@@ -146,11 +174,11 @@ float PyramidPartitioner::EffectiveDepth(int u, int v) const {
 bool PyramidPartitioner::RectFree(int u0, int u1, int v0, int v1, float base) const {
   if (u1 - u0 >= v1 - v0) {
     for (int v = v0; v <= v1; ++v) {
-      if (RowMin(v, u0, u1) < base) return false;
+      if (!RowFree(v, u0, u1, base)) return false;
     }
   } else {
     for (int u = u0; u <= u1; ++u) {
-      if (ColMin(u, v0, v1) < base) return false;
+      if (!ColFree(u, v0, v1, base)) return false;
     }
   }
   return true;
@@ -176,21 +204,19 @@ Pyramid PyramidPartitioner::MakePyramid(int u0, int u1, int v0, int v1, double b
   return p;
 }
 
-std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_C) const {
+bool PyramidPartitioner::Footprint(const Eigen::Vector3d& p_C, double r, int* u0, int* u1, int* v0,
+                                   int* v1) const {
   const CameraIntrinsics& k = frame_->intrinsics;
-  const double r = options_.r_plan_m;
   const double z = p_C.z();
-  if (!p_C.allFinite() || z - r <= 0.0) return std::nullopt;
-  const double base = z + r;
-  if (base > k.max_range_m) return std::nullopt;  // nothing is known beyond the range
+  if (!p_C.allFinite() || z - r <= 0.0) return false;
   const double u_c = k.cx_px + k.fx_px * p_C.x() / z;
   const double v_c = k.cy_px + k.fy_px * p_C.y() / z;
   if (u_c < -0.5 || u_c >= k.width_px - 0.5 || v_c < -0.5 || v_c >= k.height_px - 0.5) {
-    return std::nullopt;
+    return false;
   }
-  // Footprint: the narrowest pixel rectangle whose side planes (through the optical centre)
-  // keep distance r from p_C — the planes tangent to the sphere. For a plane x = s·z the
-  // distance of (x, z) is |x − s z| / √(1 + s²); equal to r at the two roots of
+  // The narrowest pixel rectangle whose side planes (through the optical centre) keep distance
+  // r from p_C — the planes tangent to the sphere. For a plane x = s·z the distance of (x, z)
+  // is |x − s z| / √(1 + s²); equal to r at the two roots of
   // (z² − r²) s² − 2 x z s + x² − r² = 0 (same in y).
   auto tangents = [&](double x, double* lo, double* hi) {
     const double a = z * z - r * r;
@@ -204,17 +230,36 @@ std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_
   auto to_px = [](double c, double f, double x, int size) {
     return static_cast<int>(std::clamp(std::floor(c + f * x + 0.5), 0.0, size - 1.0));
   };
-  const int fu0 = to_px(k.cx_px, k.fx_px, x_lo, k.width_px);
-  const int fu1 = to_px(k.cx_px, k.fx_px, x_hi, k.width_px);
-  const int fv0 = to_px(k.cy_px, k.fy_px, y_lo, k.height_px);
-  const int fv1 = to_px(k.cy_px, k.fy_px, y_hi, k.height_px);
+  *u0 = to_px(k.cx_px, k.fx_px, x_lo, k.width_px);
+  *u1 = to_px(k.cx_px, k.fx_px, x_hi, k.width_px);
+  *v0 = to_px(k.cy_px, k.fy_px, y_lo, k.height_px);
+  *v1 = to_px(k.cy_px, k.fy_px, y_hi, k.height_px);
+  return true;
+}
+
+std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_C) const {
+  PyramidVerdict why;
+  return Grow(p_C, &why);
+}
+
+std::optional<Pyramid> PyramidPartitioner::Grow(const Eigen::Vector3d& p_C,
+                                                PyramidVerdict* why) const {
+  const CameraIntrinsics& k = frame_->intrinsics;
+  const double r = options_.r_plan_m;
+  *why = PyramidVerdict::kOutsideView;
+  const double base = p_C.z() + r;
+  if (!(base <= k.max_range_m)) return std::nullopt;  // nothing is known beyond the range
+  int fu0, fu1, fv0, fv1;
+  if (!Footprint(p_C, r, &fu0, &fu1, &fv0, &fv1)) return std::nullopt;
   BuildTables();
   const int b = options_.buffer_px;
   const float base_f = static_cast<float>(base);
   if (!RectFree(std::max(fu0 - b, 0), std::min(fu1 + b, k.width_px - 1), std::max(fv0 - b, 0),
                 std::min(fv1 + b, k.height_px - 1), base_f)) {
+    *why = PyramidVerdict::kObstacle;
     return std::nullopt;
   }
+  *why = PyramidVerdict::kFree;
   int u0 = fu0, u1 = fu1, v0 = fv0, v1 = fv1;
   // grow[e]: edge e (left, right, top, bottom) may still grow; hit[e]: it stopped on an obstacle.
   std::array<bool, 4> grow{true, true, true, true};
@@ -223,7 +268,7 @@ std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_
     if (grow[0]) {
       if (u0 == 0)
         grow[0] = false;
-      else if (RectFree(u0 - 1, u0 - 1, v0, v1, base_f))
+      else if (ColFree(u0 - 1, v0, v1, base_f))
         --u0;
       else
         grow[0] = false, hit[0] = true;
@@ -231,7 +276,7 @@ std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_
     if (grow[1]) {
       if (u1 == k.width_px - 1)
         grow[1] = false;
-      else if (RectFree(u1 + 1, u1 + 1, v0, v1, base_f))
+      else if (ColFree(u1 + 1, v0, v1, base_f))
         ++u1;
       else
         grow[1] = false, hit[1] = true;
@@ -239,7 +284,7 @@ std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_
     if (grow[2]) {
       if (v0 == 0)
         grow[2] = false;
-      else if (RectFree(u0, u1, v0 - 1, v0 - 1, base_f))
+      else if (RowFree(v0 - 1, u0, u1, base_f))
         --v0;
       else
         grow[2] = false, hit[2] = true;
@@ -247,7 +292,7 @@ std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_
     if (grow[3]) {
       if (v1 == k.height_px - 1)
         grow[3] = false;
-      else if (RectFree(u0, u1, v1 + 1, v1 + 1, base_f))
+      else if (RowFree(v1 + 1, u0, u1, base_f))
         ++v1;
       else
         grow[3] = false, hit[3] = true;
@@ -259,6 +304,21 @@ std::optional<Pyramid> PyramidPartitioner::GrowPyramid(const Eigen::Vector3d& p_
   if (hit[2]) v0 = std::min(v0 + b, fv0);
   if (hit[3]) v1 = std::max(v1 - b, fv1);
   return MakePyramid(u0, u1, v0, v1, base);
+}
+
+PyramidVerdict PyramidPartitioner::PointHoldable(const Eigen::Vector3d& p_C) const {
+  // A pyramid holding p_C with margin r − slack (PyramidAt's test) has its base at least
+  // z + r − slack deep, at most at the range, and side planes outside the tangent planes of
+  // that radius: its rectangle contains this footprint, every pixel of which is therefore at
+  // least that deep.
+  const double r = options_.r_plan_m - kMarginSlack;
+  const double base = p_C.z() + r;
+  if (!(base <= frame_->intrinsics.max_range_m)) return PyramidVerdict::kOutsideView;
+  int u0, u1, v0, v1;
+  if (!Footprint(p_C, r, &u0, &u1, &v0, &v1)) return PyramidVerdict::kOutsideView;
+  BuildTables();
+  return RectFree(u0, u1, v0, v1, static_cast<float>(base)) ? PyramidVerdict::kFree
+                                                              : PyramidVerdict::kObstacle;
 }
 
 bool PyramidPartitioner::SectionInside(const Pyramid& pyramid, const CameraPolynomial& poly,
@@ -277,11 +337,19 @@ bool PyramidPartitioner::SectionInside(const Pyramid& pyramid, const CameraPolyn
   return true;
 }
 
+PyramidVerdict PyramidPartitioner::Check(const MuellerTrajectory& trajectory_W) {
+  return Check(CameraPolynomial::FromWorld(trajectory_W, frame_->X_WC));
+}
+
 bool PyramidPartitioner::IsCollisionFree(const MuellerTrajectory& trajectory_W) {
-  return IsCollisionFree(CameraPolynomial::FromWorld(trajectory_W, frame_->X_WC));
+  return Check(trajectory_W) == PyramidVerdict::kFree;
 }
 
 bool PyramidPartitioner::IsCollisionFree(const CameraPolynomial& poly) {
+  return Check(poly) == PyramidVerdict::kFree;
+}
+
+PyramidVerdict PyramidPartitioner::Check(const CameraPolynomial& poly) {
   const double T = poly.duration_s;
   const double d_min = options_.min_collision_distance_m;
   const std::array<double, 6> z = Row(poly.c_C, 2);
@@ -307,19 +375,28 @@ bool PyramidPartitioner::IsCollisionFree(const CameraPolynomial& poly) {
       else
         t_b = t_c;
     }
-    if (!SectionCovered(poly, t_a, t_b, za > zb)) return false;
+    const PyramidVerdict section = SectionCovered(poly, t_a, t_b, za > zb);
+    if (section != PyramidVerdict::kFree) return section;
   }
-  return true;
+  return PyramidVerdict::kFree;
 }
 
-int PyramidPartitioner::PyramidAt(const Eigen::Vector3d& p_C, int exclude) {
+int PyramidPartitioner::PyramidAt(const Eigen::Vector3d& p_C, int exclude, PyramidVerdict* why) {
   const double limit = options_.r_plan_m - kMarginSlack;
   for (int i = static_cast<int>(pyramids_.size()) - 1; i >= 0; --i) {
     ++containment_checks_;
     if (i != exclude && pyramids_[i].SignedDistance(p_C) >= limit) return i;
   }
-  std::optional<Pyramid> grown = GrowPyramid(p_C);
+  return GrowAt(p_C, why);
+}
+
+int PyramidPartitioner::GrowAt(const Eigen::Vector3d& p_C, PyramidVerdict* why) {
+  const double limit = options_.r_plan_m - kMarginSlack;
+  std::optional<Pyramid> grown = Grow(p_C, why);
   if (!grown || grown->SignedDistance(p_C) < limit) {
+    // A grown pyramid that does not hold its own point: its footprint was clamped at the
+    // image border.
+    if (grown) *why = PyramidVerdict::kOutsideView;
     ++grow_failures_;
     return -1;
   }
@@ -328,41 +405,84 @@ int PyramidPartitioner::PyramidAt(const Eigen::Vector3d& p_C, int exclude) {
   return static_cast<int>(pyramids_.size()) - 1;
 }
 
-bool PyramidPartitioner::SectionCovered(const CameraPolynomial& poly, double t_a, double t_b,
-                                        bool deep_at_a) {
+PyramidVerdict PyramidPartitioner::FaceVerdict(const Pyramid& pyramid, int face) const {
+  const CameraIntrinsics& k = frame_->intrinsics;
+  const bool on_border = face == 0   ? pyramid.u_min == 0
+                         : face == 1 ? pyramid.u_max == k.width_px - 1
+                         : face == 2 ? pyramid.v_min == 0
+                                     : pyramid.v_max == k.height_px - 1;
+  return on_border ? PyramidVerdict::kOutsideView : PyramidVerdict::kObstacle;
+}
+
+PyramidPartitioner::Exit PyramidPartitioner::ExitFrom(const Pyramid& pyramid,
+                                                      const CameraPolynomial& poly, double t,
+                                                      double t_end) const {
   const double r = options_.r_plan_m;
+  const bool deeper_first = t_end > t;  // walking forward in time
+  const double lo = std::min(t, t_end), hi = std::max(t, t_end);
+  Exit out{t_end, -1, false};
+  for (int face = 0; face < 4; ++face) {
+    std::array<double, 6> f = Dot(pyramid.n_C[face], poly.c_C);
+    f[0] -= r - kMarginSlack;
+    // Leaving at once (tangent at the start, heading out): no progress with this pyramid.
+    const double probe = deeper_first ? std::min(t + 1e-7, hi) : std::max(t - 1e-7, lo);
+    if (EvaluatePolynomial(f, probe) < 0.0) return {t, face, true};
+    for (double root : RealRootsInInterval(f, lo, hi)) {
+      if (std::abs(root - t) <= 1e-9) continue;
+      if (deeper_first ? root < out.t : root > out.t) out.t = root, out.face = face;
+    }
+  }
+  out.stuck = out.face >= 0 && std::abs(out.t - t) <= 1e-6;
+  return out;
+}
+
+PyramidVerdict PyramidPartitioner::SectionCovered(const CameraPolynomial& poly, double t_a,
+                                                  double t_b, bool deep_at_a) {
   // Walk from the deepest point toward the shallow end: each pyramid (one holding the current
-  // point with margin r, an existing one or one grown there) covers the section until the
-  // trajectory comes within r of one of its side planes; the base needs no test on the way,
-  // the depth only decreases. The exit point starts the next pyramid.
+  // point with margin r: the newest stored one, else one grown there) covers the section until
+  // the trajectory comes within r of one of its side planes; the base needs no test on the
+  // way, the depth only decreases. The exit point starts the next pyramid. A stored pyramid
+  // that the trajectory leaves at once (it was grown elsewhere, and the point sits on one of
+  // its faces) is no verdict: a pyramid grown at the point itself is tried before giving up.
   double t = deep_at_a ? t_a : t_b;
   const double t_end = deep_at_a ? t_b : t_a;
   int previous = -1;
   for (int step = 0; step < options_.max_pyramids_per_section; ++step) {
-    const int index = PyramidAt(poly.At(t), previous);
-    if (index < 0) return false;
-    const Pyramid* pyramid = &pyramids_[index];
+    PyramidVerdict why = PyramidVerdict::kObstacle;
+    const Eigen::Vector3d p_C = poly.At(t);
+    const long long grown_before = pyramids_grown_;
+    int index = PyramidAt(p_C, previous, &why);
+    if (index < 0) return why;
     ++containment_checks_;
-    const double lo = std::min(t, t_end), hi = std::max(t, t_end);
-    double exit = t_end;
-    bool exits = false;
-    for (const Eigen::Vector3d& n : pyramid->n_C) {
-      std::array<double, 6> f = Dot(n, poly.c_C);
-      f[0] -= r - kMarginSlack;
-      // Leaving at once (tangent at the start, heading out): no progress with this pyramid.
-      const double probe = deep_at_a ? std::min(t + 1e-7, hi) : std::max(t - 1e-7, lo);
-      if (EvaluatePolynomial(f, probe) < 0.0) return false;
-      for (double root : RealRootsInInterval(f, lo, hi)) {
-        if (std::abs(root - t) <= 1e-9) continue;
-        if (deep_at_a ? root < exit : root > exit) exit = root, exits = true;
+    Exit exit = ExitFrom(pyramids_[index], poly, t, t_end);
+    if (exit.stuck && pyramids_grown_ == grown_before) {
+      const int fresh = GrowAt(p_C, &why);
+      if (fresh >= 0) {
+        ++containment_checks_;
+        const Exit fresh_exit = ExitFrom(pyramids_[fresh], poly, t, t_end);
+        if (!fresh_exit.stuck) index = fresh, exit = fresh_exit;
       }
     }
-    if (!exits) return true;
-    if (std::abs(exit - t) <= 1e-6) return false;  // no progress
-    t = exit;
+    if (exit.face < 0) return PyramidVerdict::kFree;
+    if (exit.stuck) return FaceVerdict(pyramids_[index], exit.face);  // no progress
+    t = exit.t;
     previous = index;
   }
-  return false;  // more pyramids than allowed: treated as blocked (conservative)
+  return PyramidVerdict::kTooManyPyramids;  // treated as blocked (conservative)
+}
+
+const char* ToString(PyramidVerdict verdict) {
+  switch (verdict) {
+    case PyramidVerdict::kFree:
+      return "free";
+    case PyramidVerdict::kObstacle:
+      return "obstacle";
+    case PyramidVerdict::kOutsideView:
+      return "outside_view";
+    case PyramidVerdict::kTooManyPyramids:
+      return "too_many_pyramids";
+  }
+  return "?";
 }
 
 }  // namespace arcnav

@@ -95,6 +95,18 @@ struct CameraPolynomial {
                                     const Eigen::Isometry3d& X_WC);
 };
 
+/// Why a trajectory (or a point) is or is not covered by the frame's pyramids.
+enum class PyramidVerdict {
+  kFree,             ///< every checked part lies in a pyramid with margin r_plan
+  kObstacle,         ///< an observed surface is too near: a footprint holds a pixel nearer
+                     ///< than its base, or the trajectory leaves through a face that stopped
+                     ///< on an obstacle
+  kOutsideView,      ///< the trajectory (or point) leaves what the frame sees: behind the
+                     ///< camera, outside the image, a face on the image border, beyond range
+  kTooManyPyramids,  ///< a section needs more than max_pyramids_per_section (conservative)
+};
+const char* ToString(PyramidVerdict verdict);
+
 /// Pyramid partitioning of one frame. Holds a reference to the frame: it must outlive this
 /// object. Not thread-safe (it caches the pyramids built so far).
 class PyramidPartitioner {
@@ -111,13 +123,25 @@ class PyramidPartitioner {
   /// than z + r_plan.
   std::optional<Pyramid> GrowPyramid(const Eigen::Vector3d& p_C) const;
 
+  /// A necessary condition for any pyramid of this frame to hold p_C with margin r_plan, and
+  /// so for a trajectory through p_C (at a checked depth) to be free: p_C lies in front of the
+  /// camera, inside the image and within range, and its footprint (without the search buffer)
+  /// holds no pixel nearer than z + r_plan — a pyramid holding the sphere contains the
+  /// footprint's pixels, all at least its base ≥ z + r_plan deep. Costs one footprint test,
+  /// no trajectory: planners use it on a candidate's end point before building anything.
+  /// kFree when the condition holds (the point may still be unholdable).
+  PyramidVerdict PointHoldable(const Eigen::Vector3d& p_C) const;
+
   /// True iff the polynomial on [t_a, t_b] (depth-monotonic) stays inside `pyramid` with
   /// margin `margin_m` to every face.
   static bool SectionInside(const Pyramid& pyramid, const CameraPolynomial& poly, double t_a,
                             double t_b, double margin_m);
 
-  /// The collision check described above: true when every checked section lies in a pyramid.
-  /// Grown pyramids are kept for later calls on the same frame.
+  /// The collision check described above, with the reason when it fails. Grown pyramids are
+  /// kept for later calls on the same frame.
+  PyramidVerdict Check(const CameraPolynomial& poly);
+  PyramidVerdict Check(const MuellerTrajectory& trajectory_W);
+  /// Check(...) == kFree.
   bool IsCollisionFree(const MuellerTrajectory& trajectory_W);
   bool IsCollisionFree(const CameraPolynomial& poly);
 
@@ -133,26 +157,50 @@ class PyramidPartitioner {
   const RappidsCollisionOptions& options() const { return options_; }
 
  private:
+  // The footprint of p_C for radius r: the pixel rectangle of the planes tangent to its sphere
+  // (clamped to the image). False when p_C is behind, outside the image, or its sphere reaches
+  // the camera.
+  bool Footprint(const Eigen::Vector3d& p_C, double r, int* u0, int* u1, int* v0, int* v1) const;
+  std::optional<Pyramid> Grow(const Eigen::Vector3d& p_C, PyramidVerdict* why) const;
   bool RectFree(int u0, int u1, int v0, int v1, float base) const;
-  float RowMin(int v, int u0, int u1) const;
-  float ColMin(int u, int v0, int v1) const;
+  bool RowFree(int v, int u0, int u1, float base) const;
+  bool ColFree(int u, int v0, int v1, float base) const;
   Pyramid MakePyramid(int u0, int u1, int v0, int v1, double base) const;
   // A stored pyramid other than `exclude` holding p_C with margin r_plan, else one grown at
-  // p_C (stored); its index, or -1 when none can be grown.
-  int PyramidAt(const Eigen::Vector3d& p_C, int exclude);
+  // p_C (stored); its index, or -1 when none can be grown (the reason in *why).
+  int PyramidAt(const Eigen::Vector3d& p_C, int exclude, PyramidVerdict* why);
+  // A pyramid grown at p_C, stored; its index, or -1 (the reason in *why).
+  int GrowAt(const Eigen::Vector3d& p_C, PyramidVerdict* why);
+  // Where the walk from t toward t_end leaves `pyramid`: the first time within r_plan of a
+  // side face (t_end and face −1 if none); stuck when that is at once (no progress).
+  struct Exit {
+    double t;
+    int face;
+    bool stuck;
+  };
+  Exit ExitFrom(const Pyramid& pyramid, const CameraPolynomial& poly, double t,
+                double t_end) const;
   // The pyramid walk over one depth-monotonic section [t_a, t_b] (see the file comment).
-  bool SectionCovered(const CameraPolynomial& poly, double t_a, double t_b, bool deep_at_a);
+  PyramidVerdict SectionCovered(const CameraPolynomial& poly, double t_a, double t_b,
+                                bool deep_at_a);
+  // The reason a walk leaving `pyramid` through side face `face` (left, right, top, bottom)
+  // fails: outside the view when that face lies on the image border, else an obstacle.
+  PyramidVerdict FaceVerdict(const Pyramid& pyramid, int face) const;
   void BuildTables() const;
 
   const DepthFrame* frame_ = nullptr;
   mutable bool tables_built_ = false;
   RappidsCollisionOptions options_;
-  // Sparse tables of the effective depth for O(1) minima over row and column segments, so a
-  // pyramid grows in O(width + height): row_min_[l][v·W + u] = min over pixels u..u+2^l−1 of
-  // row v; col_min_[l] likewise down a column. Built lazily, once per frame, on the first
-  // growth (≈ 0.5 ms at 424x240); the storage is kept across Reset().
-  mutable std::vector<std::vector<float>> row_min_;
-  mutable std::vector<std::vector<float>> col_min_;
+  // The effective depth image and its minima over blocks of kBlockPx pixels, for minima over
+  // row and column segments in O(kBlockPx + size / kBlockPx): row_blocks_[v·nu + b] = min of
+  // row v over columns [b·kBlockPx, (b+1)·kBlockPx), col_blocks_[b·W + u] = min of column u
+  // over rows [b·kBlockPx, (b+1)·kBlockPx). Built lazily, once per frame, on the first
+  // footprint test (one pass over the image, ≈ 0.05 ms at 424×240); the storage is kept across
+  // Reset(). (The sparse tables this replaced answered a segment in O(1) but cost ≈ 6 M
+  // instructions to build per frame, 60 % of a round at 1000 candidates: docs/rappids.md.)
+  mutable std::vector<float> depth_;
+  mutable std::vector<float> row_blocks_;
+  mutable std::vector<float> col_blocks_;
   std::vector<Pyramid> pyramids_;
   long long containment_checks_ = 0;
   long long pyramids_grown_ = 0;

@@ -106,6 +106,55 @@ TEST(RappidsPyramid, PyramidsHoldNoPixelNearerThanTheirBase) {
   EXPECT_GT(failed, 100);
 }
 
+// PointHoldable is a necessary condition (the planner's end-point test, run before building
+// a trajectory): a point it rejects is held with margin r_plan by no pyramid of the frame —
+// none of hundreds grown anywhere on it — and no trajectory ending there is called free. So
+// the test never changes which candidate a round chooses, only how cheaply it rejects.
+TEST(RappidsPyramid, PointHoldableIsNecessary) {
+  std::mt19937_64 rng(33);
+  RappidsCollisionOptions options;
+  int rejected = 0, accepted = 0, held_after_accept = 0;
+  for (int frame_i = 0; frame_i < 40; ++frame_i) {
+    const CameraIntrinsics k = frame_i % 10 == 0 ? CameraIntrinsics{} : SmallCamera();
+    const test::SyntheticScene scene = RandomScene(&rng, 15, 8, frame_i % 2 == 0);
+    const DepthFrame frame = Render(scene, k, CameraPose(kStart_W, 0.0));
+    PyramidPartitioner partitioner(frame, options);
+    const auto random_point = [&](double d_lo, double d_hi) {
+      const double u = U(rng, -0.5, k.width_px - 0.5), v = U(rng, -0.5, k.height_px - 0.5);
+      const double d = U(rng, d_lo, d_hi);
+      return Eigen::Vector3d(d * (u - k.cx_px) / k.fx_px, d * (v - k.cy_px) / k.fy_px, d);
+    };
+    std::vector<Pyramid> pyramids;
+    for (int q = 0; q < 300; ++q) {
+      if (std::optional<Pyramid> p = partitioner.GrowPyramid(random_point(1.0, 8.0))) {
+        pyramids.push_back(*p);
+      }
+    }
+    for (int q = 0; q < 100; ++q) {
+      const Eigen::Vector3d p_C = random_point(options.min_collision_distance_m, 8.0);
+      bool held = false;
+      for (const Pyramid& p : pyramids) held |= p.SignedDistance(p_C) >= options.r_plan_m - 1e-9;
+      if (partitioner.PointHoldable(p_C) == PyramidVerdict::kFree) {
+        ++accepted;
+        held_after_accept += held;
+        continue;
+      }
+      ++rejected;
+      EXPECT_FALSE(held) << "frame " << frame_i << ", point " << p_C.transpose();
+      FlatState start = FlatState::Hover(kStart_W, 0.0);
+      start.v_W = Eigen::Vector3d(U(rng, 0.0, 4.0), U(rng, -0.3, 0.3), U(rng, -0.3, 0.3));
+      const MuellerTrajectory tr =
+          MuellerTrajectory::ToRest(start, frame.X_WC * p_C, U(rng, 1.0, 3.0), {});
+      EXPECT_NE(partitioner.Check(tr), PyramidVerdict::kFree)
+          << "frame " << frame_i << ", point " << p_C.transpose();
+    }
+  }
+  std::printf("end points: %d rejected, %d accepted (%d of them held by a grown pyramid)\n",
+              rejected, accepted, held_after_accept);
+  EXPECT_GT(rejected, 500);
+  EXPECT_GT(accepted, 500);
+}
+
 struct TrialStats {
   int trajectories = 0, called_free = 0, truly_free = 0, falsely_blocked = 0;
   int truly_free_in_view = 0, falsely_blocked_in_view = 0;
