@@ -8,11 +8,12 @@
 namespace arcnav {
 namespace {
 
-// A forest of 0.75 m trunks at density rho with a ground plane; the vehicle at 1.5 m flying
-// at `speed` toward +x, mid-flight (a committed plan exists), goal 70 m ahead.
+// A forest of 0.75 m trunks at density rho with a ground plane; the vehicle hovering at 1.5 m,
+// goal 70 m ahead; the planner commanded `speed`.
 struct Setup {
   RappidsPlanner planner;
   DepthFrame frame;
+  FlatState start;
   explicit Setup(int budget, double rho, double speed, std::uint64_t seed)
       : planner([&] {
           RappidsOptions o;
@@ -22,7 +23,7 @@ struct Setup {
         }()) {
     const test::SyntheticScene forest = test::Forest(seed, rho, 0.5, 30.0, -15.0, 15.0, 1.5);
     const Eigen::Vector3d p(0, 0, 1.5);
-    FlatState start = FlatState::Hover(p, 0.0);
+    start = FlatState::Hover(p, 0.0);
     frame = test::Render(forest, CameraIntrinsics{}, test::CameraPose(p, 0.0), 0);
     planner.Reset(start, 0);
     planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
@@ -36,21 +37,35 @@ void BM_RappidsPlanRound(benchmark::State& state) {
   for (std::uint64_t seed = 1; seed <= 8; ++seed) {
     setups.push_back(std::make_unique<Setup>(budget, rho, 3.0, seed));
   }
-  double checked = 0, committed = 0, rounds = 0, pyramids = 0;
+  double checked = 0, committed = 0, rounds = 0, pyramids = 0, end_point = 0, full = 0,
+         speed = 0, input = 0, collision = 0, outside = 0;
   std::size_t i = 0;
   for (auto _ : state) {
     Setup& s = *setups[i++ % setups.size()];
-    s.planner.Reset(FlatState::Hover(Eigen::Vector3d(0, 0, 1.5), 0.0), 0);
+    s.planner.Reset(s.start, 0);
     s.planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
     s.planner.AddDepthFrame(s.frame);
     const PlanDiagnostics d = s.planner.Plan(0);
     benchmark::DoNotOptimize(d);
-    checked += s.planner.last_stats().candidates_checked;
-    pyramids += static_cast<double>(s.planner.last_stats().pyramids_grown);
+    const RappidsRoundStats& st = s.planner.last_stats();
+    checked += st.candidates_checked;
+    end_point += st.end_point_blocked;
+    full += st.full_checks;
+    speed += st.speed_rejected;
+    input += st.input_infeasible;
+    collision += st.collision_blocked;
+    outside += st.outside_view;
+    pyramids += static_cast<double>(st.pyramids_grown);
     committed += d.status == PlanStatus::kCommitted;
     rounds += 1;
   }
   state.counters["checked_per_round"] = checked / rounds;
+  state.counters["end_point_blocked"] = end_point / rounds;
+  state.counters["full_checks"] = full / rounds;
+  state.counters["speed"] = speed / rounds;
+  state.counters["input"] = input / rounds;
+  state.counters["collision"] = collision / rounds;
+  state.counters["outside"] = outside / rounds;
   state.counters["pyramids_per_round"] = pyramids / rounds;
   state.counters["committed_fraction"] = committed / rounds;
 }
@@ -63,6 +78,11 @@ BENCHMARK(BM_RappidsPlanRound)
     ->Args({1000, 50})
     ->Args({1000, 100})
     ->Unit(benchmark::kMillisecond);
+// A fixed number of rounds (8 passes over the 8 frames) for repeatable instruction counts:
+//   valgrind --tool=callgrind --toggle-collect='arcnav::RappidsPlanner::DoPlan*'
+//     build/benchmarks/rappids_benchmark --benchmark_filter='PlanRound/1000/75/iterations'
+// (one command; instructions per round = the collected total / 64).
+BENCHMARK(BM_RappidsPlanRound)->Args({1000, 75})->Iterations(64)->Unit(benchmark::kMillisecond);
 
 // The collision check alone for one trajectory straight ahead, on a fresh frame (tables built).
 void BM_RappidsCollisionCheck(benchmark::State& state) {

@@ -2,7 +2,7 @@
 # docs/rappids.md and src/arcnav/baselines/rappids_planner.h. Defaults: DESIGN §6.
 rappids:
   # speed_mps (the desired cruise speed) is the flight's: `arcnav fly --speed`
-  reference_speed_mps: 2.1       # open-field cruise speed of the unscaled ranges [m/s]
+  reference_speed_mps: 1.8       # ranges scale by speed/reference; unscaled they cruise at 2.1 m/s uncapped [m/s]
   depth_speed_exponent: 0.5      # depth scale k_d = (speed/reference)^exponent; durations scale by k_d*reference/speed
   depth_min_m: 1.5               # candidate depth range along the optical axis, before scaling [m]
   depth_max_m: 3.0
@@ -15,6 +15,7 @@ rappids:
   yaw_min_speed_mps: 0.3         # yaw tracks velocity above this horizontal speed [m/s]
   goal_tolerance_m: 0.2          # committed end this close to the goal: goal reached [m]
   goal_candidate_fraction: 0.1   # share of candidates ending at the goal when it is within reach
+  max_speed_ratio: 1.0           # candidates whose peak speed exceeds this × speed_mps are rejected
   collision:
     r_plan_m: 0.46               # planning radius: margin to pyramid faces [m]
     min_collision_distance_m: 1.25 # trajectory parts nearer than this depth are not checked [m]

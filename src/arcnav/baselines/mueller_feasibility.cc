@@ -143,4 +143,62 @@ double MinimumPlaneDistance(const MuellerTrajectory& trajectory, const Eigen::Ve
   return MinimumOnInterval(c, 0.0, trajectory.duration_s()).value;
 }
 
+namespace {
+
+// Velocity of one axis as ascending coefficients of a quartic.
+std::array<double, 5> AxisVelocity(const MuellerTrajectory& trajectory, int axis) {
+  const auto& c = trajectory.coefficients();
+  return {c(axis, 1), 2.0 * c(axis, 2), 3.0 * c(axis, 3), 4.0 * c(axis, 4), 5.0 * c(axis, 5)};
+}
+
+}  // namespace
+
+double MaximumSpeed(const MuellerTrajectory& trajectory) {
+  const double T = trajectory.duration_s();
+  if (T <= 0.0) return trajectory.Derivative(1, 0.0).norm();
+  std::array<double, 9> speed2{};
+  for (int i = 0; i < 3; ++i) {
+    const std::array<double, 5> v = AxisVelocity(trajectory, i);
+    for (int a = 0; a < 5; ++a) {
+      for (int b = 0; b < 5; ++b) speed2[a + b] += v[a] * v[b];
+    }
+  }
+  return std::sqrt(std::max(MaximumOnInterval(speed2, 0.0, T).value, 0.0));
+}
+
+bool SpeedWithin(const MuellerTrajectory& trajectory, double v_max_mps) {
+  const double T = trajectory.duration_s();
+  const double limit2 = v_max_mps * v_max_mps;
+  // A lower bound: the speed at nine evenly spaced times.
+  constexpr int kSamples = 8;
+  for (int i = 0; i <= kSamples; ++i) {
+    if (trajectory.Derivative(1, T * i / kSamples).squaredNorm() > limit2) return false;
+  }
+  if (T <= 0.0) return true;
+  // An upper bound: on [0, T] each axis of v lies within the range of its Bernstein
+  // coefficients (degree 4, in s = t/T).
+  constexpr std::array<std::array<double, 5>, 5> kBinomialRatio = {{
+      {1.0, 0.0, 0.0, 0.0, 0.0},
+      {1.0, 1.0 / 4.0, 0.0, 0.0, 0.0},
+      {1.0, 2.0 / 4.0, 1.0 / 6.0, 0.0, 0.0},
+      {1.0, 3.0 / 4.0, 3.0 / 6.0, 1.0 / 4.0, 0.0},
+      {1.0, 1.0, 1.0, 1.0, 1.0},
+  }};  // C(j, k) / C(4, k)
+  double upper2 = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    std::array<double, 5> v = AxisVelocity(trajectory, i);
+    double T_k = 1.0;
+    for (int k = 1; k < 5; ++k) v[k] *= (T_k *= T);
+    double bound = 0.0;
+    for (int j = 0; j < 5; ++j) {
+      double b = 0.0;
+      for (int k = 0; k <= j; ++k) b += kBinomialRatio[j][k] * v[k];
+      bound = std::max(bound, std::abs(b));
+    }
+    upper2 += bound * bound;
+  }
+  if (upper2 <= limit2) return true;
+  return MaximumSpeed(trajectory) <= v_max_mps;
+}
+
 }  // namespace arcnav

@@ -66,4 +66,16 @@ double BodyRateAt(const MuellerTrajectory& trajectory, double t_s, double gravit
 double MinimumPlaneDistance(const MuellerTrajectory& trajectory, const Eigen::Vector3d& n_W,
                             double offset_m);
 
+/// The largest speed max over [0, T] of ‖v(t)‖ [m/s], exact: ‖v‖² is a polynomial of degree 8
+/// (each axis of v is a quartic), whose maximum lies at an end or at a root of its derivative.
+/// A speed bound on candidates (RAPPIDS' cap at the commanded speed, docs/rappids.md) needs no
+/// sampling.
+double MaximumSpeed(const MuellerTrajectory& trajectory);
+
+/// Whether the speed stays at or below `v_max_mps` over [0, T]. The same answer as
+/// MaximumSpeed(trajectory) <= v_max_mps (up to rounding), cheaper: the speed at nine evenly
+/// spaced times is a lower bound, the per-axis ranges of the velocity's Bernstein coefficients
+/// give an upper bound, and only when the two straddle the limit is the exact maximum found.
+bool SpeedWithin(const MuellerTrajectory& trajectory, double v_max_mps);
+
 }  // namespace arcnav

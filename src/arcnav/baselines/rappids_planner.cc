@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
+#include <functional>
 #include <vector>
 
 #include "arcnav/common/check.h"
@@ -29,6 +29,7 @@ void RappidsOptions::Validate(const std::string& path) const {
   CheckNonNegative(path + ".yaw_min_speed_mps", yaw_min_speed_mps);
   CheckPositive(path + ".goal_tolerance_m", goal_tolerance_m);
   CheckInRange(path + ".goal_candidate_fraction", goal_candidate_fraction, 0.0, 1.0);
+  CheckInRange(path + ".max_speed_ratio", max_speed_ratio, 0.5, 10.0);
   collision.Validate(path + ".collision");
   limits.Validate(path + ".limits");
   ARCNAV_THROW_UNLESS(collision.r_plan_m >= vehicle_radius_m,
@@ -67,6 +68,7 @@ void RappidsPlanner::DoReset(const FlatState& start, TimeNs t_ns) {
   frame_.reset();
   committed_ = MuellerTrajectory::Hold(start.p_W, start.yaw);
   committed_start_ns_ = t_ns;
+  verified_ = false;
   stats_ = {};
 }
 
@@ -80,33 +82,12 @@ FlatState RappidsPlanner::DoReference(TimeNs t_ns) const {
   return committed_.Evaluate(ToSeconds(t_ns - committed_start_ns_));
 }
 
-PlanDiagnostics RappidsPlanner::DoPlan(TimeNs t_ns, RoundView* view) {
-  PlanDiagnostics diag;
-  stats_ = {};
-  auto finish = [&](PlanStatus status, const char* reason = "") {
-    diag.status = status;
-    diag.reason = reason;
-    view->count_collision = stats_.collision_blocked;
-    view->count_limits = stats_.input_infeasible;
-    view->verified_radius_m = options_.collision.r_plan_m;
-    view->rest_time_s = ToSeconds(committed_start_ns_) + committed_.duration_s();
-    return diag;
-  };
-  if (!goal() || !frame_) {
-    return finish(PlanStatus::kWaitingForData, !goal() ? "no goal yet" : "no depth frame yet");
-  }
-  const Eigen::Vector3d& g = *goal();
-  if ((committed_.Evaluate(committed_.duration_s()).p_W - g).norm() <= options_.goal_tolerance_m) {
-    return finish(PlanStatus::kGoalReached);
-  }
-
-  const FlatState start = Reference(t_ns);
-  const DepthFrame& frame = *frame_;
+int RappidsPlanner::DrawCandidates(const FlatState& start, const DepthFrame& frame,
+                                   const Eigen::Vector3d& g) {
   const CameraIntrinsics& k = frame.intrinsics;
   const double k_d = options_.DepthScale(), k_T = options_.DurationScale();
   const double d_lo = options_.depth_min_m * k_d, d_hi = options_.depth_max_m * k_d;
   const double T_lo = options_.duration_min_s * k_T, T_hi = options_.duration_max_s * k_T;
-
   // Terminal behaviour: the goal itself is a candidate when it is in the sampled depth band
   // (at least the minimum collision distance ahead, so its check is meaningful).
   const double goal_depth = (frame.X_WC.inverse() * g).z();
@@ -117,16 +98,11 @@ PlanDiagnostics RappidsPlanner::DoPlan(TimeNs t_ns, RoundView* view) {
       goal_in_reach
           ? std::max(1, static_cast<int>(std::lround(options_.goal_candidate_fraction * n)))
           : 0;
-
-  struct Candidate {
-    Eigen::Vector3d p_W;
-    double duration_s;
-    double cost;
-  };
-  std::vector<Candidate> candidates(n);
+  candidates_.resize(n);
   for (int i = 0; i < n; ++i) {
-    Candidate& c = candidates[i];
-    if (i < n_goal) {
+    Candidate& c = candidates_[i];
+    c.at_goal = i < n_goal;
+    if (c.at_goal) {
       c.p_W = g;
     } else {
       const double u = Uniform(-0.5, k.width_px - 0.5);
@@ -138,53 +114,140 @@ PlanDiagnostics RappidsPlanner::DoPlan(TimeNs t_ns, RoundView* view) {
     c.duration_s = Uniform(T_lo, T_hi);
     c.cost = (c.p_W - g).norm();
   }
-  stats_.goal_candidates = n_goal;
-  std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return candidates[a].cost < candidates[b].cost; });
+  return n_goal;
+}
+
+CandidateVerdict RappidsPlanner::Examine(const FlatState& start, const Candidate& c,
+                                         std::optional<PyramidVerdict>* goal_end_point,
+                                         std::optional<MuellerTrajectory>* trajectory) {
+  PyramidPartitioner& partitioner = *partitioner_;
+  const auto pyramid_verdict = [&](PyramidVerdict v) {
+    if (v == PyramidVerdict::kOutsideView) {
+      ++stats_.outside_view;
+      return CandidateVerdict::kUnknown;
+    }
+    ++stats_.collision_blocked;
+    return CandidateVerdict::kCollision;
+  };
+  // The cheapest tests first: the peak speed — bounded below by the mean speed ‖Δp‖/T, which
+  // needs no trajectory, then exactly from the coefficients —, then the end point (one
+  // footprint test: no trajectory through a point no pyramid can hold is free; sampled end
+  // points and the goal in reach are at least min_collision_distance_m deep, so checked), then
+  // Mueller's recursive input test and the pyramid walk.
+  const double speed_limit =
+      std::max(options_.max_speed_ratio * options_.speed_mps, start.v_W.norm()) + 1e-9;
+  if ((c.p_W - start.p_W).norm() > speed_limit * c.duration_s) {
+    ++stats_.speed_rejected;
+    return CandidateVerdict::kLimits;
+  }
+  const MuellerTrajectory::YawRule yaw{start.yaw, options_.yaw_min_speed_mps};
+  trajectory->emplace(MuellerTrajectory::ToRest(start, c.p_W, c.duration_s, yaw));
+  if (!SpeedWithin(**trajectory, speed_limit)) {
+    ++stats_.speed_rejected;
+    return CandidateVerdict::kLimits;
+  }
+  const Eigen::Vector3d end_C = partitioner.frame().X_WC.inverse() * c.p_W;
+  if (end_C.z() >= options_.collision.min_collision_distance_m) {
+    std::optional<PyramidVerdict> own;
+    std::optional<PyramidVerdict>& end_point = c.at_goal ? *goal_end_point : own;
+    if (!end_point) end_point = partitioner.PointHoldable(end_C);
+    if (*end_point != PyramidVerdict::kFree) {
+      ++stats_.end_point_blocked;
+      return pyramid_verdict(*end_point);
+    }
+  }
+  ++stats_.full_checks;
+  if (CheckInputFeasibility(**trajectory, options_.limits) != InputFeasibility::kFeasible) {
+    ++stats_.input_infeasible;
+    return CandidateVerdict::kLimits;
+  }
+  const PyramidVerdict walk = partitioner.Check(**trajectory);
+  if (walk != PyramidVerdict::kFree) return pyramid_verdict(walk);
+  return CandidateVerdict::kFeasible;
+}
+
+PlanDiagnostics RappidsPlanner::DoPlan(TimeNs t_ns, RoundView* view) {
+  PlanDiagnostics diag;
+  stats_ = {};
+  const FlatState start = Reference(t_ns);
+  view->takeover = start;
+  auto finish = [&](PlanStatus status, const char* reason) {
+    diag.status = status;
+    diag.reason = reason;
+    view->count_collision = stats_.collision_blocked;
+    view->count_unknown = stats_.outside_view;
+    view->count_limits = stats_.speed_rejected + stats_.input_infeasible;
+    view->verified_radius_m = verified_ ? options_.collision.r_plan_m : 0.0;
+    view->rest_time_s = ToSeconds(committed_start_ns_) + committed_.duration_s();
+    return diag;
+  };
+  if (!goal() || !frame_) {
+    return finish(PlanStatus::kWaitingForData, !goal() ? "no goal yet" : "no depth frame yet");
+  }
+  const Eigen::Vector3d& g = *goal();
+  if ((committed_.Evaluate(committed_.duration_s()).p_W - g).norm() <= options_.goal_tolerance_m) {
+    return finish(PlanStatus::kGoalReached, "stopped at the goal");
+  }
+
+  const DepthFrame& frame = *frame_;
+  stats_.goal_candidates = DrawCandidates(start, frame, g);
+  const int n = static_cast<int>(candidates_.size());
+  diag.candidates_evaluated = n;
+  // Increasing cost, ties in draw order (as a stable sort would give), lazily: a round
+  // usually stops after a few tens of the candidates.
+  order_.resize(n);
+  for (int i = 0; i < n; ++i) order_[i] = {candidates_[i].cost, i};
+  const auto later = std::greater<std::pair<double, int>>();
+  std::make_heap(order_.begin(), order_.end(), later);
 
   if (!partitioner_) {
     partitioner_ = std::make_unique<PyramidPartitioner>(frame, options_.collision);
   } else {
     partitioner_->Reset(frame);
   }
-  PyramidPartitioner& partitioner = *partitioner_;
-  const MuellerTrajectory::YawRule yaw{start.yaw, options_.yaw_min_speed_mps};
-  diag.candidates_evaluated = n;
-  for (int idx : order) {
-    const Candidate& c = candidates[idx];
+  std::optional<PyramidVerdict> goal_end_point;
+  examined_.clear();
+  for (auto heap_end = order_.end(); heap_end != order_.begin(); --heap_end) {
+    std::pop_heap(order_.begin(), heap_end, later);
+    const int idx = (heap_end - 1)->second;
+    const Candidate& c = candidates_[idx];
     ++stats_.candidates_checked;
-    MuellerTrajectory trajectory = MuellerTrajectory::ToRest(start, c.p_W, c.duration_s, yaw);
-    if (CheckInputFeasibility(trajectory, options_.limits) != InputFeasibility::kFeasible) {
-      ++stats_.input_infeasible;
-      continue;
+    std::optional<MuellerTrajectory> trajectory;
+    const CandidateVerdict verdict = Examine(start, c, &goal_end_point, &trajectory);
+    if (keeps_round_details()) {
+      CandidateView seen;
+      seen.trajectory = std::make_shared<const MuellerTrajectory>(
+          trajectory ? *trajectory
+                     : MuellerTrajectory::ToRest(
+                           start, c.p_W, c.duration_s,
+                           MuellerTrajectory::YawRule{start.yaw, options_.yaw_min_speed_mps}));
+      seen.verdict = verdict;
+      seen.cost = c.cost;
+      examined_.push_back(std::move(seen));
     }
-    if (!partitioner.IsCollisionFree(trajectory)) {
-      ++stats_.collision_blocked;
-      continue;
-    }
+    if (verdict != CandidateVerdict::kFeasible) continue;
     ++diag.feasible_count;
     diag.chosen_index = idx;
     diag.cost = c.cost;
-    committed_ = std::move(trajectory);
+    committed_ = std::move(*trajectory);
     committed_start_ns_ = t_ns;
+    verified_ = true;
     view->committed = true;
     if (keeps_round_details()) {
-      // RAPPIDS stops at the first feasible candidate in cost order: only it is kept.
-      CandidateView chosen;
-      chosen.trajectory = std::make_shared<const MuellerTrajectory>(committed_);
-      chosen.verdict = CandidateVerdict::kFeasible;
-      chosen.cost = c.cost;
-      view->candidates.push_back(std::move(chosen));
+      // The generic view shows the committed trajectory only (RAPPIDS stops at the first
+      // feasible candidate; a replay page of every rejected one would grow with the budget);
+      // examined() keeps them all.
+      view->candidates.push_back(examined_.back());
       view->chosen = 0;
     }
     break;
   }
+  PyramidPartitioner& partitioner = *partitioner_;
   diag.queries = partitioner.containment_checks();
   stats_.pyramids_grown = partitioner.pyramids_grown();
   stats_.pyramids_failed = partitioner.grow_failures();
-  return finish(diag.chosen_index >= 0 ? PlanStatus::kCommitted : PlanStatus::kNoFeasiblePlan);
+  if (diag.chosen_index < 0) return finish(PlanStatus::kNoFeasiblePlan, "nothing feasible");
+  return finish(PlanStatus::kCommitted, candidates_[diag.chosen_index].at_goal ? "to the goal" : "");
 }
 
 }  // namespace arcnav

@@ -10,5 +10,5 @@ arcnav_add_library(sim
 
 arcnav_add_test(sim_test
   SOURCES test/trial_test.cc test/forward_arc_safety_test.cc test/guidance_trial_test.cc
-    test/pair_check_test.cc
+    test/pair_check_test.cc test/rappids_trial_test.cc
   DEPS arcnav::sim)

@@ -103,6 +103,41 @@ TEST(MuellerFeasibility, PlaneDistanceMatchesSampling) {
   }
 }
 
+// The exact peak speed matches dense sampling, and the cheap bound gives the exact answer,
+// also for limits just above and below the peak (where its bounds straddle the limit).
+TEST(MuellerFeasibility, MaximumSpeedMatchesSampling) {
+  std::mt19937_64 rng(23);
+  int within = 0, beyond = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    FlatState start;
+    start.v_W = RandomVec(rng, 5.0);
+    start.a_W = RandomVec(rng, 4.0);
+    const MuellerTrajectory tr =
+        MuellerTrajectory::ToRest(start, RandomVec(rng, 6.0), U(rng, 0.5, 3.0), {});
+    double sampled = 0.0;
+    for (int i = 0; i <= 4000; ++i) {
+      sampled = std::max(sampled, tr.Derivative(1, tr.duration_s() * i / 4000.0).norm());
+    }
+    const double exact = MaximumSpeed(tr);
+    EXPECT_GE(exact, sampled - 1e-9) << trial;
+    EXPECT_LE(exact, sampled + 1e-4) << trial;
+    for (double f : {0.5, 0.99, 0.9999, 1.0001, 1.01, 2.0}) {
+      const double limit = f * exact;
+      const bool ok = SpeedWithin(tr, limit);
+      EXPECT_EQ(ok, exact <= limit) << trial << " factor " << f;
+      (ok ? within : beyond) += 1;
+    }
+  }
+  EXPECT_GT(within, 5000);
+  EXPECT_GT(beyond, 5000);
+  EXPECT_DOUBLE_EQ(MaximumSpeed(MuellerTrajectory::Hold(Eigen::Vector3d::Zero(), 0.0)), 0.0);
+  EXPECT_TRUE(SpeedWithin(MuellerTrajectory::Hold(Eigen::Vector3d::Zero(), 0.0), 0.0));
+  // Rest to rest over D in T: the peak is 15/8·D/T at T/2.
+  const MuellerTrajectory rest =
+      MuellerTrajectory::ToRest(FlatState{}, Eigen::Vector3d(4, 0, 0), 2.0, {});
+  EXPECT_NEAR(MaximumSpeed(rest), 15.0 / 8.0 * 2.0, 1e-9);
+}
+
 TEST(MuellerFeasibility, LimitsValidate) {
   MuellerInputLimits l;
   EXPECT_NO_THROW(l.Validate());

@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <random>
+#include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -65,7 +68,7 @@ Flight FlyOpenField(const RappidsOptions& options, const Eigen::Vector3d& goal, 
 }
 
 TEST(RappidsPlanner, OpenFieldReachesTheDesiredSpeed) {
-  for (double v : {2.0, 3.0, 4.0, 5.0}) {
+  for (double v : {2.0, 3.0, 4.0, 5.0, 6.0}) {
     RappidsOptions o;
     o.speed_mps = v;
     o.budget_candidates = 300;
@@ -142,11 +145,14 @@ TEST(RappidsPlanner, DeterministicForASeed) {
   }
 }
 
-// Regression for the forest stall (docs/rappids.md): cruising at 3 m/s, pitched 0.2 rad nose
-// down as when accelerating, over the ground. With the old rules (a whole depth-monotonic
-// section inside one pyramid, 1 m near field) nearly every round found nothing: at 1 m depth
-// a 0.46 m sphere fills ±27° of the 59° image, and a level trajectory seen from a pitched
-// camera leaves that window. The pyramid chain and the 1.25 m near field must commit here.
+// Regression for the forest stall (docs/rappids.md): cruising, accelerating at 2 m/s², pitched
+// 0.2 rad nose down as when accelerating, over the ground: at 2.5 m/s toward the default 3 m/s
+// cap, and at 3 m/s (the original state of this test) toward a 3.5 m/s cap. (At the cap itself,
+// accelerating, every candidate exceeds it, a state a capped reference never reaches.) With the
+// old rules (a whole depth-monotonic section inside one pyramid, 1 m near field) nearly every
+// round found nothing: at 1 m depth a 0.46 m sphere fills ±27° of the 59° image, and a level
+// trajectory seen from a pitched camera leaves that window. The pyramid chain and the 1.25 m
+// near field must commit here; the old rules find nothing even without the speed cap.
 TEST(RappidsPlanner, CommitsWhenPitchedAtCruiseOverGround) {
   test::SyntheticScene ground;
   ground.ground = true;
@@ -155,33 +161,124 @@ TEST(RappidsPlanner, CommitsWhenPitchedAtCruiseOverGround) {
   X_WC.linear() = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()).toRotationMatrix() *
                   X_WC.linear();  // nose down
   const DepthFrame frame = test::Render(ground, CameraIntrinsics{}, X_WC, 0);
-  FlatState start = FlatState::Hover(p, 0.0);
-  start.v_W = Eigen::Vector3d(3.0, 0, 0);
-  start.a_W = Eigen::Vector3d(2.0, 0, 0);
-  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-    const auto plan_once = [&](RappidsPlanner* planner) {
-      planner->Reset(start, 0);
-      planner->SetGoal(Eigen::Vector3d(70, 0, 1.5));
-      planner->AddDepthFrame(frame);
-      return planner->Plan(0);
-    };
+  for (const auto& [speed, command] : {std::pair{2.5, 3.0}, std::pair{3.0, 3.5}}) {
+    FlatState start = FlatState::Hover(p, 0.0);
+    start.v_W = Eigen::Vector3d(speed, 0, 0);
+    start.a_W = Eigen::Vector3d(2.0, 0, 0);
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+      const auto plan_once = [&](RappidsPlanner* planner) {
+        planner->Reset(start, 0);
+        planner->SetGoal(Eigen::Vector3d(70, 0, 1.5));
+        planner->AddDepthFrame(frame);
+        return planner->Plan(0);
+      };
+      RappidsOptions o;
+      o.seed = seed;
+      o.speed_mps = command;
+      o.budget_candidates = 300;
+      RappidsPlanner planner(o);
+      const PlanDiagnostics d = plan_once(&planner);
+      EXPECT_EQ(d.status, PlanStatus::kCommitted) << speed << " m/s, seed " << seed;
+      RappidsOptions old = o;
+      old.collision.min_collision_distance_m = 1.0;
+      old.collision.max_pyramids_per_section = 1;
+      old.max_speed_ratio = 10.0;  // no cap: only the geometry rejects
+      RappidsPlanner old_planner(old);
+      const PlanDiagnostics od = plan_once(&old_planner);
+      EXPECT_EQ(od.status, PlanStatus::kNoFeasiblePlan) << speed << " m/s, seed " << seed;
+      std::printf("%.1f m/s, seed %d: checked %d (old rules: %s after %d)\n", speed,
+                  static_cast<int>(seed), planner.last_stats().candidates_checked,
+                  od.status == PlanStatus::kCommitted ? "committed" : "nothing",
+                  old_planner.last_stats().candidates_checked);
+    }
+  }
+}
+
+// The round examines candidates in increasing cost and stops at the first that passes every
+// test; each examined candidate is counted once, by the first test it failed, and only those
+// that pass the two cheap tests (speed, end point) get Mueller's input test and the pyramid
+// walk. Over forests (seeded), from the state handed to Reset().
+TEST(RappidsPlanner, ExaminesInCostOrderAndCountsEachRejectionOnce) {
+  long long examined = 0, full = 0, cheap = 0;
+  int committed = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const test::SyntheticScene forest = test::Forest(seed, 0.1, 0.5, 30.0, -15.0, 15.0, 1.5);
+    const Eigen::Vector3d p(0, 0, 1.5);
+    FlatState start = FlatState::Hover(p, 0.0);
+    start.v_W = Eigen::Vector3d(2.8, 0.2, 0.0);
+    start.a_W = Eigen::Vector3d(0.5, -0.3, 0.0);
     RappidsOptions o;
     o.seed = seed;
-    o.budget_candidates = 300;
+    o.budget_candidates = 1000;
     RappidsPlanner planner(o);
-    const PlanDiagnostics d = plan_once(&planner);
-    EXPECT_EQ(d.status, PlanStatus::kCommitted) << "seed " << seed;
-    RappidsOptions old = o;
-    old.collision.min_collision_distance_m = 1.0;
-    old.collision.max_pyramids_per_section = 1;
-    RappidsPlanner old_planner(old);
-    const PlanDiagnostics od = plan_once(&old_planner);
-    EXPECT_EQ(od.status, PlanStatus::kNoFeasiblePlan) << "seed " << seed;
-    std::printf("seed %d: checked %d (old rules: %s after %d)\n", static_cast<int>(seed),
-                planner.last_stats().candidates_checked,
-                od.status == PlanStatus::kCommitted ? "committed" : "nothing",
-                old_planner.last_stats().candidates_checked);
+    planner.KeepRoundDetails(true);
+    planner.Reset(start, 0);
+    planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
+    const DepthFrame frame = test::Render(forest, CameraIntrinsics{}, CameraPose(p, 0.0), 0);
+    planner.AddDepthFrame(frame);
+    const PlanDiagnostics d = planner.Plan(0);
+    const RoundView& view = planner.last_round();
+    const RappidsRoundStats& st = planner.last_stats();
+    const std::vector<CandidateView>& in_order = planner.examined();
+    const std::string tag = "seed " + std::to_string(seed);
+    ASSERT_EQ(static_cast<int>(in_order.size()), st.candidates_checked) << tag;
+    const bool ok = d.status == PlanStatus::kCommitted;
+    // The generic view: the committed trajectory only.
+    ASSERT_EQ(view.candidates.size(), ok ? 1u : 0u) << tag;
+    EXPECT_EQ(view.chosen, ok ? 0 : -1) << tag;
+    const int chosen = ok ? st.candidates_checked - 1 : -1;
+    if (ok) {
+      EXPECT_EQ(view.candidates[0].trajectory, in_order.back().trajectory) << tag;
+    }
+    int limits = 0, collision = 0, unknown = 0;
+    const double cap = o.max_speed_ratio * o.speed_mps;
+    for (std::size_t i = 0; i < in_order.size(); ++i) {
+      const CandidateView& c = in_order[i];
+      if (i > 0) {
+        EXPECT_GE(c.cost, in_order[i - 1].cost) << tag << ", candidate " << i;
+      }
+      const auto& tr = dynamic_cast<const MuellerTrajectory&>(*c.trajectory);
+      if (static_cast<int>(i) == chosen) {
+        EXPECT_EQ(c.verdict, CandidateVerdict::kFeasible) << tag;
+        EXPECT_LE(MaximumSpeed(tr), cap + 1e-6) << tag;
+        EXPECT_EQ(CheckInputFeasibility(tr, o.limits), InputFeasibility::kFeasible) << tag;
+        continue;
+      }
+      EXPECT_NE(c.verdict, CandidateVerdict::kFeasible) << tag << ", candidate " << i;
+      limits += c.verdict == CandidateVerdict::kLimits;
+      collision += c.verdict == CandidateVerdict::kCollision;
+      unknown += c.verdict == CandidateVerdict::kUnknown;
+      // A candidate rejected by its limits is too fast or fails Mueller's test.
+      if (c.verdict == CandidateVerdict::kLimits) {
+        EXPECT_TRUE(MaximumSpeed(tr) > cap - 1e-9 ||
+                    CheckInputFeasibility(tr, o.limits) != InputFeasibility::kFeasible)
+            << tag << ", candidate " << i;
+      }
+    }
+    EXPECT_EQ(limits, st.speed_rejected + st.input_infeasible) << tag;
+    EXPECT_EQ(collision, st.collision_blocked) << tag;
+    EXPECT_EQ(unknown, st.outside_view) << tag;
+    EXPECT_EQ(st.candidates_checked,
+              st.speed_rejected + st.input_infeasible + st.collision_blocked + st.outside_view +
+                  (ok ? 1 : 0))
+        << tag;
+    EXPECT_EQ(st.full_checks, st.candidates_checked - st.speed_rejected - st.end_point_blocked)
+        << tag;
+    EXPECT_EQ(view.count_limits, limits) << tag;
+    std::printf("%s: %s, examined %d: speed %d, end point %d, input %d, walk %d\n", tag.c_str(),
+                ok ? "committed" : "nothing", st.candidates_checked, st.speed_rejected,
+                st.end_point_blocked, st.input_infeasible,
+                st.full_checks - st.input_infeasible - (ok ? 1 : 0));
+    committed += ok;
+    examined += st.candidates_checked;
+    full += st.full_checks;
+    cheap += st.speed_rejected + st.end_point_blocked;
   }
+  std::printf("8 rounds: %d committed, %lld examined, %lld got the input test and the walk\n",
+              committed, examined, full);
+  EXPECT_GE(committed, 7);  // a trunk may block a whole view
+  // The cheap tests take most of the rejections, also in a round that finds nothing.
+  EXPECT_GT(2 * cheap, examined - committed);
 }
 
 TEST(RappidsPlanner, OptionsRoundTripAndValidate) {
