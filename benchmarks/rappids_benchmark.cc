@@ -8,13 +8,14 @@
 namespace arcnav {
 namespace {
 
-// A forest of 0.75 m trunks at density rho with a ground plane; the vehicle hovering at 1.5 m,
+// A forest of 0.75 m trunks at density rho with a ground plane; the vehicle at 1.5 m, at
+// hover or (moving) flying toward +x at 0.9 × `speed` (below the cap, as a capped cruise is),
 // goal 70 m ahead; the planner commanded `speed`.
 struct Setup {
   RappidsPlanner planner;
   DepthFrame frame;
   FlatState start;
-  explicit Setup(int budget, double rho, double speed, std::uint64_t seed)
+  explicit Setup(int budget, double rho, double speed, std::uint64_t seed, bool moving)
       : planner([&] {
           RappidsOptions o;
           o.budget_candidates = budget;
@@ -24,6 +25,7 @@ struct Setup {
     const test::SyntheticScene forest = test::Forest(seed, rho, 0.5, 30.0, -15.0, 15.0, 1.5);
     const Eigen::Vector3d p(0, 0, 1.5);
     start = FlatState::Hover(p, 0.0);
+    if (moving) start.v_W = Eigen::Vector3d(0.9 * speed, 0, 0);
     frame = test::Render(forest, CameraIntrinsics{}, test::CameraPose(p, 0.0), 0);
     planner.Reset(start, 0);
     planner.SetGoal(Eigen::Vector3d(70, 0, 1.5));
@@ -33,9 +35,10 @@ struct Setup {
 void BM_RappidsPlanRound(benchmark::State& state) {
   const int budget = static_cast<int>(state.range(0));
   const double rho = state.range(1) / 1000.0;
+  const bool moving = state.range(2) != 0;
   std::vector<std::unique_ptr<Setup>> setups;
   for (std::uint64_t seed = 1; seed <= 8; ++seed) {
-    setups.push_back(std::make_unique<Setup>(budget, rho, 3.0, seed));
+    setups.push_back(std::make_unique<Setup>(budget, rho, 3.0, seed, moving));
   }
   double checked = 0, committed = 0, rounds = 0, pyramids = 0, end_point = 0, full = 0,
          speed = 0, input = 0, collision = 0, outside = 0;
@@ -69,20 +72,24 @@ void BM_RappidsPlanRound(benchmark::State& state) {
   state.counters["pyramids_per_round"] = pyramids / rounds;
   state.counters["committed_fraction"] = committed / rounds;
 }
-// (budget, density·1000): default budget 500 on the paper's 0.075 forest, and neighbours.
+// (budget, density·1000, moving): default budget 500 on the paper's 0.075 forest, and
+// neighbours, from hover and in flight (2.7 m/s).
 BENCHMARK(BM_RappidsPlanRound)
-    ->Args({500, 75})
-    ->Args({1000, 75})
-    ->Args({300, 75})
-    ->Args({2000, 75})
-    ->Args({1000, 50})
-    ->Args({1000, 100})
+    ->Args({500, 75, 0})
+    ->Args({1000, 75, 0})
+    ->Args({300, 75, 0})
+    ->Args({2000, 75, 0})
+    ->Args({1000, 50, 0})
+    ->Args({1000, 100, 0})
+    ->Args({500, 75, 1})
+    ->Args({1000, 75, 1})
+    ->Args({1000, 100, 1})
     ->Unit(benchmark::kMillisecond);
 // A fixed number of rounds (8 passes over the 8 frames) for repeatable instruction counts:
 //   valgrind --tool=callgrind --toggle-collect='arcnav::RappidsPlanner::DoPlan*'
-//     build/benchmarks/rappids_benchmark --benchmark_filter='PlanRound/1000/75/iterations'
+//     build/benchmarks/rappids_benchmark --benchmark_filter='PlanRound/1000/75/0/iterations'
 // (one command; instructions per round = the collected total / 64).
-BENCHMARK(BM_RappidsPlanRound)->Args({1000, 75})->Iterations(64)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RappidsPlanRound)->Args({1000, 75, 0})->Iterations(64)->Unit(benchmark::kMillisecond);
 
 // The collision check alone for one trajectory straight ahead, on a fresh frame (tables built).
 void BM_RappidsCollisionCheck(benchmark::State& state) {

@@ -63,10 +63,30 @@ double RappidsPlanner::Uniform(double lo, double hi) {
   return lo + (hi - lo) * u;
 }
 
+MuellerTrajectory RappidsPlanner::StopFrom(const FlatState& start) const {
+  // The shortest duration on a ladder from the shortest sampled one that passes Mueller's
+  // input test; the longest tried if none does.
+  const MuellerTrajectory::YawRule yaw{start.yaw, options_.yaw_min_speed_mps};
+  MuellerEndState rest;
+  rest.v_W = Eigen::Vector3d::Zero();
+  rest.a_W = Eigen::Vector3d::Zero();
+  double duration_s = options_.duration_min_s * options_.DurationScale();
+  constexpr int kSteps = 16;
+  constexpr double kFactor = 1.25;
+  for (int i = 0;; ++i, duration_s *= kFactor) {
+    MuellerTrajectory stop(start, rest, duration_s, yaw);
+    if (i + 1 == kSteps ||
+        CheckInputFeasibility(stop, options_.limits) == InputFeasibility::kFeasible) {
+      return stop;
+    }
+  }
+}
+
 void RappidsPlanner::DoReset(const FlatState& start, TimeNs t_ns) {
   rng_.seed(options_.seed);
   frame_.reset();
-  committed_ = MuellerTrajectory::Hold(start.p_W, start.yaw);
+  const bool at_rest = start.v_W.isZero(0.0) && start.a_W.isZero(0.0);
+  committed_ = at_rest ? MuellerTrajectory::Hold(start.p_W, start.yaw) : StopFrom(start);
   committed_start_ns_ = t_ns;
   verified_ = false;
   stats_ = {};

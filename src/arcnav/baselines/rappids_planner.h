@@ -6,7 +6,7 @@
 //
 // Every depth frame (period_ns = camera period) the planner, with no memory of earlier frames:
 //   1. takes the reference state S = Σ(t) of the committed trajectory at the round's time t —
-//      position, velocity and acceleration;
+//      position, velocity and acceleration, so a round plans from hover and in flight alike;
 //   2. draws `budget_candidates` end points — a pixel uniform over the image, a depth
 //      U[depth_min_m, depth_max_m]·k_d along the optical axis — and durations
 //      U[duration_min_s, duration_max_s]·k_T; near the goal a fraction of them end exactly at
@@ -35,6 +35,10 @@
 // open-field cruise speed of uncapped candidates, which is proportional to it — scales by ρ.
 // The unscaled ranges cruise at 2.1 m/s uncapped (measured); reference_speed_mps = 1.8 aims
 // them 2.1/1.8 ≈ 1.17× above the commanded speed (docs/rappids.md has the measurements).
+//
+// Start: Reset() accepts a moving state. At rest it holds it; moving, it commits a stop from
+// that state (Mueller's primitive with free end position, zero end velocity and
+// acceleration), not collision-checked (no frame yet), which the first round replaces.
 //
 // Odometry is validated and otherwise unused: like the original, RAPPIDS plans from its own
 // reference (the controller tracks it).
@@ -190,13 +194,15 @@ class RappidsPlanner final : public Planner {
   CandidateVerdict Examine(const FlatState& start, const Candidate& c,
                            std::optional<PyramidVerdict>* goal_end_point,
                            std::optional<MuellerTrajectory>* trajectory);
+  // The trajectory a moving Reset() commits: a stop from `start`.
+  MuellerTrajectory StopFrom(const FlatState& start) const;
 
   RappidsOptions options_;
   std::mt19937_64 rng_;
   std::optional<DepthFrame> frame_;
   MuellerTrajectory committed_;
   TimeNs committed_start_ns_ = 0;
-  bool verified_ = false;  ///< the committed trajectory was collision-checked (not the start)
+  bool verified_ = false;  ///< the committed trajectory was collision-checked (not a reset)
   RappidsRoundStats stats_;
   std::vector<Candidate> candidates_;
   std::vector<std::pair<double, int>> order_;  ///< (cost, index), a min-heap

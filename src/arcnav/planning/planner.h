@@ -142,8 +142,9 @@ class Planner {
   /// Period between rounds [ns]: the caller invokes Plan() at Reset time + k·period.
   virtual TimeNs period_ns() const = 0;
 
-  /// Starts a flight: the vehicle hovers at `start` at time t_ns. Clears all memory, the goal
-  /// and the last round. Throws InputError on a non-finite start.
+  /// Starts a flight: the vehicle is at `start` at time t_ns (the simulator starts at hover;
+  /// RAPPIDS also continues a moving start, see its header). Clears all memory, the goal and
+  /// the last round. Throws InputError on a non-finite start.
   void Reset(const FlatState& start, TimeNs t_ns);
 
   /// Sets the goal position p_WG [m] in W. Throws InputError on non-finite input.

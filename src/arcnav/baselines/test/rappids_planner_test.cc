@@ -194,10 +194,73 @@ TEST(RappidsPlanner, CommitsWhenPitchedAtCruiseOverGround) {
   }
 }
 
+// Planning from a moving state (a hand-over in flight, DESIGN §6): Reset() with a moving state
+// continues it (a stop from that state until the first round), and every round plans from the
+// reference at its time, so the reference stays continuous in position, velocity and
+// acceleration across every commit (Mueller's primitive fixes exactly those at its start).
+// Random start states (seeded), perfect tracking in the open field.
+TEST(RappidsPlanner, PlansFromAMovingStateContinuously) {
+  std::mt19937_64 rng(19);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const auto expect_same = [](const FlatState& a, const FlatState& b, const std::string& what) {
+    EXPECT_LT((a.p_W - b.p_W).norm(), 1e-9) << what;
+    EXPECT_LT((a.v_W - b.v_W).norm(), 1e-9) << what;
+    EXPECT_LT((a.a_W - b.a_W).norm(), 1e-8) << what;
+  };
+  int rounds = 0, committed = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    RappidsOptions o;
+    o.speed_mps = 3.0;
+    o.budget_candidates = 300;
+    o.seed = static_cast<std::uint64_t>(trial) + 1;
+    RappidsPlanner planner(o);
+    const double yaw = 0.5 * u(rng);
+    const double heading = yaw + 0.3 * u(rng);
+    const double speed = 2.0 + 1.0 * u(rng);  // [1, 3] m/s, up to the cap
+    FlatState start = FlatState::Hover(Eigen::Vector3d(0, 0, 1.5), yaw);
+    start.v_W = Eigen::Vector3d(speed * std::cos(heading), speed * std::sin(heading), 0.3 * u(rng));
+    start.a_W = Eigen::Vector3d(2.0 * u(rng), 2.0 * u(rng), 1.0 * u(rng));
+    const TimeNs t0 = FromSeconds(1.0);
+    planner.Reset(start, t0);
+    const std::string tag = "trial " + std::to_string(trial);
+    expect_same(planner.Reference(t0), start, tag + ": after Reset");
+    const FlatState rest = planner.committed().Evaluate(planner.committed().duration_s());
+    EXPECT_LT(rest.v_W.norm(), 1e-9) << tag;
+    EXPECT_LT(rest.a_W.norm(), 1e-9) << tag;
+    EXPECT_EQ(CheckInputFeasibility(planner.committed(), o.limits), InputFeasibility::kFeasible)
+        << tag;
+    planner.SetGoal(start.p_W + 60.0 * Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0.0));
+    for (int k = 0; k < 12; ++k) {
+      const TimeNs t = t0 + k * planner.period_ns();
+      const FlatState before = planner.Reference(t);
+      planner.AddDepthFrame(EmptyFrame(before, t));
+      const PlanDiagnostics d = planner.Plan(t);
+      const std::string round = tag + ", round " + std::to_string(k);
+      expect_same(planner.last_round().takeover, before, round + ": takeover");
+      expect_same(planner.Reference(t), before, round + ": across the commit");
+      ++rounds;
+      if (k == 0) {
+        EXPECT_EQ(d.status, PlanStatus::kCommitted) << round;
+      }
+      if (d.status != PlanStatus::kCommitted) continue;
+      ++committed;
+      // The commit starts at the round's time, ends at rest, and keeps the speed cap (or the
+      // start speed, when that is higher).
+      EXPECT_LE(MaximumSpeed(planner.committed()),
+                std::max(o.max_speed_ratio * o.speed_mps, before.v_W.norm()) + 1e-6)
+          << round;
+      const FlatState end = planner.committed().Evaluate(planner.committed().duration_s());
+      EXPECT_LT(end.v_W.norm(), 1e-9) << round;
+    }
+  }
+  std::printf("moving starts: %d committed of %d rounds\n", committed, rounds);
+  EXPECT_GE(committed, rounds * 9 / 10);
+}
+
 // The round examines candidates in increasing cost and stops at the first that passes every
 // test; each examined candidate is counted once, by the first test it failed, and only those
 // that pass the two cheap tests (speed, end point) get Mueller's input test and the pyramid
-// walk. Over forests (seeded), from the state handed to Reset().
+// walk. In flight (2.8 m/s) over forests (seeded).
 TEST(RappidsPlanner, ExaminesInCostOrderAndCountsEachRejectionOnce) {
   long long examined = 0, full = 0, cheap = 0;
   int committed = 0;
@@ -276,7 +339,7 @@ TEST(RappidsPlanner, ExaminesInCostOrderAndCountsEachRejectionOnce) {
   }
   std::printf("8 rounds: %d committed, %lld examined, %lld got the input test and the walk\n",
               committed, examined, full);
-  EXPECT_GE(committed, 7);  // a trunk may block a whole view
+  EXPECT_GE(committed, 7);  // a trunk may block a whole view (seed 6)
   // The cheap tests take most of the rejections, also in a round that finds nothing.
   EXPECT_GT(2 * cheap, examined - committed);
 }
