@@ -166,38 +166,71 @@ double MaximumSpeed(const MuellerTrajectory& trajectory) {
   return std::sqrt(std::max(MaximumOnInterval(speed2, 0.0, T).value, 0.0));
 }
 
-bool SpeedWithin(const MuellerTrajectory& trajectory, double v_max_mps) {
+namespace {
+
+// ‖v‖² in normalized time s = t/T ∈ [0, 1], ascending coefficients (degree 8).
+std::array<double, 9> SpeedSquaredNormalized(const MuellerTrajectory& trajectory) {
   const double T = trajectory.duration_s();
-  const double limit2 = v_max_mps * v_max_mps;
-  // A lower bound: the speed at nine evenly spaced times.
-  constexpr int kSamples = 8;
-  for (int i = 0; i <= kSamples; ++i) {
-    if (trajectory.Derivative(1, T * i / kSamples).squaredNorm() > limit2) return false;
-  }
-  if (T <= 0.0) return true;
-  // An upper bound: on [0, T] each axis of v lies within the range of its Bernstein
-  // coefficients (degree 4, in s = t/T).
-  constexpr std::array<std::array<double, 5>, 5> kBinomialRatio = {{
-      {1.0, 0.0, 0.0, 0.0, 0.0},
-      {1.0, 1.0 / 4.0, 0.0, 0.0, 0.0},
-      {1.0, 2.0 / 4.0, 1.0 / 6.0, 0.0, 0.0},
-      {1.0, 3.0 / 4.0, 3.0 / 6.0, 1.0 / 4.0, 0.0},
-      {1.0, 1.0, 1.0, 1.0, 1.0},
-  }};  // C(j, k) / C(4, k)
-  double upper2 = 0.0;
+  std::array<double, 9> p{};
   for (int i = 0; i < 3; ++i) {
     std::array<double, 5> v = AxisVelocity(trajectory, i);
     double T_k = 1.0;
     for (int k = 1; k < 5; ++k) v[k] *= (T_k *= T);
-    double bound = 0.0;
-    for (int j = 0; j < 5; ++j) {
-      double b = 0.0;
-      for (int k = 0; k <= j; ++k) b += kBinomialRatio[j][k] * v[k];
-      bound = std::max(bound, std::abs(b));
+    for (int a = 0; a < 5; ++a) {
+      for (int b = 0; b < 5; ++b) p[a + b] += v[a] * v[b];
     }
-    upper2 += bound * bound;
   }
-  if (upper2 <= limit2) return true;
+  return p;
+}
+
+enum class Bound { kWithin, kBeyond, kUndecided };
+
+// Bernstein coefficients β of ‖v‖² on a sub-interval: its values lie in [min β, max β] and
+// β_0, β_8 are its values at the ends. Halves (de Casteljau) until every piece is decided or
+// `depth` halvings were not enough.
+Bound SpeedSquaredWithin(const std::array<double, 9>& beta, double limit2, int depth) {
+  double top = beta[0];
+  for (double b : beta) top = std::max(top, b);
+  if (top <= limit2) return Bound::kWithin;
+  if (beta[0] > limit2 || beta[8] > limit2) return Bound::kBeyond;
+  if (depth == 0) return Bound::kUndecided;
+  std::array<double, 9> left{}, right{}, w = beta;
+  for (int r = 0; r <= 8; ++r) {
+    left[r] = w[0];
+    right[8 - r] = w[8 - r];
+    for (int j = 0; j < 8 - r; ++j) w[j] = 0.5 * (w[j] + w[j + 1]);
+  }
+  const Bound l = SpeedSquaredWithin(left, limit2, depth - 1);
+  if (l == Bound::kBeyond) return l;
+  const Bound r = SpeedSquaredWithin(right, limit2, depth - 1);
+  if (r == Bound::kBeyond) return r;
+  return l == Bound::kWithin && r == Bound::kWithin ? Bound::kWithin : Bound::kUndecided;
+}
+
+}  // namespace
+
+bool SpeedWithin(const MuellerTrajectory& trajectory, double v_max_mps) {
+  const double limit2 = v_max_mps * v_max_mps;
+  if (trajectory.duration_s() <= 0.0) return trajectory.Derivative(1, 0.0).squaredNorm() <= limit2;
+  const std::array<double, 9> p = SpeedSquaredNormalized(trajectory);
+  // A lower bound first: ‖v‖² at nine evenly spaced times.
+  constexpr int kSamples = 8;
+  for (int i = 0; i <= kSamples; ++i) {
+    if (EvaluatePolynomial(p, static_cast<double>(i) / kSamples) > limit2) return false;
+  }
+  // Bernstein bounds, halving where they straddle the limit: β_j = Σ_{k<=j} C(j,k)/C(8,k) p_k.
+  std::array<double, 9> beta{};
+  for (int j = 0; j <= 8; ++j) {
+    double binomial_j = 1.0, binomial_8 = 1.0;  // C(j, k), C(8, k)
+    for (int k = 0; k <= j; ++k) {
+      beta[j] += binomial_j / binomial_8 * p[k];
+      binomial_j = binomial_j * (j - k) / (k + 1);
+      binomial_8 = binomial_8 * (8 - k) / (k + 1);
+    }
+  }
+  constexpr int kMaxHalvings = 8;
+  const Bound bound = SpeedSquaredWithin(beta, limit2, kMaxHalvings);
+  if (bound != Bound::kUndecided) return bound == Bound::kWithin;
   return MaximumSpeed(trajectory) <= v_max_mps;
 }
 

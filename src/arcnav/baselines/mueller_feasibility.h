@@ -74,8 +74,9 @@ double MaximumSpeed(const MuellerTrajectory& trajectory);
 
 /// Whether the speed stays at or below `v_max_mps` over [0, T]. The same answer as
 /// MaximumSpeed(trajectory) <= v_max_mps (up to rounding), cheaper: the speed at nine evenly
-/// spaced times is a lower bound, the per-axis ranges of the velocity's Bernstein coefficients
-/// give an upper bound, and only when the two straddle the limit is the exact maximum found.
+/// spaced times is a lower bound; the Bernstein coefficients of ‖v‖² bound it on each piece
+/// of [0, T], halved (up to 8 times) where they straddle the limit; only what that leaves
+/// undecided gets the exact maximum.
 bool SpeedWithin(const MuellerTrajectory& trajectory, double v_max_mps);
 
 }  // namespace arcnav

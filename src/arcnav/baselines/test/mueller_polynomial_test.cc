@@ -70,6 +70,38 @@ TEST(MuellerPolynomial, MinimumMatchesDenseSampling) {
   }
 }
 
+// Every sign change that dense sampling sees is a reported root, on random polynomials of
+// degree 3–8 and random intervals, many of them far from any root, some with a root just
+// inside an end.
+TEST(MuellerPolynomial, SignChangesAreRootsNearAndFarFromZero) {
+  std::mt19937_64 rng(13);
+  int with_roots = 0, without = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int n = 3 + trial % 6;
+    std::vector<double> c(n + 1);
+    for (double& x : c) x = U(rng, -1.0, 1.0);
+    c[0] += U(rng, -3.0, 3.0);  // often of one sign on the interval
+    const double a = U(rng, -1.5, 1.0), b = a + U(rng, 1e-3, 1.5);
+    if (trial % 7 == 0) c[0] -= EvaluatePolynomial(c, a + 1e-9 * (b - a));  // a root near a
+    const PolynomialRoots found = RealRootsInInterval(c, a, b);
+    int changes = 0;
+    double f_prev = EvaluatePolynomial(c, a);
+    for (int i = 1; i <= 4000; ++i) {
+      const double f = EvaluatePolynomial(c, a + (b - a) * i / 4000.0);
+      changes += (f < 0.0) != (f_prev < 0.0) && f != 0.0 && f_prev != 0.0;
+      f_prev = f;
+    }
+    EXPECT_GE(static_cast<int>(found.size()), changes) << "trial " << trial;
+    for (double r : found) {
+      EXPECT_GE(r, a);
+      EXPECT_LE(r, b);
+    }
+    (found.empty() ? without : with_roots) += 1;
+  }
+  EXPECT_GT(with_roots, 500);
+  EXPECT_GT(without, 500);
+}
+
 TEST(MuellerPolynomial, DegenerateInputs) {
   const std::vector<double> zero{0.0, 0.0, 0.0};
   EXPECT_TRUE(RealRootsInInterval(zero, 0.0, 1.0).empty());
