@@ -66,4 +66,17 @@ double BodyRateAt(const MuellerTrajectory& trajectory, double t_s, double gravit
 double MinimumPlaneDistance(const MuellerTrajectory& trajectory, const Eigen::Vector3d& n_W,
                             double offset_m);
 
+/// The largest speed max over [0, T] of ‖v(t)‖ [m/s], exact: ‖v‖² is a polynomial of degree 8
+/// (each axis of v is a quartic), whose maximum lies at an end or at a root of its derivative.
+/// A speed bound on candidates (RAPPIDS' cap at the commanded speed, docs/rappids.md) needs no
+/// sampling.
+double MaximumSpeed(const MuellerTrajectory& trajectory);
+
+/// Whether the speed stays at or below `v_max_mps` over [0, T]. The same answer as
+/// MaximumSpeed(trajectory) <= v_max_mps (up to rounding), cheaper: the speed at nine evenly
+/// spaced times is a lower bound; the Bernstein coefficients of ‖v‖² bound it on each piece
+/// of [0, T], halved (up to 8 times) where they straddle the limit; only what that leaves
+/// undecided gets the exact maximum.
+bool SpeedWithin(const MuellerTrajectory& trajectory, double v_max_mps);
+
 }  // namespace arcnav

@@ -16,7 +16,7 @@ set_source_files_properties(sensing.cc PROPERTIES COMPILE_OPTIONS
 
 arcnav_add_test(sim_test
   SOURCES test/trial_test.cc test/forward_arc_safety_test.cc test/guidance_trial_test.cc
-    test/pair_check_test.cc
+    test/pair_check_test.cc test/rappids_trial_test.cc
   DEPS arcnav::sim)
 
 arcnav_add_test(sensing_test SOURCES test/sensing_test.cc test/sensing_flight_test.cc
