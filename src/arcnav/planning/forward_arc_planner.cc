@@ -166,8 +166,8 @@ PlanDiagnostics ForwardArcPlanner::DoPlan(TimeNs t_ns, RoundView* round) {
     d.candidates_evaluated += selection.candidates;
     if (selection.primitive) {
       std::size_t chosen = k;
-      for (std::size_t j = k + 1; j < passes.size() && !IsNarrow(passes[j]); ++j) {
-        if (IsNarrow(passes[k])) break;
+      const bool level = !IsNarrow(passes[k]);
+      for (std::size_t j = k + 1; level && j < passes.size() && !IsNarrow(passes[j]); ++j) {
         // Costed at the faster level's horizon: the same flight time, so a slower level wins
         // only by going somewhere much better, not by looking farther ahead.
         Selection slower =
@@ -353,14 +353,13 @@ CandidateVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double h
                                                 : CandidateVerdict::kUnknown;
 }
 
-bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive,
-                                      bool fast_start) const {
+bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive) const {
   constexpr int kSamples = 16;
   // With adaptive speed, a blend that takes over in the middle of an acceleration (a fast
   // start's short one, or one to a faster level) can overshoot the cap, the commanded maximum:
   // that is out of limits too. (The paper's fixed-speed library is left as it was.)
   constexpr double kSpeedTolerance = 1.05;
-  const double max_speed = options_.adaptive_speed.enabled || fast_start
+  const double max_speed = options_.adaptive_speed.enabled
                                ? kSpeedTolerance * options_.library.speed_mps
                                : std::numeric_limits<double>::infinity();
   const double T = primitive.duration_s();
@@ -383,15 +382,16 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
   BuildLibrary(S, pass.library, &library_);
   const int n = static_cast<int>(library_.size());
   std::vector<double> cost(n);
+  // The paper's cost and the cost-to-go (a path's length) are at least the straight-line
+  // distance from the end point to the goal: with a bound, a primitive that cannot be under it
+  // is not costed at all. (The closest approach can be nearer than the end point: no bound.)
+  const bool euclidean_bounds =
+      !std::isinf(cost_bound) && cost_model.kind != CostModel::Kind::kClosestApproach;
   for (int i = 0; i < n; ++i) {
-    // Every cost is at least the straight-line distance to the goal (the cost-to-go follows a
-    // path, the closest approach is no nearer than the nearest point): with a bound, a
-    // primitive that cannot be under it is not costed at all.
-    const double euclidean =
-        (*goal() - library_[i].trajectory.Position(cost_horizon_s)).norm();
-    cost[i] = std::isinf(cost_bound) || euclidean < cost_bound
-                  ? Cost(cost_model, library_[i].trajectory, cost_horizon_s)
-                  : std::numeric_limits<double>::infinity();
+    const ForwardArcPrimitive& prim = library_[i].trajectory;
+    cost[i] = euclidean_bounds && (*goal() - prim.Position(cost_horizon_s)).norm() >= cost_bound
+                  ? std::numeric_limits<double>::infinity()
+                  : Cost(cost_model, prim, cost_horizon_s);
   }
   // Cost order, ties by index: the same choice whether or not every primitive is checked.
   std::vector<int> order(n);
@@ -406,7 +406,7 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
     const ForwardArcPrimitive& prim = library_[i].trajectory;
     ++out.candidates;
     CandidateVerdict verdict =
-        MovesBackward(prim, pass.fast_start)
+        MovesBackward(prim)
             ? CandidateVerdict::kLimits
                             : Check(prim, pass.horizon_s, SpeedBoundOver(prim, pass.horizon_s),
                                     pass.collision_radius_m);

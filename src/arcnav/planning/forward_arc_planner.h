@@ -209,7 +209,7 @@ class ForwardArcPlanner final : public Planner {
     LibraryOptions library;
     double collision_radius_m;
     double horizon_s;
-    bool fast_start = false;  ///< its blend is a start's (shorter than the look-ahead)
+    bool fast_start = false;  ///< its blend is a start's, continued by the next rounds
   };
   /// How primitives are ranked this round, and the cost a primitive must stay under (the
   /// progress rule: with guidance, it must lower the takeover state's cost-to-go).
@@ -263,8 +263,8 @@ class ForwardArcPlanner final : public Planner {
   double Cost(const CostModel& model, const ForwardArcPrimitive& primitive, double horizon_s) const;
   CandidateVerdict Check(const Trajectory& trajectory, double horizon_s, double speed_bound_mps,
                          double r_coll);
-  /// The primitive swings backwards, or (a fast start's short blend) overshoots the cap.
-  bool MovesBackward(const ForwardArcPrimitive& primitive, bool fast_start) const;
+  /// The primitive swings backwards, or (adaptive speed) overshoots the cap.
+  bool MovesBackward(const ForwardArcPrimitive& primitive) const;
   /// Fills the round's always-kept fields from the schedule (rest time) and the guidance map.
   void RecordSchedule(RoundView* round) const;
 
