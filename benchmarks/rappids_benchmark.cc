@@ -40,8 +40,8 @@ void BM_RappidsPlanRound(benchmark::State& state) {
   for (std::uint64_t seed = 1; seed <= 8; ++seed) {
     setups.push_back(std::make_unique<Setup>(budget, rho, 3.0, seed, moving));
   }
-  double checked = 0, committed = 0, rounds = 0, pyramids = 0, end_point = 0, full = 0,
-         speed = 0, input = 0, collision = 0, outside = 0;
+  double checked = 0, committed = 0, rounds = 0, pyramids = 0, end_point = 0, full = 0, speed = 0,
+         input = 0, collision = 0, outside = 0;
   std::size_t i = 0;
   for (auto _ : state) {
     Setup& s = *setups[i++ % setups.size()];

@@ -267,7 +267,8 @@ PlanDiagnostics RappidsPlanner::DoPlan(TimeNs t_ns, RoundView* view) {
   stats_.pyramids_grown = partitioner.pyramids_grown();
   stats_.pyramids_failed = partitioner.grow_failures();
   if (diag.chosen_index < 0) return finish(PlanStatus::kNoFeasiblePlan, "nothing feasible");
-  return finish(PlanStatus::kCommitted, candidates_[diag.chosen_index].at_goal ? "to the goal" : "");
+  return finish(PlanStatus::kCommitted,
+                candidates_[diag.chosen_index].at_goal ? "to the goal" : "");
 }
 
 }  // namespace arcnav

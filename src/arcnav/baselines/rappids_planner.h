@@ -143,12 +143,12 @@ struct RappidsRoundStats {
   /// Of the examined, those that passed the two cheap tests (speed, end point) and got
   /// Mueller's recursive input test and the pyramid walk.
   int full_checks = 0;
-  int input_infeasible = 0;      ///< rejected by Mueller's test (incl. indeterminate)
-  int collision_blocked = 0;     ///< rejected by the pyramid check: an obstacle too near, or
-                                 ///< too many pyramids (incl. end points blocked so)
-  int outside_view = 0;  ///< rejected by the pyramid check: leaves the view or the range
-                         ///< (incl. end points outside)
-  int goal_candidates = 0;  ///< candidates ending at the goal
+  int input_infeasible = 0;   ///< rejected by Mueller's test (incl. indeterminate)
+  int collision_blocked = 0;  ///< rejected by the pyramid check: an obstacle too near, or
+                              ///< too many pyramids (incl. end points blocked so)
+  int outside_view = 0;       ///< rejected by the pyramid check: leaves the view or the range
+                              ///< (incl. end points outside)
+  int goal_candidates = 0;    ///< candidates ending at the goal
   long long pyramids_grown = 0;
   long long pyramids_failed = 0;
 };
@@ -206,7 +206,7 @@ class RappidsPlanner final : public Planner {
   RappidsRoundStats stats_;
   std::vector<Candidate> candidates_;
   std::vector<std::pair<double, int>> order_;  ///< (cost, index), a min-heap
-  std::vector<CandidateView> examined_;         ///< when round details are kept
+  std::vector<CandidateView> examined_;        ///< when round details are kept
   // Reused from round to round for its table storage only (no pyramid survives a round).
   std::unique_ptr<PyramidPartitioner> partitioner_;
 };

@@ -94,8 +94,7 @@ void PyramidPartitioner::BuildTables() const {
   depth_.resize(static_cast<std::size_t>(w) * h);
   row_blocks_.resize(static_cast<std::size_t>(nu) * h);
   col_blocks_.resize(static_cast<std::size_t>(nv) * w);
-  const float no_return =
-      options_.no_return_is_free ? static_cast<float>(k.max_range_m) : 0.0f;
+  const float no_return = options_.no_return_is_free ? static_cast<float>(k.max_range_m) : 0.0f;
   const float* in = frame_->depth_m.data();
   for (std::size_t i = 0; i < depth_.size(); ++i) depth_[i] = in[i] > 0.0f ? in[i] : no_return;
   for (int v = 0; v < h; ++v) {
@@ -318,7 +317,7 @@ PyramidVerdict PyramidPartitioner::PointHoldable(const Eigen::Vector3d& p_C) con
   if (!Footprint(p_C, r, &u0, &u1, &v0, &v1)) return PyramidVerdict::kOutsideView;
   BuildTables();
   return RectFree(u0, u1, v0, v1, static_cast<float>(base)) ? PyramidVerdict::kFree
-                                                              : PyramidVerdict::kObstacle;
+                                                            : PyramidVerdict::kObstacle;
 }
 
 bool PyramidPartitioner::SectionInside(const Pyramid& pyramid, const CameraPolynomial& poly,

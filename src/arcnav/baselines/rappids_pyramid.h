@@ -178,8 +178,7 @@ class PyramidPartitioner {
     int face;
     bool stuck;
   };
-  Exit ExitFrom(const Pyramid& pyramid, const CameraPolynomial& poly, double t,
-                double t_end) const;
+  Exit ExitFrom(const Pyramid& pyramid, const CameraPolynomial& poly, double t, double t_end) const;
   // The pyramid walk over one depth-monotonic section [t_a, t_b] (see the file comment).
   PyramidVerdict SectionCovered(const CameraPolynomial& poly, double t_a, double t_b,
                                 bool deep_at_a);

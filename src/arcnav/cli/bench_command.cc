@@ -67,7 +67,8 @@ nlohmann::json RoundCosts(std::uint64_t seed) {
   disaster.speed_mps = 3.0;
   disaster.seed = seed;
   nlohmann::json j;
-  for (const auto& [kind, request] : {std::pair{"forest", forest}, std::pair{"disaster", disaster}}) {
+  for (const auto& [kind, request] :
+       {std::pair{"forest", forest}, std::pair{"disaster", disaster}}) {
     for (const bool adaptive : {false, true}) {
       const RoundCost c = FlyForRoundCost(request, adaptive);
       nlohmann::json& e = j[kind][adaptive ? "adaptive_speed" : "fixed_speed"];

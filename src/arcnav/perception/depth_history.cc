@@ -578,8 +578,8 @@ bool DepthHistory::Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C
   return false;
 }
 
-bool DepthHistory::ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C,
-                                  double r, const Frame* only) const {
+bool DepthHistory::ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
+                                  const Frame* only) const {
   // Known free: a ball about c with no return of the frames that count (`only`, or a ball of
   // every frame) nearer than R to c holds the r-ball about p when |p - c| + r <= R.
   for (auto it = free_balls_.rbegin(); it != free_balls_.rend(); ++it) {
@@ -672,8 +672,7 @@ QueryStatus DepthHistory::IsFree(const Eigen::Vector3d& p_W, double r_coll_m) co
   const QueryStatus s = FirstFree(p_W, r_coll_m, &index, &p_C, &near_field);
   if (index < 0) return s;
   const Frame* only = near_field ? nullptr : frames_[static_cast<std::size_t>(index)].get();
-  return ObstacleWithin(p_W, p_C, r_coll_m, only) ? QueryStatus::kNearObstacle
-                                                  : QueryStatus::kFree;
+  return ObstacleWithin(p_W, p_C, r_coll_m, only) ? QueryStatus::kNearObstacle : QueryStatus::kFree;
 }
 
 BatchResult DepthHistory::IsFreeBatch(std::span<const Eigen::Vector3d> p_W, double r_coll_m) const {

@@ -265,8 +265,8 @@ class DepthHistory {
   bool ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
                       const Frame* only) const;
   /// The search behind ObstacleWithin (no memo); the return found in *hit.
-  bool Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
-              const Frame* only, Obstacle* hit) const;
+  bool Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r, const Frame* only,
+              Obstacle* hit) const;
   void ForgetMemo() const;
   QueryResult QueryWithCutoff(
       const Eigen::Vector3d& p_W, double r,

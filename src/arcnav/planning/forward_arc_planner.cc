@@ -239,8 +239,8 @@ PlanDiagnostics ForwardArcPlanner::CommitGoalStop(double t_k, const FlatState& S
 }
 
 ForwardArcPlanner::Pass ForwardArcPlanner::MakePass(const char* name, const FlatState& S,
-                                                   double t_s, const LibraryOptions& base,
-                                                   double v, double collision_radius_m) const {
+                                                    double t_s, const LibraryOptions& base,
+                                                    double v, double collision_radius_m) const {
   const AdaptiveSpeedOptions& a = options_.adaptive_speed;
   Pass pass{name, base, collision_radius_m, base.duration_s};
   pass.library.speed_mps = v;
@@ -292,8 +292,7 @@ std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& 
   } else {
     for (double f : a.speed_fractions) {
       const double v = f * cap;
-      if (!passes.empty() && (v < a.min_speed_mps ||
-                              v > passes.back().library.speed_mps - 1e-3)) {
+      if (!passes.empty() && (v < a.min_speed_mps || v > passes.back().library.speed_mps - 1e-3)) {
         continue;
       }
       passes.push_back(MakePass("nominal", S, t_s, base, v, options_.collision_radius_m));
@@ -406,8 +405,7 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
     const ForwardArcPrimitive& prim = library_[i].trajectory;
     ++out.candidates;
     CandidateVerdict verdict =
-        MovesBackward(prim)
-            ? CandidateVerdict::kLimits
+        MovesBackward(prim) ? CandidateVerdict::kLimits
                             : Check(prim, pass.horizon_s, SpeedBoundOver(prim, pass.horizon_s),
                                     pass.collision_radius_m);
     bool stop_failed = false;

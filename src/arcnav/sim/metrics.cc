@@ -49,12 +49,11 @@ void MetricsRecorder::AddVehicleSample(double t_s, const Eigen::Vector3d& p_WB,
     if (!has_vehicle_sample_) p_start_W_ = p_WB;
     reached_cruise_ = reached_cruise_ || speed >= kCruiseFraction * speed_mps_ ||
                       (p_WB - p_start_W_).norm() > kTakeOffDistanceM;
-    in_goal_approach_ =
-        in_goal_approach_ || (p_WB - p_WG_).norm() < speed_mps_ * kApproachHorizonS;
+    in_goal_approach_ = in_goal_approach_ || (p_WB - p_WG_).norm() < speed_mps_ * kApproachHorizonS;
     double* part = &time_.cruise_s;
     if (speed < kRestSpeed) {
-      part = std::abs(yaw_rate_radps) < kTurnRateRadps ? &time_.at_rest_s
-                                                       : &time_.turning_in_place_s;
+      part =
+          std::abs(yaw_rate_radps) < kTurnRateRadps ? &time_.at_rest_s : &time_.turning_in_place_s;
     } else if (!reached_cruise_) {
       part = &time_.take_off_s;
     } else if (in_goal_approach_) {

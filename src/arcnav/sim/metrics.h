@@ -86,9 +86,9 @@ class MetricsRecorder {
   double vehicle_radius_m_;
   double speed_mps_;
   Eigen::Vector3d p_start_W_ = Eigen::Vector3d::Zero();
-  bool reached_cruise_ = false;      // the vehicle has reached 80 % of the commanded speed
-  bool in_goal_approach_ = false;    // it has come within the approach reach of the goal
-  bool narrow_round_ = false;        // the last round committed a narrow-pass primitive
+  bool reached_cruise_ = false;    // the vehicle has reached 80 % of the commanded speed
+  bool in_goal_approach_ = false;  // it has come within the approach reach of the goal
+  bool narrow_round_ = false;      // the last round committed a narrow-pass primitive
   TimeBreakdown time_;
   bool has_vehicle_sample_ = false;
   double last_vehicle_t_s_ = 0.0;

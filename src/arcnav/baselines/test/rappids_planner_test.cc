@@ -321,9 +321,8 @@ TEST(RappidsPlanner, ExaminesInCostOrderAndCountsEachRejectionOnce) {
     EXPECT_EQ(limits, st.speed_rejected + st.input_infeasible) << tag;
     EXPECT_EQ(collision, st.collision_blocked) << tag;
     EXPECT_EQ(unknown, st.outside_view) << tag;
-    EXPECT_EQ(st.candidates_checked,
-              st.speed_rejected + st.input_infeasible + st.collision_blocked + st.outside_view +
-                  (ok ? 1 : 0))
+    EXPECT_EQ(st.candidates_checked, st.speed_rejected + st.input_infeasible +
+                                         st.collision_blocked + st.outside_view + (ok ? 1 : 0))
         << tag;
     EXPECT_EQ(st.full_checks, st.candidates_checked - st.speed_rejected - st.end_point_blocked)
         << tag;

@@ -325,8 +325,7 @@ TEST(DepthHistory, MatchesBruteForceOnFullSizeFrames) {
   std::map<int, int> answering;
   int memo_answers = 0;
   for (std::uint64_t seed = 100; seed < 103; ++seed) {
-    CompareOnRandomScene(seed, CameraIntrinsics{}, 3, 150, &histogram, &answering,
-                         &memo_answers);
+    CompareOnRandomScene(seed, CameraIntrinsics{}, 3, 150, &histogram, &answering, &memo_answers);
   }
   EXPECT_GE(histogram[QueryStatus::kNearObstacle], 20);
   EXPECT_GE(histogram[QueryStatus::kFree], 20);

@@ -370,7 +370,8 @@ TEST(ForwardArcPlanner, AdaptiveSpeedCruisesAtTheCapWithinTheLimitsInTheOpen) {
 TEST(ForwardArcPlanner, AdaptiveSpeedCommitsASlowerLevelWhereTheFastArcsAreBlocked) {
   AnalyticScene wall = Ground();
   constexpr double kWallX = 3.4;
-  wall.boxes.push_back({Eigen::Vector3d(kWallX, -30.0, -1), Eigen::Vector3d(kWallX + 1.0, 30.0, 20)});
+  wall.boxes.push_back(
+      {Eigen::Vector3d(kWallX, -30.0, -1), Eigen::Vector3d(kWallX + 1.0, 30.0, 20)});
   const auto plan = [&](bool adaptive) {
     ForwardArcOptions options;
     options.library.speed_mps = 3.0;

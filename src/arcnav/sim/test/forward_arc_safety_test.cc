@@ -144,10 +144,11 @@ void FlyForestFlightsChecked(const ForwardArcOptions& options, const char* label
   EXPECT_EQ(commits.goal_stops, successes);  // every success ends with a checked goal stop
   EXPECT_GE(successes, flights - 1);
   std::printf(
-      "safety (%s): %d flights, %d successes, %d rounds, %d commits (%d primitives of which %d narrow, "
+      "safety (%s): %d flights, %d successes, %d rounds, %d commits (%d primitives of which %d "
+      "narrow, "
       "%d turns in place, %d goal stops), %zu violations\n",
-      label, flights, successes, rounds_checked, commits.total(), commits.primitives, commits.narrow,
-      commits.turns, commits.goal_stops, violations.size());
+      label, flights, successes, rounds_checked, commits.total(), commits.primitives,
+      commits.narrow, commits.turns, commits.goal_stops, violations.size());
 }
 
 TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
@@ -162,8 +163,8 @@ TEST(ForwardArcSafety, AdaptiveSpeedKeepsTheInvariant) {
     ForwardArcOptions options;
     options.adaptive_speed.enabled = true;
     options.library.speed_mps = cap;
-    FlyForestFlightsChecked(options, cap < 4.0 ? "adaptive speed, cap 3 m/s"
-                                               : "adaptive speed, cap 5 m/s");
+    FlyForestFlightsChecked(options,
+                            cap < 4.0 ? "adaptive speed, cap 3 m/s" : "adaptive speed, cap 5 m/s");
   }
 }
 
@@ -234,8 +235,8 @@ void FlyDisasterFlightsChecked(bool adaptive_speed) {
   std::printf(
       "disaster safety (%s): %d flights, %d commits (%d primitives of which %d narrow, %d turns "
       "in place, %d goal stops), %zu violations\n",
-      adaptive_speed ? "adaptive speed" : "fixed speed", flights, commits.total(), commits.primitives, commits.narrow, commits.turns,
-      commits.goal_stops, violations.size());
+      adaptive_speed ? "adaptive speed" : "fixed speed", flights, commits.total(),
+      commits.primitives, commits.narrow, commits.turns, commits.goal_stops, violations.size());
 }
 
 TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {

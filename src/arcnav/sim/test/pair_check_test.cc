@@ -90,32 +90,39 @@ TEST(PairCheck, StartsAndGoalsInOrTooNearGeometryAreInputErrors) {
   const TrialOptions o;  // vehicle radius 0.3 m
   const Vector3d start(1, 0, 1.5), goal(9, 0, 1.5);
   EXPECT_NO_THROW(CheckPair(s, Pair(start, goal), o, kVehicleRadiusM, 3.0, "pair 0"));
-  EXPECT_THAT([&] { CheckPair(s, Pair(Vector3d(5, -2, 1.5), goal), o, kVehicleRadiusM, 3.0, "pair 1"); },
-              ThrowsMessage<InputError>(AllOf(HasSubstr("pair 1: the start (5, -2, 1.5)"),
-                                              HasSubstr("begin in collision"))));
-  EXPECT_THAT([&] { CheckPair(s, Pair(start, Vector3d(9, 2.9, 1.5)), o, kVehicleRadiusM, 3.0, "pair 2"); },
-              ThrowsMessage<InputError>(
-                  AllOf(HasSubstr("pair 2: the goal"), HasSubstr("vehicle.radius_m"))));
+  EXPECT_THAT(
+      [&] { CheckPair(s, Pair(Vector3d(5, -2, 1.5), goal), o, kVehicleRadiusM, 3.0, "pair 1"); },
+      ThrowsMessage<InputError>(
+          AllOf(HasSubstr("pair 1: the start (5, -2, 1.5)"), HasSubstr("begin in collision"))));
+  EXPECT_THAT(
+      [&] { CheckPair(s, Pair(start, Vector3d(9, 2.9, 1.5)), o, kVehicleRadiusM, 3.0, "pair 2"); },
+      ThrowsMessage<InputError>(
+          AllOf(HasSubstr("pair 2: the goal"), HasSubstr("vehicle.radius_m"))));
   // 0.25 m from the floor is inside a 0.3 m sphere; 0.35 m is not.
-  EXPECT_THROW(CheckPair(s, Pair(Vector3d(1, 0, 0.25), goal), o, kVehicleRadiusM, 3.0, "p"), InputError);
+  EXPECT_THROW(CheckPair(s, Pair(Vector3d(1, 0, 0.25), goal), o, kVehicleRadiusM, 3.0, "p"),
+               InputError);
   EXPECT_NO_THROW(CheckPair(s, Pair(Vector3d(1, 0, 0.35), goal), o, kVehicleRadiusM, 3.0, "p"));
 }
 
 TEST(PairCheck, AGoalBehindASealedWallIsUnreachableAndAnOpenSlotNeverRejected) {
   const TrialOptions o;
   const Vector3d start(1, 0, 1.5), goal(9, 0, 1.5);
-  EXPECT_THAT([&] { CheckPair(Corridor(0.0, 0.0), Pair(start, goal), o, kVehicleRadiusM, 3.0, "pair 4"); },
-              ThrowsMessage<InputError>(AllOf(HasSubstr("pair 4: the goal (9, 0, 1.5) cannot"),
-                                              HasSubstr("0.3 m radius"))));
+  EXPECT_THAT(
+      [&] { CheckPair(Corridor(0.0, 0.0), Pair(start, goal), o, kVehicleRadiusM, 3.0, "pair 4"); },
+      ThrowsMessage<InputError>(
+          AllOf(HasSubstr("pair 4: the goal (9, 0, 1.5) cannot"), HasSubstr("0.3 m radius"))));
   // A slot a 0.3 m sphere just fits through (0.62 m) is never rejected, wherever it falls on
   // the grid's cells.
   std::mt19937_64 rng(20);
   for (int k = 0; k < 12; ++k) {
     const double slot_y = -2.0 + 4.0 * UniformFromBits(rng());
-    EXPECT_NO_THROW(CheckPair(Corridor(0.62, slot_y), Pair(start, goal), o, kVehicleRadiusM, 3.0, "p")) << slot_y;
+    EXPECT_NO_THROW(
+        CheckPair(Corridor(0.62, slot_y), Pair(start, goal), o, kVehicleRadiusM, 3.0, "p"))
+        << slot_y;
   }
   // A crack of 0.1 m is sealed to the grid.
-  EXPECT_THROW(CheckPair(Corridor(0.1, 0.7), Pair(start, goal), o, kVehicleRadiusM, 3.0, "p"), InputError);
+  EXPECT_THROW(CheckPair(Corridor(0.1, 0.7), Pair(start, goal), o, kVehicleRadiusM, 3.0, "p"),
+               InputError);
 }
 
 // The start of run `run` > 0 as Fly perturbs it (flight.cc; the test below compares one run
@@ -142,7 +149,8 @@ TEST(PairCheck, TheShippedScenesPairsAllPass) {
     const ResolvedFlight r = ResolveFlight(request);
     const SceneInstance s = MakeScene("forest", r.scene, 1);
     for (std::size_t p = 0; p < s.pairs.size(); ++p) {
-      EXPECT_NO_THROW(CheckPair(s, s.pairs[p], o, kVehicleRadiusM, 2.0, "forest pair " + std::to_string(p)));
+      EXPECT_NO_THROW(
+          CheckPair(s, s.pairs[p], o, kVehicleRadiusM, 2.0, "forest pair " + std::to_string(p)));
     }
   }
   {
