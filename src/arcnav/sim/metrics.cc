@@ -91,7 +91,7 @@ void MetricsRecorder::AddReferenceSample(double t_s, const FlatState& reference)
   last_jerk_sq_ = jerk_sq;
 }
 
-void MetricsRecorder::AddPlanRound(double /*t_s*/, const PlanDiagnostics& d, bool narrow) {
+void MetricsRecorder::AddPlanRound(const PlanDiagnostics& d, bool narrow) {
   narrow_round_ = narrow;
   planner_ms_.push_back(d.compute_ms);
   if (FoundNothingFeasible(d.status)) ++rounds_no_feasible_;

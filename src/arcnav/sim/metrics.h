@@ -75,9 +75,9 @@ class MetricsRecorder {
                         double yaw_rate_radps, double distance_to_surface_m,
                         const Eigen::Vector3d& p_ref_W);
   void AddReferenceSample(double t_s, const FlatState& reference);
-  /// A planning round at t_s; `narrow`: it committed a narrow-pass primitive (the time until
+  /// A planning round; `narrow`: it committed a narrow-pass primitive (the time until
   /// the next round counts as narrow_pass_s).
-  void AddPlanRound(double t_s, const PlanDiagnostics& diagnostics, bool narrow);
+  void AddPlanRound(const PlanDiagnostics& diagnostics, bool narrow);
 
   TrialMetrics Finish(TrialOutcome outcome, double flight_time_s) const;
 

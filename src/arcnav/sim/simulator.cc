@@ -101,7 +101,7 @@ DepthFrame Simulator::RenderFrame() {
 void Simulator::RecordRound(const RoundView& round) {
   const bool narrow = round.committed && round.diagnostics.status == PlanStatus::kCommitted &&
                       round.pass == "narrow";
-  metrics_.AddPlanRound(ToSeconds(t_), round.diagnostics, narrow);
+  metrics_.AddPlanRound(round.diagnostics, narrow);
   failures_.Round(t_, round.diagnostics.status);
 }
 
