@@ -9,6 +9,9 @@ void DepthCameraOptions::Validate(const std::string& path) const {
   intrinsics.Validate(path + ".intrinsics");
   CheckPositive(path + ".rate_hz", rate_hz);
   CheckInRange(path + ".quantization_m", quantization_m, 0.0, 1.0);
+  CheckFinite(path + ".far_returns_m", far_returns_m);
+  ARCNAV_THROW_UNLESS(far_returns_m >= 0.0,
+                      path << ".far_returns_m (" << far_returns_m << ") must be >= 0");
   ARCNAV_THROW_UNLESS(p_BC_m.allFinite(), path << ".p_BC_m: must be finite");
   ARCNAV_THROW_UNLESS(rpy_BM_rad.allFinite(), path << ".rpy_BM_rad: must be finite");
 }

@@ -24,6 +24,11 @@ struct DepthCameraOptions {
   CameraIntrinsics intrinsics;    ///< D455 at 424x240, fx = fy = 212.5, 0.4–10 m
   double rate_hz = 30.0;          ///< frame rate [Hz] (the simulator renders at it)
   double quantization_m = 0.001;  ///< depth step [m] of the rendered image; 0 = none
+  /// Simulator only: a surface between max_range_m and this distance gives no return but flags
+  /// its pixel beyond_range (DepthFrame), as a D455 reports far surfaces that the range then
+  /// cuts off; a pixel that sees nothing nearer (the sky) is a plain no-return. At most
+  /// intrinsics.max_range_m (0 included): no flags. Default 30 m.
+  double far_returns_m = 30.0;
   Eigen::Vector3d p_BC_m = Eigen::Vector3d::Zero();      ///< camera origin in B
   Eigen::Vector3d rpy_BM_rad = Eigen::Vector3d::Zero();  ///< mount rotation, see above
 
@@ -32,6 +37,7 @@ struct DepthCameraOptions {
     a->Visit("intrinsics", &intrinsics);
     a->Visit("rate_hz", &rate_hz);
     a->Visit("quantization_m", &quantization_m);
+    a->Visit("far_returns_m", &far_returns_m);
     a->Visit("p_BC_m", &p_BC_m);
     a->Visit("rpy_BM_rad", &rpy_BM_rad);
   }

@@ -44,9 +44,17 @@ DepthFrame DepthFrame::FromMillimetres(const std::vector<std::uint16_t>& depth_m
   f.depth_m.resize(n);
   const float lo = static_cast<float>(intrinsics.min_range_m);
   const float hi = static_cast<float>(intrinsics.max_range_m);
+  bool any_beyond = false;
   for (std::size_t i = 0; i < n; ++i) {
     const float d = static_cast<float>(depth_mm[i]) * 1e-3f;
     f.depth_m[i] = (d >= lo && d <= hi) ? d : 0.0f;
+    any_beyond |= d > hi;
+  }
+  if (any_beyond) {
+    f.beyond_range.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      f.beyond_range[i] = static_cast<float>(depth_mm[i]) * 1e-3f > hi ? 1 : 0;
+    }
   }
   f.Validate();
   return f;
@@ -67,9 +75,15 @@ DepthFrame DepthFrame::FromMetres(const std::vector<float>& depth_m,
   f.depth_m.resize(n);
   const float lo = static_cast<float>(intrinsics.min_range_m);
   const float hi = static_cast<float>(intrinsics.max_range_m);
+  bool any_beyond = false;
   for (std::size_t i = 0; i < n; ++i) {
     const float d = depth_m[i];
     f.depth_m[i] = (std::isfinite(d) && d >= lo && d <= hi) ? d : 0.0f;
+    any_beyond |= d > hi;  // +inf too: a return beyond any range
+  }
+  if (any_beyond) {
+    f.beyond_range.resize(n);
+    for (std::size_t i = 0; i < n; ++i) f.beyond_range[i] = depth_m[i] > hi ? 1 : 0;
   }
   f.Validate();
   return f;
@@ -94,6 +108,17 @@ void DepthFrame::Validate() const {
   for (std::size_t i = 0; i < n; ++i) {
     const float d = depth[i];
     bad += !((d == 0.0f) | ((d >= lo) & (d <= hi)));
+  }
+  if (!beyond_range.empty()) {
+    ARCNAV_THROW_UNLESS(beyond_range.size() == n,
+                        "depth frame at t=" << stamp_ns << " ns: " << beyond_range.size()
+                                            << " beyond-range flags for " << n << " pixels");
+    for (std::size_t i = 0; i < n; ++i) {
+      ARCNAV_THROW_UNLESS(beyond_range[i] == 0 || (beyond_range[i] == 1 && depth[i] == 0.0f),
+                          "depth frame: pixel " << i << " is flagged beyond range but has depth "
+                                                << depth[i] << " m (flag " << int{beyond_range[i]}
+                                                << ")");
+    }
   }
   if (bad == 0) return;
   for (std::size_t i = 0; i < n; ++i) {

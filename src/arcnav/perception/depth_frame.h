@@ -64,18 +64,27 @@ struct DepthFrame {
   CameraIntrinsics intrinsics;
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
   std::vector<float> depth_m;
+  /// Empty, or one flag per pixel: 1 where the pixel has no return within range (depth 0) but
+  /// the sensor saw a surface beyond max_range_m, so its ray is free up to the range whatever
+  /// the no-return policy (a D455 reports far surfaces; FromMillimetres flags what lies beyond
+  /// the range). 0 elsewhere; never 1 on a pixel with a return. Planners that do not use it
+  /// see such a pixel as a plain no-return.
+  std::vector<std::uint8_t> beyond_range;
+
+  bool BeyondRange(std::size_t i) const { return !beyond_range.empty() && beyond_range[i] != 0; }
 
   float Depth(int u, int v) const {
     return depth_m[static_cast<std::size_t>(v) * intrinsics.width_px + u];
   }
 
-  /// From 16-bit millimetres (RealSense 16UC1). 0 = no return. Values outside the intrinsics'
-  /// range become 0 (no return).
+  /// From 16-bit millimetres (RealSense 16UC1). 0 = no return. Values nearer than min_range_m
+  /// become 0 (no return); values beyond max_range_m become 0 flagged beyond_range.
   static DepthFrame FromMillimetres(const std::vector<std::uint16_t>& depth_mm,
                                     const CameraIntrinsics& intrinsics,
                                     const Eigen::Isometry3d& X_WC, TimeNs stamp_ns);
-  /// From 32-bit float metres (32FC1). 0 or non-finite = no return; values outside the
-  /// intrinsics' range become 0.
+  /// From 32-bit float metres (32FC1). 0, NaN and -inf = no return (REP 118: invalid, too
+  /// near); values nearer than min_range_m become 0; values beyond max_range_m and +inf (REP
+  /// 118: too far) become 0 flagged beyond_range.
   static DepthFrame FromMetres(const std::vector<float>& depth_m,
                                const CameraIntrinsics& intrinsics, const Eigen::Isometry3d& X_WC,
                                TimeNs stamp_ns);

@@ -52,15 +52,16 @@ struct DepthHistory::Frame {
   Eigen::Matrix3d R_CW = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_CW = Eigen::Vector3d::Zero();  // translation of X_CW
   int W = 0, H = 0;
-  std::vector<float> depth;    // row-major, 0 = no return
-  std::vector<double> ax, by;  // (u - cx) / fx per column, (v - cy) / fy per row
-  std::vector<Level> levels;   // levels[0] = leaves, back() = the 1x1 root
+  std::vector<float> depth;                // row-major, 0 = no return
+  std::vector<std::uint8_t> beyond_range;  // DepthFrame::beyond_range (empty: none flagged)
+  std::vector<double> ax, by;              // (u - cx) / fx per column, (v - cy) / fy per row
+  std::vector<Level> levels;               // levels[0] = leaves, back() = the 1x1 root
 
   void Build(const DepthFrame& f);
   QueryStatus See(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
   /// True when the ball of radius m about p_C lies inside each side plane of the frustum and
   /// within range (m = 0: always).
-  bool HoldsBall(const Eigen::Vector3d& p_C, double m) const;
+  bool HoldsBall(const Eigen::Vector3d& p_C, double m, const DepthHistoryOptions& o) const;
   /// 1 / sin θ, θ the frustum's narrowest half-angle (its side planes against the optical
   /// axis): a ball of radius r about a point on the axis is held only beyond r / sin θ.
   /// 0 when the principal point lies outside the image (no point of the axis is held).
@@ -89,6 +90,7 @@ void DepthHistory::Frame::Build(const DepthFrame& f) {
   W = K.width_px;
   H = K.height_px;
   depth.assign(f.depth_m.begin(), f.depth_m.end());
+  beyond_range.assign(f.beyond_range.begin(), f.beyond_range.end());
   ax.resize(W);
   by.resize(H);
   for (int u = 0; u < W; ++u) ax[u] = (u - K.cx_px) / K.fx_px;
@@ -185,13 +187,17 @@ QueryStatus DepthHistory::Frame::See(const Eigen::Vector3d& p_C,
   if (z > K.max_range_m) return QueryStatus::kBeyondRange;
   const int u = static_cast<int>(std::floor(uf + 0.5));
   const int v = static_cast<int>(std::floor(vf + 0.5));
-  const double d = depth[static_cast<std::size_t>(v) * W + u];
+  const std::size_t i = static_cast<std::size_t>(v) * W + u;
+  const double d = depth[i];
   if (d > 0.0) return z < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
+  // A return beyond the range: the ray is free up to it (z <= max_range_m here).
+  if (!beyond_range.empty() && beyond_range[i] != 0) return QueryStatus::kFree;
   return o.no_return_policy == NoReturnPolicy::kFreeToRange ? QueryStatus::kFree
                                                             : QueryStatus::kOccluded;
 }
 
-bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m) const {
+bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m,
+                                    const DepthHistoryOptions& o) const {
   if (!(m > 0.0)) return true;
   // A point within the self radius is seen free, but the frame does not see the space about
   // it (beside and behind the camera): it does not hold the ball.
@@ -201,6 +207,9 @@ bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m) const 
   const double x = p_C.x(), y = p_C.y(), z = p_C.z();
   // The far side of the ball must be within range too: beyond it nothing is measured.
   if (z + m > K.max_range_m) return false;
+  // With kUnknown a surface nearer than min_range_m leaves no return: the ball must lie beyond
+  // it, or an obstacle inside the blind band would not be among the frame's points.
+  if (o.no_return_policy == NoReturnPolicy::kUnknown && z - m < K.min_range_m) return false;
   return (x - a0 * z) >= m * std::sqrt(1.0 + a0 * a0) &&
          (a1 * z - x) >= m * std::sqrt(1.0 + a1 * a1) &&
          (y - b0 * z) >= m * std::sqrt(1.0 + b0 * b0) &&
@@ -369,8 +378,8 @@ double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p, double max
 }
 
 std::size_t DepthHistory::Frame::Bytes() const {
-  std::size_t b =
-      depth.capacity() * sizeof(float) + (ax.capacity() + by.capacity()) * sizeof(double);
+  std::size_t b = depth.capacity() * sizeof(float) + beyond_range.capacity() +
+                  (ax.capacity() + by.capacity()) * sizeof(double);
   for (const Level& l : levels) {
     b += l.nodes.capacity() * sizeof(Node) +
          (l.a_lo.capacity() + l.a_hi.capacity() + l.b_lo.capacity() + l.b_hi.capacity()) *
@@ -448,6 +457,11 @@ void DepthHistory::Insert(const DepthFrame& frame) {
     f = std::make_unique<Frame>();
   }
   f->Build(frame);
+  if (!have_takeoff_) {
+    have_takeoff_ = true;
+    takeoff_c_W_ = frame.X_WC.translation();
+    takeoff_min_range_m_ = frame.intrinsics.min_range_m;
+  }
   frames_.push_front(std::move(f));
   const TimeNs newest = frames_.front()->stamp_ns;
   // The window is frames_[0, n_window); keyframes follow it, newest first.
@@ -489,6 +503,7 @@ void DepthHistory::Insert(const DepthFrame& frame) {
 void DepthHistory::Clear() {
   ForgetMemo();
   keyframes_ = 0;
+  have_takeoff_ = false;
   while (!frames_.empty()) {
     pool_.push_back(std::move(frames_.back()));
     frames_.pop_back();
@@ -530,7 +545,7 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
     const Eigen::Vector3d q = f.R_CW * p_W + f.p_CW;
     const QueryStatus s = f.See(q, options_);
     if (s == QueryStatus::kFree) {
-      if (!held_view || f.HoldsBall(q, r)) {
+      if (!held_view || f.HoldsBall(q, r, options_)) {
         *index = static_cast<int>(i);
         *p_C = q;
         return s;
@@ -544,7 +559,15 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
   }
   if (fallback >= 0) {
     // No frame holds the ball: only the near field of the newest frame that sees p free.
-    if (fallback_p_C.norm() > r * frames_[fallback]->near_field_per_m) {
+    const Frame& f = *frames_[fallback];
+    // With kUnknown no frame holds a ball that reaches into its blind band (nearer than
+    // min_range_m). At take-off nothing else can either: the take-off camera's blind band is
+    // assumed clear (the take-off zone), and balls reaching into it are answered like the near
+    // field's.
+    const bool takeoff_zone = options_.no_return_policy == NoReturnPolicy::kUnknown &&
+                              have_takeoff_ &&
+                              (p_W - takeoff_c_W_).norm() <= takeoff_min_range_m_ + r;
+    if (!takeoff_zone && fallback_p_C.norm() > r * f.near_field_per_m) {
       return newest_status == QueryStatus::kFree ? QueryStatus::kOutsideView : newest_status;
     }
     *index = fallback;

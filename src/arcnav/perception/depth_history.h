@@ -9,7 +9,8 @@
 //      either |p_C| <= self_radius_m (the vehicle's own neighbourhood, see the options), or
 //      p_C.z > 0 (else kBehind), p projects onto a pixel of the image (else kOutsideView),
 //      p_C.z <= max_range_m (else kBeyondRange), and the pixel has a return with
-//      p_C.z < depth - occlusion_margin_m (else kOccluded), or no return and the policy is
+//      p_C.z < depth - occlusion_margin_m (else kOccluded), or no return and either the pixel
+//      is flagged beyond_range (a return beyond the range: free to it) or the policy is
 //      kFreeToRange (with kUnknown: kOccluded).
 //   2. The first frame that sees p free answers: its obstacle points are the back-projections
 //      of its pixels with a return (CameraIntrinsics::BackProject). The nearest one (k = 1)
@@ -17,8 +18,11 @@
 //   3. If no frame sees p free, the status is the newest frame's reason; kNoData when empty.
 //   The answer rule refines step 2 (answer_rule; NanoMap's by default, the Forward-Arc planner
 //   uses kHeldView): with kHeldView the answering frame must also hold the whole r_coll-ball
-//   about p in its view and range, and a point that no frame holds is answered only in the
-//   near field of the newest frame that sees it free, against every kept frame's points.
+//   about p in its view and range (with kUnknown also beyond its min_range_m: the blind band
+//   leaves no return), and a point that no frame holds is answered only in the near field of
+//   the newest frame that sees it free, or with kUnknown in the take-off zone (within
+//   min_range_m + r of the first camera since construction or Clear: its blind band, which no
+//   frame can see and the take-off assumes clear), against every kept frame's points.
 //   max_keyframes keeps frames that left the window, queried after it.
 //
 // Structure per frame: a min/max-depth pyramid over 4x4-pixel tiles. Every node bounds the
@@ -71,7 +75,10 @@ enum class AnswerRule {
 /// What a pixel without a return (depth 0: nothing within range, or a dropout) means.
 enum class NoReturnPolicy {
   kFreeToRange,  ///< free up to max_range_m along the pixel's ray (the paper's simulation)
-  kUnknown,      ///< unknown: points on that ray are not seen free (status kOccluded)
+  /// unknown: points on that ray are not seen free (status kOccluded), unless the pixel is
+  /// flagged beyond_range; and no frame answers for a ball reaching into its blind band
+  /// (nearer than min_range_m), where a surface leaves no return either.
+  kUnknown,
 };
 
 struct DepthHistoryOptions {
@@ -276,7 +283,11 @@ class DepthHistory {
   TimeNs window_ns_ = 0;
   std::deque<std::unique_ptr<Frame>> frames_;  // newest first: the window, then keyframes
   int keyframes_ = 0;                          // how many of frames_ (at the back) are keyframes
-  std::vector<std::unique_ptr<Frame>> pool_;   // dropped frames, reused to avoid allocation
+  // The first frame since construction or Clear: the take-off camera and its blind band.
+  bool have_takeoff_ = false;
+  Eigen::Vector3d takeoff_c_W_ = Eigen::Vector3d::Zero();
+  double takeoff_min_range_m_ = 0.0;
+  std::vector<std::unique_ptr<Frame>> pool_;  // dropped frames, reused to avoid allocation
   mutable std::int64_t query_count_ = 0;
   // IsFree's memo (ObstacleWithin), cleared whenever the frames change. Queries are const but
   // fill it: a DepthHistory is used from one thread at a time, like its planner.

@@ -75,7 +75,7 @@ struct PixelRect {
 
 PixelRect ProjectBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
                      const Eigen::Matrix3d& R_CW, const Eigen::Vector3d& p_WC,
-                     const CameraIntrinsics& k) {
+                     const CameraIntrinsics& k, double far_m) {
   constexpr double kEps = 1e-3;
   Eigen::Vector3d p_C[8];
   double z_min = kInf;
@@ -86,7 +86,7 @@ PixelRect ProjectBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
     z_min = std::min(z_min, p_C[corner].z());
   }
   PixelRect rect;
-  if (z_min > k.max_range_m) return rect;
+  if (z_min > far_m) return rect;
   double u_min = kInf, u_max = -kInf, v_min = kInf, v_max = -kInf;
   const auto add = [&](const Eigen::Vector3d& p) {
     const double u = k.cx_px + k.fx_px * p.x() / p.z(), v = k.cy_px + k.fy_px * p.y() / p.z();
@@ -195,12 +195,15 @@ void DepthCamera::RenderInto(const Scene& scene, const Eigen::Isometry3d& X_WB, 
     }
   }
 
+  // Geometry is rendered out to far_m: what lies between the range and it flags beyond_range.
+  const double far_m = std::max(k.max_range_m, options_.far_returns_m);
+
   // Cylinders, each over its projected bounding rectangle.
   const Eigen::Matrix3d R_CW = R_WC.transpose();
   for (const Cylinder& c : scene.cylinders()) {
     const Eigen::Vector3d lo(c.x_m - c.radius_m, c.y_m - c.radius_m, c.z_min_m);
     const Eigen::Vector3d hi(c.x_m + c.radius_m, c.y_m + c.radius_m, c.z_max_m);
-    const PixelRect rect = ProjectBox(lo, hi, R_CW, p_WC, k);
+    const PixelRect rect = ProjectBox(lo, hi, R_CW, p_WC, k, far_m);
     if (rect.u0 > rect.u1 || rect.v0 > rect.v1) continue;  // also off-image rectangles
     CylinderInRow row{c0[0],
                       c0[1],
@@ -227,7 +230,7 @@ void DepthCamera::RenderInto(const Scene& scene, const Eigen::Isometry3d& X_WB, 
   // pieces whose projected bounding rectangles are tested pixel by pixel in double precision
   // (thin and oblique: one rectangle for a whole branch would hold mostly empty pixels).
   if (!scene.capsules().empty()) {
-    const double max_range = k.max_range_m;
+    const double max_range = far_m;
     const Eigen::Vector3d d0 = R_WC.col(0), d1 = R_WC.col(1), d2 = R_WC.col(2);
     for (const Capsule& c : scene.capsules()) {
       const Eigen::Vector3d ab = c.b_W - c.a_W;
@@ -244,7 +247,7 @@ void DepthCamera::RenderInto(const Scene& scene, const Eigen::Isometry3d& X_WB, 
         const Eigen::Vector3d b = c.a_W + (static_cast<double>(j + 1) / pieces) * ab;
         const Eigen::Vector3d lo = a.cwiseMin(b).array() - c.radius_m;
         const Eigen::Vector3d hi = a.cwiseMax(b).array() + c.radius_m;
-        const PixelRect rect = ProjectBox(lo, hi, R_CW, p_WC, k);
+        const PixelRect rect = ProjectBox(lo, hi, R_CW, p_WC, k, far_m);
         for (int v = rect.v0; v <= rect.v1; ++v) {
           const Eigen::Vector3d base = static_cast<double>(y_C_of_v_[v]) * d1 + d2;
           float* row = depth + static_cast<std::size_t>(v) * width;
@@ -259,7 +262,7 @@ void DepthCamera::RenderInto(const Scene& scene, const Eigen::Isometry3d& X_WB, 
 
   // Boxes and meshes: Embree packets, each ray cut off at the nearest hit so far.
   if (auto* rtc_scene = static_cast<RTCScene>(scene.embree_triangle_scene())) {
-    const float max_depth = static_cast<float>(k.max_range_m);
+    const float max_depth = static_cast<float>(far_m);
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -304,12 +307,20 @@ void DepthCamera::RenderInto(const Scene& scene, const Eigen::Isometry3d& X_WB, 
   const float max_depth = static_cast<float>(k.max_range_m);
   const float q = static_cast<float>(options_.quantization_m);
   const float inv_q = q > 0.0f ? 1.0f / q : 0.0f;
+  const float far_depth = static_cast<float>(options_.far_returns_m);
   const std::size_t n = frame->depth_m.size();
+  frame->beyond_range.resize(n);  // keeps its storage when cleared below
+  std::uint8_t* beyond = frame->beyond_range.data();
+  std::size_t beyond_count = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    float d = std::min(depth[i], 2.0f * max_depth);  // finite before the integer rounding
+    const float hit = depth[i];                                    // +inf: nothing out to far_m
+    float d = std::min(hit, 2.0f * far_depth + 2.0f * max_depth);  // finite before rounding
     if (q > 0.0f) d = static_cast<float>(static_cast<int>(d * inv_q + 0.5f)) * q;
     depth[i] = (d >= min_depth && d <= max_depth) ? d : 0.0f;
+    beyond[i] = (d > max_depth) & (hit <= far_depth) ? 1 : 0;
+    beyond_count += beyond[i];
   }
+  if (beyond_count == 0) frame->beyond_range.clear();
 }
 
 }  // namespace arcnav

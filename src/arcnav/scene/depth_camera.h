@@ -7,7 +7,8 @@
 // back-projection p_C = depth · ((u - cx)/fx, (v - cy)/fy, 1) used by perception. Depth is z_C
 // of the first surface hit (not the range along the ray), quantised to `quantization_m`; a
 // pixel whose first surface is nearer than min_range_m or farther than max_range_m (or that
-// sees nothing) is 0 = no return. Rendering is exact for the scene's analytic shapes (ground
+// sees nothing) is 0 = no return; one whose first surface lies between max_range_m and
+// far_returns_m is also flagged beyond_range (the ray is free to the range). Rendering is exact for the scene's analytic shapes (ground
 // plane, cylinders, planar box faces) up to float ray arithmetic (~1e-5 m).
 //
 // How (a ray's parameter is its depth, since its direction has z_C = 1):
@@ -20,7 +21,7 @@
 //    sphere meets the view, over the projected boxes of 0.2 m pieces of it;
 //  - boxes and meshes with Embree 3: 4x4 pixel tiles traced as 16-ray packets (coherent
 //    context), each ray's far limit the nearest depth found so far, so the BVH culls whatever
-//    lies behind a trunk, under the ground or beyond the sensing range.
+//    lies behind a trunk, under the ground or beyond far_returns_m.
 // docs/scene.md has the measured cost.
 //
 // Thread-safety: Render is const and keeps its state on the stack; one DepthCamera may render

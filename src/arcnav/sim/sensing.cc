@@ -365,8 +365,37 @@ __attribute__((target_clones("avx2", "default"))) void ApplyStereoModel(
 }  // namespace
 
 void StereoDepthModel::Apply(long long frame_index, DepthFrame* frame) {
+  beyond_in_.swap(frame->beyond_range);
+  frame->beyond_range.clear();
+  const std::size_t n = frame->depth_m.size();
+  const bool far = !beyond_in_.empty();
+  ARCNAV_THROW_UNLESS(
+      !far || beyond_in_.size() == n,
+      "StereoDepthModel: " << beyond_in_.size() << " beyond-range flags for " << n << " pixels");
+  const float far_z = static_cast<float>(1.5 * frame->intrinsics.max_range_m);
+  if (far) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (beyond_in_[i] != 0) frame->depth_m[i] = far_z;
+    }
+  }
   ApplyStereoModel(depth_, thin_, seed_, frame_index, frame, &disparity_, &opened_, &scratch_,
                    &invalid_);
+  if (!far) return;
+  // The flags that survive: valid in the matcher's passes, no return within range, and not
+  // dropped (a draw of its own, at the far range's dropout probability when depth is enabled).
+  const std::uint64_t key =
+      SplitMix64(seed_ ^ 0xBE70ADULL ^ SplitMix64(static_cast<std::uint64_t>(frame_index)));
+  const double p_drop = depth_.enabled ? depth_.dropout_probability_at_max_range : 0.0;
+  frame->beyond_range.resize(n);
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool dropped = UnitUniform(SplitMix64(key ^ i)) < p_drop;
+    const bool keep =
+        beyond_in_[i] != 0 && invalid_[i] == 0.0f && frame->depth_m[i] == 0.0f && !dropped;
+    frame->beyond_range[i] = keep ? 1 : 0;
+    kept += keep;
+  }
+  if (kept == 0) frame->beyond_range.clear();
 }
 
 // ---- The odometry error model -------------------------------------------------------------

@@ -234,6 +234,9 @@ class StereoDepthModel {
   /// Replaces the ideal depth of `frame` (rendered, 0 = no return) with what the stereo camera
   /// reports. `frame_index` selects the frame's random numbers (the k-th frame of a trial), so
   /// frames do not depend on each other. The frame's intrinsics give f, cx and the range.
+  /// A pixel flagged beyond_range is matched as a surface at 1.5 × max_range_m (it casts
+  /// occlusion bands and is lost in them, and in thin-structure losses); it keeps its flag
+  /// only where it stays valid and survives a dropout at dropout_probability_at_max_range.
   void Apply(long long frame_index, DepthFrame* frame);
 
   const StereoDepthOptions& depth() const { return depth_; }
@@ -245,6 +248,7 @@ class StereoDepthModel {
   std::uint64_t seed_;
   std::vector<float> disparity_, opened_, scratch_;
   std::vector<float> invalid_;  // 1 = invalid (a float mask: the passes vectorise over floats)
+  std::vector<std::uint8_t> beyond_in_;  // the frame's beyond_range flags before the model
 };
 
 /// Statistics of ‖p̂ − p‖ over a flight, sampled at every control tick.

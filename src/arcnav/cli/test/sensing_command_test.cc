@@ -40,11 +40,23 @@ TEST(SensingCommand, SceneWritesTheSensedAndTheIdealFrame) {
   ASSERT_EQ(sensed.width, 424);
   ASSERT_EQ(sensed.height, 240);
   ASSERT_EQ(sensed.pixels.size(), rendered.pixels.size());
-  long both = 0, lost = 0, gained = 0, far_off = 0;
+  long both = 0, lost = 0, gained = 0, gained_off_edge = 0, far_off = 0;
+  const int w = sensed.width, h = sensed.height;
   for (std::size_t i = 0; i < sensed.pixels.size(); ++i) {
     const int z0 = rendered.pixels[i], z = sensed.pixels[i];
     if (z0 == 0) {
-      gained += z != 0;
+      // A return where the range shows none: a flying pixel between a foreground edge and the
+      // surface beyond the range behind it (camera.far_returns_m), so beside a rendered pixel.
+      if (z != 0) {
+        ++gained;
+        const int u = static_cast<int>(i) % w, v = static_cast<int>(i) / w;
+        bool edge = false;
+        for (const auto [du, dv] : {std::pair{-1, 0}, {1, 0}, {0, -1}, {0, 1}}) {
+          const int uu = u + du, vv = v + dv;
+          edge |= uu >= 0 && uu < w && vv >= 0 && vv < h && rendered.pixels[vv * w + uu] != 0;
+        }
+        gained_off_edge += !edge;
+      }
       continue;
     }
     if (z == 0) {
@@ -57,7 +69,8 @@ TEST(SensingCommand, SceneWritesTheSensedAndTheIdealFrame) {
     const double z0_m = z0 * 1e-3;
     far_off += std::abs(z - z0) * 1e-3 > 5.0 * z0_m * z0_m * 0.08 / (212.5 * 0.095) + 0.002;
   }
-  EXPECT_EQ(gained, 0) << "no return where nothing was rendered";
+  EXPECT_EQ(gained_off_edge, 0) << "no return away from a rendered edge";
+  EXPECT_LT(gained, 0.01 * (both + lost)) << "flying pixels against the far background";
   EXPECT_GT(lost, 0.01 * (both + lost)) << "dropouts, occlusion bands, thin structure";
   EXPECT_LT(lost, 0.30 * (both + lost));
   EXPECT_LT(far_off, 0.05 * both);

@@ -46,6 +46,8 @@ QueryStatus RefSee(const DepthFrame& f, const DepthHistoryOptions& o, const Eige
   if (p_C.z() > K.max_range_m) return QueryStatus::kBeyondRange;
   const double d = f.Depth(static_cast<int>(u), static_cast<int>(v));
   if (d == 0.0) {
+    const std::size_t i = static_cast<std::size_t>(v) * K.width_px + static_cast<std::size_t>(u);
+    if (f.BeyondRange(i)) return QueryStatus::kFree;  // a return beyond the range
     return o.no_return_policy == NoReturnPolicy::kFreeToRange ? QueryStatus::kFree
                                                               : QueryStatus::kOccluded;
   }
@@ -81,10 +83,15 @@ std::vector<Eigen::Vector3d> RefSidePlanes(const CameraIntrinsics& K) {
   return n;
 }
 
-// The ball of radius r about p_W lies inside the frame's frustum and range.
-bool RefHolds(const DepthFrame& f, const Eigen::Vector3d& p_W, double r) {
+// The ball of radius r about p_W lies inside the frame's frustum and range (with kUnknown,
+// also beyond min_range_m: nearer, a surface leaves no return).
+bool RefHolds(const DepthFrame& f, const DepthHistoryOptions& o, const Eigen::Vector3d& p_W,
+              double r) {
   const Eigen::Vector3d p_C = f.X_WC.inverse() * p_W;
   if (p_C.z() + r > f.intrinsics.max_range_m) return false;
+  if (o.no_return_policy == NoReturnPolicy::kUnknown && p_C.z() - r < f.intrinsics.min_range_m) {
+    return false;
+  }
   for (const Eigen::Vector3d& n : RefSidePlanes(f.intrinsics)) {
     if (n.dot(p_C) < r) return false;
   }
@@ -107,9 +114,10 @@ struct RefResult {
   int index = -1;
 };
 
-// frames: newest first. The answer rules of depth_history.h, coded independently.
-RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthHistoryOptions& o,
-                   const Eigen::Vector3d& p_W, double r) {
+// frames: newest first; takeoff: the first frame inserted. The answer rules of
+// depth_history.h, coded independently.
+RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthFrame& takeoff,
+                   const DepthHistoryOptions& o, const Eigen::Vector3d& p_W, double r) {
   RefResult out;
   const bool held_view = o.answer_rule == AnswerRule::kHeldView && r > 0.0;
   int first_free = -1;
@@ -118,7 +126,7 @@ RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthHistoryOpti
     if (i == 0) out.status = s;
     if (s != QueryStatus::kFree) continue;
     if (first_free < 0) first_free = static_cast<int>(i);
-    if (held_view && !RefHolds(frames[i], p_W, r)) continue;
+    if (held_view && !RefHolds(frames[i], o, p_W, r)) continue;
     out.index = static_cast<int>(i);
     out.distance = RefNearest(frames[i], p_W);
     out.status = out.distance < r ? QueryStatus::kNearObstacle : QueryStatus::kFree;
@@ -126,9 +134,12 @@ RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthHistoryOpti
   }
   if (first_free < 0) return out;
   // held_view, and no frame holds the ball: the near field of the newest frame seeing p free,
-  // against every frame's points.
+  // or with kUnknown the take-off camera's blind band, against every frame's points.
   const DepthFrame& f = frames[first_free];
-  if ((f.X_WC.inverse() * p_W).norm() > RefNearField(f.intrinsics, r)) {
+  const bool takeoff_zone =
+      o.no_return_policy == NoReturnPolicy::kUnknown &&
+      (p_W - takeoff.X_WC.translation()).norm() <= takeoff.intrinsics.min_range_m + r;
+  if (!takeoff_zone && (f.X_WC.inverse() * p_W).norm() > RefNearField(f.intrinsics, r)) {
     out.status = out.status == QueryStatus::kFree ? QueryStatus::kOutsideView : out.status;
     return out;
   }
@@ -210,7 +221,16 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
   o.max_frames = 1 + static_cast<int>(rng() % 8);
   o.answer_rule = rng() % 2 ? AnswerRule::kHeldView : AnswerRule::kNanoMap;
   const AnalyticScene scene = RandomScene(rng);
-  const std::vector<DepthFrame> all = RandomFrames(scene, K, frames_count, rng);
+  std::vector<DepthFrame> all = RandomFrames(scene, K, frames_count, rng);
+  // Half the scenes flag some pixels without a return as returns beyond the range.
+  if (rng() % 2) {
+    for (DepthFrame& f : all) {
+      f.beyond_range.assign(f.depth_m.size(), 0);
+      for (std::size_t i = 0; i < f.depth_m.size(); ++i) {
+        f.beyond_range[i] = f.depth_m[i] == 0.0f && rng() % 2 ? 1 : 0;
+      }
+    }
+  }
   DepthHistory history(o);
   for (const DepthFrame& f : all) history.Insert(f);
   std::vector<DepthFrame> ref;  // newest first, window applied independently
@@ -226,7 +246,7 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
   std::uniform_real_distribution<double> radius(0.05, 1.5);
   for (const Eigen::Vector3d& p : QueryPoints(all, queries, rng)) {
     const double r = radius(rng);
-    const RefResult want = RefQuery(ref, o, p, r);
+    const RefResult want = RefQuery(ref, all.front(), o, p, r);
     const QueryResult got = history.Query(p, r);
     SCOPED_TRACE(::testing::Message() << "seed " << seed << " p " << p.transpose() << " r " << r);
     ASSERT_EQ(got.frame_index, want.index);
@@ -249,7 +269,7 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
     // point in its camera.
     DepthHistoryOptions nanomap = o;
     nanomap.answer_rule = AnswerRule::kNanoMap;
-    const RefResult want0 = RefQuery(ref, nanomap, p, 0.0);
+    const RefResult want0 = RefQuery(ref, all.front(), nanomap, p, 0.0);
     int cutoff_calls = 0;
     const QueryResult cut = history.Query(p, [&](int i, const Eigen::Vector3d& p_C) {
       ++cutoff_calls;
@@ -283,7 +303,7 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
     for (int k = 0; k < 4; ++k) {
       const Eigen::Vector3d q = p + Eigen::Vector3d(offset(rng), offset(rng), offset(rng));
       const double rq = k % 2 == 0 ? r : radius(rng);
-      const RefResult want_q = RefQuery(ref, o, q, rq);
+      const RefResult want_q = RefQuery(ref, all.front(), o, q, rq);
       const QueryStatus fast_q = history.IsFree(q, rq);
       if (std::abs(want_q.distance - rq) > kTolM) {
         ASSERT_EQ(fast_q, want_q.status) << "near p";
@@ -329,6 +349,99 @@ TEST(DepthHistory, MatchesBruteForceOnFullSizeFrames) {
   }
   EXPECT_GE(histogram[QueryStatus::kNearObstacle], 20);
   EXPECT_GE(histogram[QueryStatus::kFree], 20);
+}
+
+// With kUnknown a camera sees nothing nearer than min_range_m, so a frame must not answer for
+// a ball that reaches into that blind band: a sphere 1 m ahead of a camera whose minimum range
+// is 1.25 m leaves no return in that camera, and only an older frame that saw it from 6 m may
+// answer (the collisions of issue #18: the newest frame vouched for a ball it could not see).
+// The ball about p, 1.6 m ahead, is inside the newest frame's view; the sphere is 0.98–1.22 m
+// from it.
+TEST(DepthHistory, UnknownNeverVouchesForItsBlindBand) {
+  AnalyticScene scene;
+  scene.spheres.push_back({Eigen::Vector3d(1.1, 0.3, 0.0), 0.12});
+  scene.boxes.push_back({Eigen::Vector3d(8.0, -30.0, -30.0), Eigen::Vector3d(9.0, 30.0, 30.0)});
+  CameraIntrinsics K;
+  K.min_range_m = 1.25;
+  const DepthFrame far = scene.Render(K, CameraPose(Eigen::Vector3d(-5, 0, 0), 0, 0), kNsPerSecond);
+  const DepthFrame near =
+      scene.Render(K, CameraPose(Eigen::Vector3d::Zero(), 0, 0), kNsPerSecond + 33'000'000);
+  ASSERT_GT(far.CountValid(), 0);
+  const Eigen::Vector3d p(1.6, 0.0, 0.0);  // 0.46 m from the sphere
+  for (const NoReturnPolicy policy : {NoReturnPolicy::kUnknown, NoReturnPolicy::kFreeToRange}) {
+    DepthHistoryOptions o;
+    o.answer_rule = AnswerRule::kHeldView;
+    o.no_return_policy = policy;
+    DepthHistory h(o);
+    h.Insert(far);
+    h.Insert(near);
+    ASSERT_EQ(h.Visibility(p, 0), QueryStatus::kFree);  // the newest frame sees the wall past p
+    const QueryResult q = h.Query(p, 0.6);
+    if (policy == NoReturnPolicy::kUnknown) {
+      EXPECT_EQ(q.status, QueryStatus::kNearObstacle);
+      EXPECT_EQ(q.frame_index, 1);  // the frame 6 m back
+      // The nearest return of the sphere's side facing that frame: within r, no nearer than
+      // the sphere itself.
+      EXPECT_LT(q.nearest_distance_m, 0.6);
+      EXPECT_GE(q.nearest_distance_m, std::hypot(0.5, 0.3) - 0.12 - 1e-3);
+      EXPECT_EQ(h.IsFree(p, 0.6), QueryStatus::kNearObstacle);
+    } else {
+      // The paper's policy: the sphere's pixels have no return, so they are free to the range
+      // and the newest frame answers without the sphere. This is why a D455 needs kUnknown.
+      EXPECT_EQ(q.status, QueryStatus::kFree);
+      EXPECT_EQ(q.frame_index, 0);
+    }
+  }
+}
+
+// With kUnknown the take-off camera's blind band is assumed clear (nothing could ever see it),
+// and only the take-off camera's: the same point in front of a camera that arrived there is not
+// verified by that camera alone.
+TEST(DepthHistory, UnknownTakeOffZoneIsTheFirstCamerasOnly) {
+  AnalyticScene scene;
+  scene.boxes.push_back({Eigen::Vector3d(8.0, -30.0, -30.0), Eigen::Vector3d(9.0, 30.0, 30.0)});
+  CameraIntrinsics K;
+  K.min_range_m = 1.25;
+  DepthHistoryOptions o;
+  o.answer_rule = AnswerRule::kHeldView;
+  o.no_return_policy = NoReturnPolicy::kUnknown;
+  const Eigen::Vector3d p(1.5, 0.0, 0.0);  // beyond the 1.22 m near field, inside 1.25 + 0.6
+  const DepthFrame here =
+      scene.Render(K, CameraPose(Eigen::Vector3d::Zero(), 0, 0), 2 * kNsPerSecond);
+  DepthHistory takeoff(o);
+  takeoff.Insert(here);
+  EXPECT_EQ(takeoff.IsFree(p, 0.6), QueryStatus::kFree);
+  // The first frame far away (looking the other way): the same frame no longer answers for p.
+  DepthHistory arrived(o);
+  arrived.Insert(scene.Render(K, CameraPose(Eigen::Vector3d(-20, 0, 0), 3.14159, 0), kNsPerSecond));
+  arrived.Insert(here);
+  EXPECT_NE(arrived.IsFree(p, 0.6), QueryStatus::kFree);
+  // After Clear the next frame is the take-off camera again.
+  arrived.Clear();
+  arrived.Insert(here);
+  EXPECT_EQ(arrived.IsFree(p, 0.6), QueryStatus::kFree);
+}
+
+// A pixel without a return whose surface lies beyond the range (DepthFrame::beyond_range) is
+// free to the range under either policy; without the flag kUnknown does not see through it.
+TEST(DepthHistory, BeyondRangeReturnsAreFreeToTheRange) {
+  AnalyticScene scene;
+  scene.boxes.push_back({Eigen::Vector3d(13.0, -60.0, -60.0), Eigen::Vector3d(14.0, 60.0, 60.0)});
+  const CameraIntrinsics K;
+  DepthFrame f = scene.Render(K, CameraPose(Eigen::Vector3d::Zero(), 0, 0), kNsPerSecond);
+  ASSERT_EQ(f.CountValid(), 0);  // the wall is 13 m away, beyond the 10 m range
+  ASSERT_EQ(f.beyond_range.size(), f.depth_m.size());
+  const Eigen::Vector3d p(5.0, 0.5, 0.2);
+  DepthHistoryOptions o;
+  o.answer_rule = AnswerRule::kHeldView;
+  o.no_return_policy = NoReturnPolicy::kUnknown;
+  DepthHistory h(o);
+  h.Insert(f);
+  EXPECT_EQ(h.IsFree(p, 0.6), QueryStatus::kFree);
+  f.beyond_range.clear();
+  DepthHistory plain(o);
+  plain.Insert(f);
+  EXPECT_EQ(plain.IsFree(p, 0.6), QueryStatus::kOccluded);
 }
 
 TEST(DepthHistory, EmptyHistoryIsNoData) {
@@ -614,9 +727,9 @@ TEST(DepthHistory, TheNearFieldFollowsTheRadiusAndTheIntrinsics) {
       // On the axis just inside the near field the frame does not hold the ball: answered by
       // the near-field rule. Just beyond it the frame holds the ball itself.
       const Eigen::Vector3d in = c + 0.99 * near * axis, out = c + 1.01 * near * axis;
-      EXPECT_FALSE(RefHolds(frame, in, r));
+      EXPECT_FALSE(RefHolds(frame, DepthHistoryOptions{}, in, r));
       EXPECT_EQ(h.IsFree(in, r), QueryStatus::kFree);
-      EXPECT_TRUE(RefHolds(frame, out, r));
+      EXPECT_TRUE(RefHolds(frame, DepthHistoryOptions{}, out, r));
       EXPECT_EQ(h.IsFree(out, r), QueryStatus::kFree);
       // In view beyond the near field, half a radius from the right side plane: not held, and
       // so not seen free.
@@ -624,7 +737,7 @@ TEST(DepthHistory, TheNearFieldFollowsTheRadiusAndTheIntrinsics) {
       const Eigen::Vector3d edge =
           c + z * axis + (a1 * z - 0.5 * r * std::sqrt(1 + a1 * a1)) * right;
       ASSERT_EQ(h.Visibility(edge, 0), QueryStatus::kFree);
-      EXPECT_FALSE(RefHolds(frame, edge, r));
+      EXPECT_FALSE(RefHolds(frame, DepthHistoryOptions{}, edge, r));
       EXPECT_EQ(h.IsFree(edge, r), QueryStatus::kOutsideView);
     }
   }

@@ -109,7 +109,9 @@ void ExpectMatchesReference(const TestWorld& w, const DepthCamera& camera,
       const auto [t, id] = Reference(w, o, d);
       const double depth = t * d_C.z();
       // A ray within float precision of a silhouette or a range limit may go either way.
-      bool edge = std::abs(depth - k.min_range_m) < 1e-3 || std::abs(depth - k.max_range_m) < 1e-3;
+      const double far = camera.options().far_returns_m;
+      bool edge = std::abs(depth - k.min_range_m) < 1e-3 ||
+                  std::abs(depth - k.max_range_m) < 1e-3 || std::abs(depth - far) < 1e-3;
       for (const Eigen::Vector3d& e : {Eigen::Vector3d(1e-5, 0, 0), Eigen::Vector3d(-1e-5, 0, 0),
                                        Eigen::Vector3d(0, 1e-5, 0), Eigen::Vector3d(0, -1e-5, 0),
                                        Eigen::Vector3d(0, 0, 1e-5), Eigen::Vector3d(0, 0, -1e-5)}) {
@@ -121,6 +123,10 @@ void ExpectMatchesReference(const TestWorld& w, const DepthCamera& camera,
       }
       ++*checked;
       const float got = f.Depth(u, v);
+      // A surface between the range and far_returns_m: no return, flagged beyond range.
+      const bool beyond = depth > k.max_range_m && depth <= far;
+      ASSERT_EQ(f.BeyondRange(static_cast<std::size_t>(v) * k.width_px + u), beyond)
+          << "pixel " << u << "," << v << " reference " << depth;
       if (!(depth >= k.min_range_m && depth <= k.max_range_m)) {
         ASSERT_EQ(got, 0.0f) << "pixel " << u << "," << v << " reference " << depth;
       } else {
@@ -169,6 +175,14 @@ TEST(DepthCamera, EveryPixelMatchesAnalyticIntersections) {
                         .toRotationMatrix();
     ExpectMatchesReference(w, camera, X_WB, &checked, &ambiguous);
     if (HasFatalFailure()) return;
+    // A short range, so that much of the world lies beyond it, with and without far returns.
+    for (const double far : {0.0, 12.0}) {
+      DepthCameraOptions short_range = options;
+      short_range.intrinsics.max_range_m = 5.0;
+      short_range.far_returns_m = far;
+      ExpectMatchesReference(w, DepthCamera(short_range), X_WB, &checked, &ambiguous);
+      if (HasFatalFailure()) return;
+    }
   }
   EXPECT_LT(ambiguous, checked / 1000);  // the excluded pixels are rare edge cases
 }
@@ -289,6 +303,16 @@ TEST(DepthCamera, OptionsValidateAndMisuseThrows) {
   o = DepthCameraOptions{};
   o.intrinsics.max_range_m = 0.1;
   EXPECT_THROW(DepthCamera{o}, InputError);
+  for (const double far : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    o = DepthCameraOptions{};
+    o.far_returns_m = far;
+    try {
+      DepthCamera{o};
+      ADD_FAILURE() << "far_returns_m " << far << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("camera.far_returns_m"), std::string::npos) << e.what();
+    }
+  }
   const auto loaded = LoadOptions<DepthCameraOptions>(
       ParseYaml("rate_hz: 15\np_BC_m: [0.1, 0, 0]\nintrinsics: {width_px: 64}", "t"), "cam");
   EXPECT_EQ(loaded.intrinsics.width_px, 64);
