@@ -9,6 +9,7 @@
 
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
+#include "arcnav/sim/sensing_hash.h"
 
 namespace arcnav {
 namespace {
@@ -17,30 +18,18 @@ namespace {
 // trunk's rounded front), not a lost structure: such pixels keep their own disparity.
 constexpr float kThinToleranceDisparityPx = 0.25f;
 
-std::uint64_t SplitMix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
-}
+// The passes and their helpers are inlined into each compiled variant of the model (below).
+#define ARCNAV_ALWAYS_INLINE inline __attribute__((always_inline))
 
-// A 32-bit integer hash with good avalanche (Wellons' lowbias32): one per pixel and frame.
-inline std::uint32_t Hash32(std::uint32_t x) {
-  x ^= x >> 16;
-  x *= 0x7feb352dU;
-  x ^= x >> 15;
-  x *= 0x846ca68bU;
-  x ^= x >> 16;
-  return x;
-}
-
-double UnitUniform(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
+using sensing_hash::Hash32;
+using sensing_hash::SplitMix64;
+using sensing_hash::UnitUniform;
 
 // A unit-RMS, zero-mean draw from the four bytes of a hash: an Irwin–Hall sum of four
 // uniforms, close to a Gaussian (bounded at ±3.45σ, kurtosis 2.7 instead of 3) and made of
 // shifts, masks and adds only, so the noise pass vectorises (a table lookup would be a gather,
 // which is slow on CPUs with the gather data sampling mitigation).
-inline float UnitNoise(std::uint32_t h) {
+ARCNAV_ALWAYS_INLINE float UnitNoise(std::uint32_t h) {
   // A byte is uniform on 0..255: mean 127.5, variance (256² − 1) / 12; four of them.
   constexpr float kScale = 0.0067658f;  // 1 / sqrt(4 · 5461.25)
   const std::uint32_t sum = (h & 0xFFu) + ((h >> 8) & 0xFFu) + ((h >> 16) & 0xFFu) + (h >> 24);
@@ -59,7 +48,7 @@ inline Eigen::Matrix3d YawRotation(double yaw) {
 // A flat-window opening (erosion, then dilation, width w) of one line of n samples:
 // out[i] = max_{j<w} min_{l<w} a[clamp(i - j + l)]. Removes peaks narrower than w, keeps
 // plateaus at least w wide, ramps and steps exactly. `e` (n samples) holds the erosion.
-inline void OpenLine(const float* a, int n, int w, float* e, float* out) {
+ARCNAV_ALWAYS_INLINE void OpenLine(const float* a, int n, int w, float* e, float* out) {
   for (int u = 0; u < n; ++u) e[u] = a[u];
   for (int l = 1; l < w; ++l) {
     const int inner = std::max(n - l, 0);
@@ -82,8 +71,8 @@ struct NoisePass {
 };
 
 template <bool kQuantize>
-inline void NoiseRowImpl(const NoisePass& p, const float* d, const float* invalid, int n,
-                         std::uint32_t i0, float* z) {
+ARCNAV_ALWAYS_INLINE void NoiseRowImpl(const NoisePass& p, const float* d, const float* invalid,
+                                       int n, std::uint32_t i0, float* z) {
   const NoisePass q = p;  // locals: no aliasing with the arrays
   for (int u = 0; u < n; ++u) {
     const std::uint32_t i = i0 + static_cast<std::uint32_t>(u);
@@ -106,8 +95,8 @@ inline void NoiseRowImpl(const NoisePass& p, const float* d, const float* invali
   }
 }
 
-inline void NoiseRow(const NoisePass& q, const float* d, const float* invalid, int n,
-                     std::uint32_t i0, float* z) {
+ARCNAV_ALWAYS_INLINE void NoiseRow(const NoisePass& q, const float* d, const float* invalid, int n,
+                                   std::uint32_t i0, float* z) {
   if (q.step > 0.0f) {
     NoiseRowImpl<true>(q, d, invalid, n, i0, z);
   } else {
@@ -191,10 +180,13 @@ StereoDepthModel::StereoDepthModel(const StereoDepthOptions& depth,
 
 namespace {
 
-// The model's passes (StereoDepthModel::Apply), cloned for AVX2: eight lanes and native 32-bit
-// multiplies for the hashes. Every pass is elementwise or a running minimum, and GCC's "avx2"
-// target has no FMA, so both clones compute the same bits on any machine.
-__attribute__((target_clones("avx2", "default"))) void ApplyStereoModel(
+// The model's passes (StereoDepthModel::Apply), compiled twice: for the baseline x86-64 and for
+// AVX2 (eight lanes and native 32-bit multiplies for the hashes), dispatched once per process
+// by __builtin_cpu_supports. Every pass is elementwise or a running minimum, and GCC's "avx2"
+// target has no FMA, so both variants compute the same bits on any machine
+// (StereoDepthModel.Avx2VariantGivesTheSameBitsAsTheDefault). The body and the helpers it calls
+// are always inlined so that each variant vectorises its own copy of every loop.
+ARCNAV_ALWAYS_INLINE void ApplyStereoModelBody(
     const StereoDepthOptions& depth, const ThinStructureOptions& thin, std::uint64_t seed,
     long long frame_index, DepthFrame* frame, std::vector<float>* disparity,
     std::vector<float>* opened, std::vector<float>* scratch, std::vector<float>* invalid_mask) {
@@ -362,11 +354,46 @@ __attribute__((target_clones("avx2", "default"))) void ApplyStereoModel(
   (void)row_d;
 }
 
+void ApplyStereoModelDefault(const StereoDepthOptions& depth, const ThinStructureOptions& thin,
+                             std::uint64_t seed, long long frame_index, DepthFrame* frame,
+                             std::vector<float>* disparity, std::vector<float>* opened,
+                             std::vector<float>* scratch, std::vector<float>* invalid_mask) {
+  ApplyStereoModelBody(depth, thin, seed, frame_index, frame, disparity, opened, scratch,
+                       invalid_mask);
+}
+
+__attribute__((target("avx2"))) void ApplyStereoModelAvx2(
+    const StereoDepthOptions& depth, const ThinStructureOptions& thin, std::uint64_t seed,
+    long long frame_index, DepthFrame* frame, std::vector<float>* disparity,
+    std::vector<float>* opened, std::vector<float>* scratch, std::vector<float>* invalid_mask) {
+  ApplyStereoModelBody(depth, thin, seed, frame_index, frame, disparity, opened, scratch,
+                       invalid_mask);
+}
+
+bool CpuHasAvx2() {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return has;
+}
+
 }  // namespace
 
+StereoDepthModel::Isa StereoDepthModel::DispatchedIsa() {
+  return CpuHasAvx2() ? Isa::kAvx2 : Isa::kDefault;
+}
+
+bool StereoDepthModel::Supports(Isa isa) { return isa == Isa::kDefault || CpuHasAvx2(); }
+
 void StereoDepthModel::Apply(long long frame_index, DepthFrame* frame) {
-  ApplyStereoModel(depth_, thin_, seed_, frame_index, frame, &disparity_, &opened_, &scratch_,
-                   &invalid_);
+  ApplyWith(DispatchedIsa(), frame_index, frame);
+}
+
+void StereoDepthModel::ApplyWith(Isa isa, long long frame_index, DepthFrame* frame) {
+  ARCNAV_THROW_UNLESS(Supports(isa), "StereoDepthModel: this CPU has no AVX2");
+  const auto apply = isa == Isa::kAvx2 ? ApplyStereoModelAvx2 : ApplyStereoModelDefault;
+  apply(depth_, thin_, seed_, frame_index, frame, &disparity_, &opened_, &scratch_, &invalid_);
 }
 
 // ---- The odometry error model -------------------------------------------------------------

@@ -223,7 +223,7 @@ std::uint64_t SensingSeed(std::uint64_t seed, int pair, int run);
 
 /// The fast stereo model (StereoDepthOptions, ThinStructureOptions) applied to rendered frames.
 /// Costs ≈ 0.4 ms per 424×240 frame on one core (benchmarks/sensing_benchmark.cc; the passes
-/// stream row by row and vectorise, with an AVX2 clone). Not thread-safe (scratch buffers);
+/// stream row by row and vectorise, with an AVX2 variant). Not thread-safe (scratch buffers);
 /// one per simulator.
 class StereoDepthModel {
  public:
@@ -235,6 +235,15 @@ class StereoDepthModel {
   /// reports. `frame_index` selects the frame's random numbers (the k-th frame of a trial), so
   /// frames do not depend on each other. The frame's intrinsics give f, cx and the range.
   void Apply(long long frame_index, DepthFrame* frame);
+
+  /// The two compiled variants of the model's passes: the baseline x86-64 and AVX2. Apply runs
+  /// DispatchedIsa() (AVX2 when the CPU has it, decided once per process); both give the same
+  /// bits (tested), so results do not depend on the machine.
+  enum class Isa { kDefault, kAvx2 };
+  static Isa DispatchedIsa();
+  static bool Supports(Isa isa);
+  /// Apply with the given variant; throws InputError if the CPU does not support it.
+  void ApplyWith(Isa isa, long long frame_index, DepthFrame* frame);
 
   const StereoDepthOptions& depth() const { return depth_; }
   const ThinStructureOptions& thin() const { return thin_; }

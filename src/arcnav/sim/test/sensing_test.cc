@@ -5,6 +5,7 @@
 #include "arcnav/sim/sensing.h"
 
 #include <cmath>
+#include <cstring>
 #include <set>
 #include <string>
 
@@ -410,6 +411,56 @@ TEST(StereoDepthModel, SeededAndDeterministicPerFrame) {
   DepthFrame b = StepFrame(1.7f, 5.0f, 150, 190);
   model.Apply(3, &b);
   EXPECT_EQ(b.depth_m, sensed(11, 3));
+}
+
+TEST(StereoDepthModel, Avx2VariantGivesTheSameBitsAsTheDefault) {
+  // The model's passes are compiled twice (baseline x86-64 and AVX2, dispatched once per
+  // process): both variants, called explicitly, on forest frames with branches (edges, thin
+  // structure, occlusion, flying pixels, every part at its defaults and with thin structure
+  // made invalid), must agree bit for bit.
+  if (!StereoDepthModel::Supports(StereoDepthModel::Isa::kAvx2)) {
+    GTEST_SKIP() << "this CPU has no AVX2";
+  }
+  SceneOptions options;
+  options.forest.density_per_m2 = 0.1;
+  options.forest.branches.per_trunk = 2.0;
+  const SceneInstance forest = MakeScene("forest", options, 2);
+  const StartGoalPair& p = forest.pairs.front();
+  const Eigen::Vector3d dir = (p.goal_W - p.start_W).normalized();
+  const DepthCamera camera;
+  ThinStructureOptions invalid_thin;
+  invalid_thin.replacement = ThinReplacement::kInvalid;
+  int frames = 0;
+  for (const ThinStructureOptions& thin : {ThinStructureOptions{}, invalid_thin}) {
+    StereoDepthModel a(StereoDepthOptions{}, thin, 21), b(StereoDepthOptions{}, thin, 21);
+    for (int k = 0; k < 8; ++k) {
+      Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+      X_WB.translation() = p.start_W + 5.0 * k * dir;
+      X_WB.linear() = Eigen::AngleAxisd(std::atan2(dir.y(), dir.x()), Eigen::Vector3d::UnitZ())
+                          .toRotationMatrix();
+      if (forest.scene.DistanceToSurface(X_WB.translation()) < 0.5) continue;  // in a trunk
+      const DepthFrame ideal = camera.Render(forest.scene, X_WB, 0);
+      DepthFrame fa = ideal, fb = ideal;
+      a.ApplyWith(StereoDepthModel::Isa::kDefault, k, &fa);
+      b.ApplyWith(StereoDepthModel::Isa::kAvx2, k, &fb);
+      ASSERT_EQ(fa.depth_m.size(), fb.depth_m.size());
+      EXPECT_EQ(std::memcmp(fa.depth_m.data(), fb.depth_m.data(), fa.depth_m.size() * 4), 0)
+          << "frame " << k;
+      EXPECT_NE(fa.depth_m, ideal.depth_m);  // the model did something
+      ++frames;
+    }
+  }
+  EXPECT_GE(frames, 10);
+  // Apply runs the dispatched variant (AVX2 on this CPU): the same bits as the default's.
+  EXPECT_EQ(StereoDepthModel::DispatchedIsa(), StereoDepthModel::Isa::kAvx2);
+  const DepthFrame ideal = camera.Render(
+      forest.scene, Eigen::Translation3d(p.start_W) * Eigen::Isometry3d::Identity(), 0);
+  StereoDepthModel a(StereoDepthOptions{}, ThinStructureOptions{}, 3);
+  StereoDepthModel b(StereoDepthOptions{}, ThinStructureOptions{}, 3);
+  DepthFrame fa = ideal, fb = ideal;
+  a.Apply(7, &fa);
+  b.ApplyWith(StereoDepthModel::Isa::kDefault, 7, &fb);
+  EXPECT_EQ(std::memcmp(fa.depth_m.data(), fb.depth_m.data(), fa.depth_m.size() * 4), 0);
 }
 
 TEST(SensingOptions, LoadsValidatesAndNamesTheKey) {
