@@ -38,6 +38,8 @@ find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+# The high-fidelity stereo mode's matcher (cv::StereoSGBM, sim/sgm_depth.h).
+find_package(OpenCV REQUIRED COMPONENTS core calib3d imgproc)
 
 if(ARCNAV_BUILD_TESTS)
   enable_testing()

@@ -4,8 +4,11 @@
 # `sensing: [ideal, realistic]`). sensing.mode is the flag's: leave it out of a file you pass
 # with --config, or it must agree with --sensing.
 sensing:
-  depth:                                    # the fast D455 stereo model, on the rendered depth
+  depth:                                    # the D455 stereo model
     enabled: true
+    model: fast                             # fast (on the rendered depth, the keys below and
+                                            # thin_structure) | sgm (an IR pair matched by
+                                            # OpenCV's SGBM, section sgm; slow: for checks)
     baseline_m: 0.095                       # B: the D455's stereo baseline
     subpixel_rms_px: 0.08                   # s: Intel's RMS depth error z^2 s / (f B)
     disparity_step_px: 0.03125              # the D4xx report disparity in 1/32 px
@@ -19,6 +22,30 @@ sensing:
     enabled: true
     min_width_px: 3                         # foreground narrower than this (rows or columns) is lost
     replacement: background                 # background (matched through it) | invalid
+  sgm:                                      # depth.model sgm (src/arcnav/sim/sgm_depth.h)
+    projector:                              # a fixed dot pattern from the left imager's centre
+      enabled: true
+      dot_pitch_px: 3.0                     # jittered grid of the projector [px of the image]
+      dot_probability: 0.7                  # share of the grid's cells with a dot
+      dot_sigma_px: 0.6                     # Gaussian radius of a dot [px]
+      power_grey_at_1m: 160.0               # grey level of a dot's centre at 1 m; falls as 1/r^2
+      seed: 455                             # the pattern (the same in every trial)
+    ambient_grey: 40.0                      # ambient light on a surface [grey levels of 255]
+    texture_contrast: 0.0                   # a stand-in for the scenes' texture (they have none)
+    texture_scale_m: 0.05                   # its feature size
+    noise_rms_grey: 2.0                     # sensor noise on both images
+    supersample: 2                          # samples per pixel and axis (box-filtered)
+    matcher:                                # cv::StereoSGBM's parameters
+      block_size_px: 7
+      num_disparities: 128                  # nearest z = f B / 128 = 0.16 m
+      p1_per_pixel: 8                       # P1 = 8 block^2
+      p2_per_pixel: 32                      # P2 = 32 block^2
+      disp12_max_diff_px: 1                 # left-right check
+      uniqueness_ratio: 10                  # [%]
+      speckle_window_px: 100
+      speckle_range_px: 2
+      pre_filter_cap: 63
+      mode: sgbm                            # sgbm | hh | sgbm_3way | hh4
   odometry:                                 # VIO-like drift; the planner, history, controller see it
     enabled: true
     scale_error_rms: 0.005                  # per flight, a fraction of every displacement

@@ -12,6 +12,7 @@ packages=(
   libeigen3-dev libnanoflann-dev libembree-dev libyaml-cpp-dev libcli11-dev
   libspdlog-dev libfmt-dev libassimp-dev libpng-dev zlib1g-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libopencv-dev
   python3 python3-matplotlib python3-numpy
   chromium fonts-dejavu-core
 )

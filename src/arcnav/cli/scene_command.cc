@@ -2,8 +2,9 @@
 // named scene and writes what it holds — pairs.csv, obstacles.csv (forests), depth.png (16-bit
 // millimetres, 0 = no return, from the first start looking at its goal), depth_preview.png
 // (false colour) and topdown.png. With --sensing realistic, depth.png is the frame the stereo
-// model (sim/sensing.h, the --config file's `sensing:` section) makes of the rendered one, and
-// depth_ideal.png (with depth_ideal_preview.png) is the rendered frame itself.
+// model (sim/sensing.h, the --config file's `sensing:` section; with sensing.depth.model: sgm
+// the high-fidelity mode, sim/sgm_depth.h) makes of the rendered one, and depth_ideal.png (with
+// depth_ideal_preview.png) is the rendered frame itself.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -24,6 +25,7 @@
 #include "arcnav/scene/depth_png.h"
 #include "arcnav/scene/scene_registry.h"
 #include "arcnav/sim/sensing.h"
+#include "arcnav/sim/sgm_depth.h"
 
 namespace arcnav::cli {
 namespace {
@@ -73,8 +75,14 @@ void Run(const SceneArgs& args) {
     DepthFrame f = ideal;
     if (sensing.depth_model()) {
       // The first frame of pair 0, run 0 of a flight with this seed.
-      StereoDepthModel(sensing.depth, sensing.thin_structure, SensingSeed(args.seed, 0, 0))
-          .Apply(0, &f);
+      if (sensing.sgm_depth_model()) {
+        f = SgmDepthModel(sensing.sgm, DepthCameraOptions{}, sensing.depth.baseline_m,
+                          SensingSeed(args.seed, 0, 0))
+                .Sense(s.scene, X_WB, 0, 0);
+      } else {
+        StereoDepthModel(sensing.depth, sensing.thin_structure, SensingSeed(args.seed, 0, 0))
+            .Apply(0, &f);
+      }
       WriteDepthPngMillimetres(args.out + "/depth_ideal.png", ideal);
       WriteDepthPreviewPng(args.out + "/depth_ideal_preview.png", ideal);
       spdlog::info("ideal depth frame from pair 0: {} of {} pixels with a return",

@@ -7,7 +7,11 @@ arcnav_add_library(sim
     flight.cc
     pair_check.cc
     sensing.cc
+    sgm_depth.cc
   DEPS arcnav::planners arcnav::scene arcnav::vehicle nlohmann_json::nlohmann_json)
+# The high-fidelity stereo mode's matcher; OpenCV stays out of the public headers.
+target_link_libraries(arcnav_sim PRIVATE opencv_core opencv_calib3d opencv_imgproc)
+target_include_directories(arcnav_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # The stereo model's passes are branch-free loops over rows; these let GCC vectorise them (as
 # for the depth camera, scene/CMakeLists.txt).
@@ -20,6 +24,7 @@ arcnav_add_test(sim_test
   DEPS arcnav::sim)
 
 arcnav_add_test(sensing_test SOURCES test/sensing_test.cc test/sensing_flight_test.cc
+    test/sgm_depth_test.cc
   DEPS arcnav::sim)
 
 # The measurements of docs/sensing.md (the fast model on planar walls and thin branches).

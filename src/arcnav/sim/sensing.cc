@@ -117,6 +117,8 @@ SensingMode ParseSensingMode(const std::string& text, const std::string& what) {
 }
 
 void StereoDepthOptions::Validate(const std::string& path) const {
+  ARCNAV_THROW_UNLESS(model == DepthModelKind::kFast || model == DepthModelKind::kSgm,
+                      path << ".model: unknown value");
   CheckInRange(path + ".baseline_m", baseline_m, 1e-3, 1.0);
   CheckInRange(path + ".subpixel_rms_px", subpixel_rms_px, 0.0, 5.0);
   CheckInRange(path + ".disparity_step_px", disparity_step_px, 0.0, 1.0);
@@ -134,6 +136,53 @@ void ThinStructureOptions::Validate(const std::string& path) const {
   ARCNAV_THROW_UNLESS(
       replacement == ThinReplacement::kBackground || replacement == ThinReplacement::kInvalid,
       path << ".replacement: unknown value");
+}
+
+void ProjectorOptions::Validate(const std::string& path) const {
+  CheckInRange(path + ".dot_pitch_px", dot_pitch_px, 1.0, 100.0);
+  CheckInRange(path + ".dot_probability", dot_probability, 0.0, 1.0);
+  // A dot wider than a third of the pitch would reach beyond the neighbouring cells the
+  // renderer sums over.
+  CheckInRange(path + ".dot_sigma_px", dot_sigma_px, 0.05, dot_pitch_px / 3.0);
+  CheckInRange(path + ".power_grey_at_1m", power_grey_at_1m, 0.0, 1e5);
+}
+
+void MatcherOptions::Validate(const std::string& path) const {
+  ARCNAV_THROW_UNLESS(block_size_px >= 1 && block_size_px <= 11 && block_size_px % 2 == 1,
+                      path << ".block_size_px: must be odd and in [1, 11], got " << block_size_px);
+  ARCNAV_THROW_UNLESS(
+      num_disparities >= 16 && num_disparities <= 256 && num_disparities % 16 == 0,
+      path << ".num_disparities: must be a multiple of 16 in [16, 256], got " << num_disparities);
+  CheckAtLeast(path + ".p1_per_pixel", p1_per_pixel, 0);
+  ARCNAV_THROW_UNLESS(p2_per_pixel > p1_per_pixel, path << ".p2_per_pixel: must exceed "
+                                                        << "p1_per_pixel (" << p1_per_pixel
+                                                        << "), got " << p2_per_pixel);
+  ARCNAV_THROW_UNLESS(
+      disp12_max_diff_px >= -1 && disp12_max_diff_px <= 256,
+      path << ".disp12_max_diff_px: must be in [-1, 256], got " << disp12_max_diff_px);
+  ARCNAV_THROW_UNLESS(uniqueness_ratio >= 0 && uniqueness_ratio <= 100,
+                      path << ".uniqueness_ratio: must be in [0, 100], got " << uniqueness_ratio);
+  ARCNAV_THROW_UNLESS(
+      speckle_window_px >= 0 && speckle_window_px <= 100000,
+      path << ".speckle_window_px: must be in [0, 100000], got " << speckle_window_px);
+  ARCNAV_THROW_UNLESS(speckle_range_px >= 0 && speckle_range_px <= 256,
+                      path << ".speckle_range_px: must be in [0, 256], got " << speckle_range_px);
+  ARCNAV_THROW_UNLESS(pre_filter_cap >= 1 && pre_filter_cap <= 63,
+                      path << ".pre_filter_cap: must be in [1, 63], got " << pre_filter_cap);
+  ARCNAV_THROW_UNLESS(mode == SgbmMode::kSgbm || mode == SgbmMode::kHh ||
+                          mode == SgbmMode::kSgbm3Way || mode == SgbmMode::kHh4,
+                      path << ".mode: unknown value");
+}
+
+void SgmOptions::Validate(const std::string& path) const {
+  projector.Validate(path + ".projector");
+  CheckInRange(path + ".ambient_grey", ambient_grey, 0.0, 255.0);
+  CheckInRange(path + ".texture_contrast", texture_contrast, 0.0, 1.0);
+  CheckInRange(path + ".texture_scale_m", texture_scale_m, 1e-3, 10.0);
+  CheckInRange(path + ".noise_rms_grey", noise_rms_grey, 0.0, 100.0);
+  ARCNAV_THROW_UNLESS(supersample >= 1 && supersample <= 4,
+                      path << ".supersample: must be in [1, 4], got " << supersample);
+  matcher.Validate(path + ".matcher");
 }
 
 void OdometryErrorOptions::Validate(const std::string& path) const {
@@ -159,6 +208,7 @@ void SensingOptions::Validate(const std::string& path) const {
                       path << ".mode: unknown value");
   depth.Validate(path + ".depth");
   thin_structure.Validate(path + ".thin_structure");
+  sgm.Validate(path + ".sgm");
   odometry.Validate(path + ".odometry");
 }
 

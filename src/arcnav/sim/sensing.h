@@ -15,8 +15,10 @@
 //     sensing.odometry        VIO-like drift: scale error, yaw and position random walks in
 //                             distance and time, altitude steps while stopped, jitter, latency.
 //
-// Not here yet (issue 18): the high-fidelity check of the depth model (an IR stereo pair with a
-// projector pattern and OpenCV's semi-global matcher on the same frames).
+// The high-fidelity check of the fast depth model (sensing.depth.model: sgm, sim/sgm_depth.h):
+// an IR stereo pair of the same frame with a projector dot pattern, matched by OpenCV's
+// semi-global matcher (cv::StereoSGBM); slow (tens of ms per frame), for measurements and
+// spot checks that the fast model is no kinder than a real matcher.
 //
 // Determinism: every random number comes from `SensingSeed(seed, pair, run)` through counter
 // hashes (depth: per frame index and pixel; the depth noise an Irwin–Hall sum of four uniform
@@ -44,11 +46,21 @@ const char* ToString(SensingMode mode);
 /// "ideal" or "realistic"; InputError naming `what` otherwise.
 SensingMode ParseSensingMode(const std::string& text, const std::string& what);
 
+/// Which stereo depth model makes the sensed frames.
+enum class DepthModelKind {
+  kFast,  ///< StereoDepthModel: analytic effects on the rendered depth (≈ 0.4 ms per frame)
+  kSgm,   ///< SgmDepthModel (sim/sgm_depth.h): an IR pair matched by cv::StereoSGBM (slow)
+};
+
 /// The stereo depth model of a RealSense D455 (Intel's D4xx white papers; DESIGN §12). Works in
 /// disparity d = f·B / z [px] of the depth image's own intrinsics (f = fx).
 struct StereoDepthOptions {
   /// Apply this part (with sensing.mode: realistic).
   bool enabled = true;
+  /// fast (the default: the keys below and sensing.thin_structure) | sgm (the keys of
+  /// sensing.sgm; of this section only enabled and baseline_m apply, and thin_structure does
+  /// not: the matcher loses what it loses).
+  DepthModelKind model = DepthModelKind::kFast;
   /// Stereo baseline B [m]: the right imager sits B to the right (+x_C) of the depth (left)
   /// imager. D455: 95 mm.
   double baseline_m = 0.095;
@@ -81,6 +93,9 @@ struct StereoDepthOptions {
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("enabled", &enabled);
+    a->VisitEnum(
+        "model", &model,
+        EnumNames<DepthModelKind>{{DepthModelKind::kFast, "fast"}, {DepthModelKind::kSgm, "sgm"}});
     a->Visit("baseline_m", &baseline_m);
     a->Visit("subpixel_rms_px", &subpixel_rms_px);
     a->Visit("disparity_step_px", &disparity_step_px);
@@ -126,6 +141,124 @@ struct ThinStructureOptions {
                                             {ThinReplacement::kInvalid, "invalid"}});
   }
   void Validate(const std::string& path = "sensing.thin_structure") const;
+};
+
+/// The IR projector of the high-fidelity mode (SgmOptions): a fixed, seeded pattern of dots
+/// projected from the left (depth) camera's centre. The dots sit on a jittered grid in the
+/// projector's image plane, which has the depth image's intrinsics, so a dot's angular size
+/// and the pattern's density are fixed in the left image whatever the range; a surface point's
+/// dot intensity is that of its projection into the projector, which makes the pattern the
+/// same on the surface in both views (and absent where the projector is shadowed).
+struct ProjectorOptions {
+  /// Project the pattern (false: the scene's ambient texture alone).
+  bool enabled = true;
+  /// Grid pitch [px of the depth image]: one cell per dot_pitch_px² pixels.
+  double dot_pitch_px = 3.0;
+  /// Probability that a cell holds a dot (at a uniform position in the inner 70 % of the cell).
+  double dot_probability = 0.7;
+  /// Gaussian radius σ of a dot [px of the depth image].
+  double dot_sigma_px = 0.6;
+  /// Grey level [0–255] of a dot's centre on the surface at 1 m from the projector; it falls
+  /// off as 1 / r² (no surface orientation: every surface is lit as if facing the projector).
+  double power_grey_at_1m = 160.0;
+  /// The pattern's seed (a fixed pattern: the same for every trial and frame).
+  std::uint64_t seed = 455;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("enabled", &enabled);
+    a->Visit("dot_pitch_px", &dot_pitch_px);
+    a->Visit("dot_probability", &dot_probability);
+    a->Visit("dot_sigma_px", &dot_sigma_px);
+    a->Visit("power_grey_at_1m", &power_grey_at_1m);
+    a->Visit("seed", &seed);
+  }
+  void Validate(const std::string& path = "sensing.sgm.projector") const;
+};
+
+/// cv::StereoSGBM's modes: sgbm (5 paths in one pass, OpenCV's default), hh (Hirschmüller's
+/// 8 paths, two passes), sgbm_3way (5 paths, parallel), hh4 (4 paths, parallel).
+enum class SgbmMode { kSgbm, kHh, kSgbm3Way, kHh4 };
+
+/// cv::StereoSGBM's parameters (OpenCV 4.6, calib3d): the semi-global matcher of Hirschmüller
+/// (2008) with Birchfield–Tomasi costs over a block, a left–right check, a uniqueness test and
+/// a speckle filter.
+struct MatcherOptions {
+  /// Matching block [px], odd, 1–11 (OpenCV's blockSize).
+  int block_size_px = 7;
+  /// Disparities searched, a multiple of 16 (OpenCV's numDisparities): 128 ≈ the D4xx' 126,
+  /// nearest z = f·B / 128 = 0.16 m at 424×240.
+  int num_disparities = 128;
+  /// Smoothness penalties P1 = p1_per_pixel · block², P2 = p2_per_pixel · block² (the values
+  /// OpenCV's documentation suggests for one channel: 8 and 32).
+  int p1_per_pixel = 8;
+  int p2_per_pixel = 32;
+  /// Left–right check: the largest disagreement [px] (OpenCV's disp12MaxDiff; < 0: off).
+  int disp12_max_diff_px = 1;
+  /// The best cost must beat the second best by this percentage (uniquenessRatio).
+  int uniqueness_ratio = 10;
+  /// Speckle filter: regions of at most this many pixels whose disparity varies within
+  /// speckle_range_px are removed (0: off).
+  int speckle_window_px = 100;
+  int speckle_range_px = 2;
+  /// Clip of the x-derivative prefilter (preFilterCap).
+  int pre_filter_cap = 63;
+  /// sgbm | hh | sgbm_3way | hh4 (SgbmMode).
+  SgbmMode mode = SgbmMode::kSgbm;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("block_size_px", &block_size_px);
+    a->Visit("num_disparities", &num_disparities);
+    a->Visit("p1_per_pixel", &p1_per_pixel);
+    a->Visit("p2_per_pixel", &p2_per_pixel);
+    a->Visit("disp12_max_diff_px", &disp12_max_diff_px);
+    a->Visit("uniqueness_ratio", &uniqueness_ratio);
+    a->Visit("speckle_window_px", &speckle_window_px);
+    a->Visit("speckle_range_px", &speckle_range_px);
+    a->Visit("pre_filter_cap", &pre_filter_cap);
+    a->VisitEnum("mode", &mode,
+                 EnumNames<SgbmMode>{{SgbmMode::kSgbm, "sgbm"},
+                                     {SgbmMode::kHh, "hh"},
+                                     {SgbmMode::kSgbm3Way, "sgbm_3way"},
+                                     {SgbmMode::kHh4, "hh4"}});
+  }
+  void Validate(const std::string& path = "sensing.sgm.matcher") const;
+};
+
+/// The high-fidelity stereo mode (sensing.depth.model: sgm; sim/sgm_depth.h): the IR images of
+/// the left and right imagers (B = sensing.depth.baseline_m apart, the depth image's
+/// intrinsics, both rendered with the simulator's ray caster) lit by the projector and the
+/// ambient light, with sensor noise, matched by cv::StereoSGBM; z = f·B / d, 0 where the
+/// matcher gives no disparity or z lies outside the camera's range.
+struct SgmOptions {
+  ProjectorOptions projector;
+  /// Grey level [0–255] of the ambient light on a surface (before texture).
+  double ambient_grey = 40.0;
+  /// The scenes carry no texture of their own: a stand-in, a two-octave value noise on the
+  /// surface (in W, so the same on both views) of this relative contrast (0: plain surfaces,
+  /// the projector alone gives texture) ...
+  double texture_contrast = 0.0;
+  /// ... and feature size [m].
+  double texture_scale_m = 0.05;
+  /// Sensor noise: RMS [grey levels] of a Gaussian added to every pixel of both images.
+  double noise_rms_grey = 2.0;
+  /// Samples per pixel and axis: the images are rendered at supersample × the resolution and
+  /// box-filtered (a sensor pixel integrates light over its area; dots are sub-pixel).
+  int supersample = 2;
+  MatcherOptions matcher;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("projector", &projector);
+    a->Visit("ambient_grey", &ambient_grey);
+    a->Visit("texture_contrast", &texture_contrast);
+    a->Visit("texture_scale_m", &texture_scale_m);
+    a->Visit("noise_rms_grey", &noise_rms_grey);
+    a->Visit("supersample", &supersample);
+    a->Visit("matcher", &matcher);
+  }
+  void Validate(const std::string& path = "sensing.sgm") const;
 };
 
 /// VIO-like odometry error (DESIGN §12: 0.5–2 % of the distance flown, yaw drift of a few
@@ -199,6 +332,7 @@ struct SensingOptions {
   SensingMode mode = SensingMode::kIdeal;
   StereoDepthOptions depth;
   ThinStructureOptions thin_structure;
+  SgmOptions sgm;
   OdometryErrorOptions odometry;
 
   template <typename Archive>
@@ -208,12 +342,22 @@ struct SensingOptions {
                                         {SensingMode::kRealistic, "realistic"}});
     a->Visit("depth", &depth);
     a->Visit("thin_structure", &thin_structure);
+    a->Visit("sgm", &sgm);
     a->Visit("odometry", &odometry);
   }
   void Validate(const std::string& path = "sensing") const;
 
   bool realistic() const { return mode == SensingMode::kRealistic; }
-  bool depth_model() const { return realistic() && (depth.enabled || thin_structure.enabled); }
+  bool depth_model() const { return fast_depth_model() || sgm_depth_model(); }
+  /// The fast model (StereoDepthModel) makes the sensed frames.
+  bool fast_depth_model() const {
+    return realistic() && depth.model == DepthModelKind::kFast &&
+           (depth.enabled || thin_structure.enabled);
+  }
+  /// The high-fidelity mode (SgmDepthModel, sim/sgm_depth.h) makes them.
+  bool sgm_depth_model() const {
+    return realistic() && depth.model == DepthModelKind::kSgm && depth.enabled;
+  }
   bool odometry_model() const { return realistic() && odometry.enabled; }
 };
 

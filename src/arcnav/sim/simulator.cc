@@ -69,9 +69,13 @@ Simulator::Simulator(const SimulatorSetup& setup)
   const double distance_m = (setup_.goal_W - setup_.start_W).norm();
   time_limit_s_ = setup_.trial.TimeLimit_s(distance_m, setup_.speed_mps);
   limit_ns_ = FromSeconds(time_limit_s_);
-  if (setup_.sensing.depth_model()) {
+  if (setup_.sensing.fast_depth_model()) {
     depth_model_ = std::make_unique<StereoDepthModel>(
         setup_.sensing.depth, setup_.sensing.thin_structure, setup_.sensing_seed);
+  }
+  if (setup_.sensing.sgm_depth_model()) {
+    sgm_model_ = std::make_unique<SgmDepthModel>(
+        setup_.sensing.sgm, setup_.camera, setup_.sensing.depth.baseline_m, setup_.sensing_seed);
   }
   if (setup_.sensing.odometry_model()) {
     odometry_model_ = std::make_unique<OdometryErrorModel>(setup_.sensing.odometry,
@@ -91,7 +95,9 @@ QuadrotorState Simulator::EstimatedState() const {
 DepthFrame Simulator::RenderFrame() {
   const QuadrotorState& s = quad_.state();
   const Eigen::Isometry3d X_WB = Eigen::Translation3d(s.p_WB) * s.q_WB;
-  DepthFrame frame = camera_.Render(*setup_.scene, X_WB, t_);
+  // The high-fidelity mode renders its own IR pair (from the true pose) and matches it.
+  DepthFrame frame = sgm_model_ ? sgm_model_->Sense(*setup_.scene, X_WB, t_, frame_k_)
+                                : camera_.Render(*setup_.scene, X_WB, t_);
   if (odometry_model_) frame.X_WC = odometry_model_->EstimatePose(X_WB) * camera_.X_BC();
   if (depth_model_) depth_model_->Apply(frame_k_, &frame);
   next_frame_ = CeilToTick(EventTime(++frame_k_, setup_.camera.rate_hz), tick_ns_);

@@ -44,6 +44,7 @@
 #include "arcnav/sim/failure_mode.h"
 #include "arcnav/sim/metrics.h"
 #include "arcnav/sim/sensing.h"
+#include "arcnav/sim/sgm_depth.h"
 #include "arcnav/vehicle/controller.h"
 #include "arcnav/vehicle/quadrotor.h"
 
@@ -166,7 +167,8 @@ class Simulator {
 
   SimulatorSetup setup_;
   DepthCamera camera_;
-  std::unique_ptr<StereoDepthModel> depth_model_;       // null: ideal depth
+  std::unique_ptr<StereoDepthModel> depth_model_;       // the fast model; null: not used
+  std::unique_ptr<SgmDepthModel> sgm_model_;            // sensing.depth.model sgm; null: not
   std::unique_ptr<OdometryErrorModel> odometry_model_;  // null: ideal odometry
   Quadrotor quad_;
   CascadedController controller_;
