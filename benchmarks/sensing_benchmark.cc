@@ -1,5 +1,6 @@
 // The sensor stage's cost per 424x240 frame on one core (docs/sensing.md): the fast stereo
-// model (sim/sensing.h: it must add <= 0.3 ms per frame) and the render of a forest with
+// model (sim/sensing.h: it must add <= 0.3 ms per frame), the high-fidelity SGM mode
+// (sim/sgm_depth.h: the IR pair's render and the match apart) and the render of a forest with
 // branches (thin obstacles).
 //   taskset -c 1 build/benchmarks/sensing_benchmark --benchmark_repetitions=5
 //     --benchmark_report_aggregates_only=true   (one line)
@@ -10,6 +11,7 @@
 #include "arcnav/scene/depth_camera.h"
 #include "arcnav/scene/scene_registry.h"
 #include "arcnav/sim/sensing.h"
+#include "arcnav/sim/sgm_depth.h"
 
 namespace arcnav {
 namespace {
@@ -94,6 +96,35 @@ void BM_RenderForestWithBranches(benchmark::State& state) {
   state.counters["branches"] = static_cast<double>(s.scene.capsules().size());
 }
 BENCHMARK(BM_RenderForestWithBranches)->Arg(0)->Arg(2)->Arg(5)->Unit(benchmark::kMillisecond);
+
+// The high-fidelity mode on the same forest poses (2 branches per trunk): Arg 0 the whole
+// frame (Sense), 1 the IR pair's render alone, 2 cv::StereoSGBM's match alone (of a pair
+// rendered once).
+void BM_SgmDepthModel(benchmark::State& state) {
+  const SceneInstance& s = Forest(2.0);
+  const auto poses = FlightPoses(s);
+  SensingOptions sensing;  // the defaults
+  SgmDepthModel model(sensing.sgm, DepthCameraOptions{}, sensing.depth.baseline_m, 1);
+  const int part = static_cast<int>(state.range(0));
+  const IrStereoPair pair = model.RenderPair(s.scene, poses.front(), 0);
+  DepthFrame frame;
+  long long k = 0;
+  for (auto _ : state) {
+    const Eigen::Isometry3d& X_WB = poses[k % poses.size()];
+    if (part == 0) {
+      frame = model.Sense(s.scene, X_WB, 0, k);
+      benchmark::DoNotOptimize(frame.depth_m.data());
+    } else if (part == 1) {
+      const IrStereoPair p = model.RenderPair(s.scene, X_WB, k);
+      benchmark::DoNotOptimize(p.left.grey.data());
+    } else {
+      model.Match(pair, &frame);
+      benchmark::DoNotOptimize(frame.depth_m.data());
+    }
+    ++k;
+  }
+}
+BENCHMARK(BM_SgmDepthModel)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace arcnav

@@ -6,9 +6,17 @@
 //                                            of forest frames, near depth edges and elsewhere
 //   sensing_measure thin [--frames 4]        survival of branches (capsules) of 1–5 cm at
 //                                            1–8 m before a wall
+//   sensing_measure sgm [--frames 4]         the fast model against the high-fidelity SGM
+//                                            mode (sim/sgm_depth.h) on the same frames: walls
+//                                            at 1–8 m (RMS, invalid, against Intel's formula),
+//                                            then forest frames (invalid, and the share of
+//                                            pixels within 10 cm of the truth at depth edges
+//                                            and on thin structure: the fast model must not
+//                                            exceed SGM's by more than 0.05)
 // Options: --config FILE (a sensing: section for the model's parameters), --seed S,
 // --ranges a,b,c. Prints markdown tables; single-threaded.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -20,6 +28,7 @@
 #include "arcnav/scene/depth_camera.h"
 #include "arcnav/scene/scene_registry.h"
 #include "arcnav/sim/sensing.h"
+#include "arcnav/sim/sgm_depth.h"
 
 namespace arcnav {
 namespace {
@@ -258,11 +267,210 @@ void Thin(const Args& a) {
   }
 }
 
+// ---- The fast model against the SGM mode ----------------------------------------------------
+
+// Per-pixel classes of an ideal frame: near a depth edge (a 4-neighbour more than 0.5 m away,
+// or within 3 px of one) and on thin structure (a foreground at most kThinPx wide in its row or
+// its column: the nearest pixels on both sides that are 0.5 m farther, or without a return,
+// lie within kThinPx + 1 of each other).
+constexpr int kThinPx = 5;
+
+struct PixelClasses {
+  std::vector<std::uint8_t> edge, thin;
+};
+
+PixelClasses Classify(const DepthFrame& ideal) {
+  const CameraIntrinsics& k = ideal.intrinsics;
+  const int W = k.width_px, H = k.height_px;
+  PixelClasses c;
+  c.edge.assign(ideal.depth_m.size(), 0);
+  c.thin.assign(ideal.depth_m.size(), 0);
+  const auto far_from = [&](float z0, int u, int v) {
+    if (u < 0 || u >= W || v < 0 || v >= H) return false;  // outside: unknown, not background
+    const float z = ideal.Depth(u, v);
+    return z <= 0.0f || z > z0 + 0.5f;
+  };
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const float z0 = ideal.Depth(u, v);
+      const float z1 = u + 1 < W ? ideal.Depth(u + 1, v) : z0;
+      const float z2 = v + 1 < H ? ideal.Depth(u, v + 1) : z0;
+      if (std::abs(z0 - z1) > 0.5f || std::abs(z0 - z2) > 0.5f) {
+        for (int dv = -3; dv <= 3; ++dv) {
+          for (int du = -3; du <= 3; ++du) {
+            const int uu = u + du, vv = v + dv;
+            if (uu >= 0 && uu < W && vv >= 0 && vv < H) c.edge[std::size_t(vv) * W + uu] = 1;
+          }
+        }
+      }
+      if (z0 <= 0.0f) continue;
+      const auto thin_along = [&](int du, int dv) {
+        int a = 1, b = 1;
+        while (a <= kThinPx && !far_from(z0, u - a * du, v - a * dv)) ++a;
+        while (b <= kThinPx && !far_from(z0, u + b * du, v + b * dv)) ++b;
+        return a <= kThinPx && b <= kThinPx && a + b - 1 <= kThinPx;
+      };
+      c.thin[std::size_t(v) * W + u] = thin_along(1, 0) || thin_along(0, 1);
+    }
+  }
+  return c;
+}
+
+// Over the pixels of one class with an ideal return: invalid, within 10 cm of the truth
+// ("good"), reported 10 cm or more in front of it ("nearer": conservative, e.g. a matcher's
+// window fattening a foreground), and 0.5 m or more behind it ("beyond": the background seen
+// through a foreground, which hides an obstacle).
+struct ClassStats {
+  long n = 0, invalid = 0, good = 0, nearer = 0, beyond = 0;
+  void Add(float z0, float z) {
+    ++n;
+    invalid += z <= 0.0f;
+    good += z > 0.0f && std::abs(z - z0) <= 0.1f;
+    nearer += z > 0.0f && z <= z0 - 0.1f;
+    beyond += z > 0.0f && z >= z0 + 0.5f;
+  }
+  double share(long x) const { return n > 0 ? static_cast<double>(x) / n : NAN; }
+};
+
+// The forest statistics cover the near field, ideal depth up to this [m]: at 4 m/s one second
+// of flight, and 10 cm is 1.6 σ of Intel's error there (6.3 cm).
+constexpr float kForestMaxDepth_m = 4.0f;
+
+struct ForestStats {
+  ClassStats all, edge, thin;
+};
+
+void AddForest(const DepthFrame& ideal, const PixelClasses& c, const DepthFrame& sensed,
+               ForestStats* s) {
+  for (std::size_t i = 0; i < ideal.depth_m.size(); ++i) {
+    const float z0 = ideal.depth_m[i];
+    if (z0 <= 0.0f || z0 > kForestMaxDepth_m) continue;
+    s->all.Add(z0, sensed.depth_m[i]);
+    if (c.edge[i]) s->edge.Add(z0, sensed.depth_m[i]);
+    if (c.thin[i]) s->thin.Add(z0, sensed.depth_m[i]);
+  }
+}
+
+void Sgm(const Args& a) {
+  const SensingOptions sensing = LoadSensing(a);
+  const DepthCameraOptions camera;
+  const double f = camera.intrinsics.fx_px, B = sensing.depth.baseline_m;
+  const double s = sensing.depth.subpixel_rms_px;
+  const int u_min = 10;
+  SgmOptions textured = sensing.sgm;
+  textured.texture_contrast = 0.5;
+  std::printf(
+      "Walls facing the camera, region u in [%d, %d), v in [10, %d), %d frames per range, "
+      "seed %llu: the fast model and the SGM mode on the same frames (SGM: the projector on a "
+      "plain wall, and on a wall with texture_contrast 0.5). RMS over the valid pixels; gross = "
+      "|disparity error| > 1 px, a share of the valid.\n\n",
+      u_min, camera.intrinsics.width_px - 10, camera.intrinsics.height_px - 10, a.frames,
+      static_cast<unsigned long long>(a.seed));
+  std::printf(
+      "| range [m] | Intel z²s/(fB) [m] | fast RMS [m] | fast invalid | SGM plain RMS [m] | "
+      "SGM plain invalid | SGM plain gross | SGM textured RMS [m] | SGM textured invalid | "
+      "SGM textured gross |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const double z : a.ranges) {
+    const Scene wall = Wall(z);
+    const DepthCamera cam(camera);
+    StereoDepthModel fast(sensing.depth, sensing.thin_structure, a.seed);
+    SgmDepthModel plain(sensing.sgm, camera, B, a.seed);
+    SgmDepthModel tex(textured, camera, B, a.seed);
+    ErrorStats fs, ps, ts;
+    fs.fB = ps.fB = ts.fB = f * B;
+    for (int i = 0; i < a.frames; ++i) {
+      const Eigen::Isometry3d X_WB = BodyAt(0.37 * i);
+      const DepthFrame ideal = cam.Render(wall, X_WB, 0);
+      DepthFrame sensed = ideal;
+      fast.Apply(i, &sensed);
+      fs.Add(sensed, ideal, u_min);
+      ps.Add(plain.Sense(wall, X_WB, 0, i), ideal, u_min);
+      ts.Add(tex.Sense(wall, X_WB, 0, i), ideal, u_min);
+    }
+    std::printf("| %.0f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f |\n", z,
+                z * z * s / (f * B), fs.rms(), fs.invalid(), ps.rms(), ps.invalid(),
+                ps.gross_fraction(), ts.rms(), ts.invalid(), ts.gross_fraction());
+  }
+
+  // Forest frames (ρ = 0.1, 2 branches per trunk) along the pairs, as in `planar`.
+  SceneOptions options;
+  options.forest.density_per_m2 = 0.1;
+  options.forest.branches.per_trunk = 2.0;
+  const SceneInstance forest = MakeScene("forest", options, a.seed);
+  const DepthCamera cam(camera);
+  StereoDepthModel fast(sensing.depth, sensing.thin_structure, a.seed);
+  SgmDepthModel sgm(sensing.sgm, camera, B, a.seed);
+  SgmDepthModel sgm_tex(textured, camera, B, a.seed);
+  ForestStats fs, ss, ts;
+  int frames = 0;
+  for (const StartGoalPair& p : forest.pairs) {
+    const Eigen::Vector3d to_goal = p.goal_W - p.start_W;
+    for (double x = 0.0; x < 60.0 && frames < 2 * a.frames; x += 7.0) {
+      Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+      X_WB.translation() = p.start_W + x * to_goal.normalized();
+      X_WB.linear() =
+          Eigen::AngleAxisd(std::atan2(to_goal.y(), to_goal.x()), Eigen::Vector3d::UnitZ())
+              .toRotationMatrix();
+      if (forest.scene.DistanceToSurface(X_WB.translation()) < 0.5) continue;
+      const DepthFrame ideal = cam.Render(forest.scene, X_WB, 0);
+      const PixelClasses c = Classify(ideal);
+      DepthFrame sensed = ideal;
+      fast.Apply(frames, &sensed);
+      AddForest(ideal, c, sensed, &fs);
+      AddForest(ideal, c, sgm.Sense(forest.scene, X_WB, 0, frames), &ss);
+      AddForest(ideal, c, sgm_tex.Sense(forest.scene, X_WB, 0, frames), &ts);
+      ++frames;
+    }
+  }
+  std::printf(
+      "\nForest (density 0.1, 2 branches per trunk, seed %llu), %d frames, the pixels with an "
+      "ideal return up to %.0f m; edge: within 3 px of a depth jump > 0.5 m; thin: a foreground "
+      "at most %d px wide in its row or column. good = valid and within 0.1 m of the truth; "
+      "nearer = 0.1 m or more in front of it; beyond = 0.5 m or more behind it.\n\n",
+      static_cast<unsigned long long>(a.seed), frames, kForestMaxDepth_m, kThinPx);
+  std::printf(
+      "| pixels | count (share) | model | invalid | good | nearer | beyond |\n"
+      "|---|---|---|---|---|---|---|\n");
+  bool kinder_than_plain = false, kinder_than_textured = false;
+  for (int cls = 0; cls < 3; ++cls) {
+    const char* name = cls == 0 ? "all" : cls == 1 ? "edge" : "thin";
+    const auto pick = [&](const ForestStats& x) -> const ClassStats& {
+      return cls == 0 ? x.all : cls == 1 ? x.edge : x.thin;
+    };
+    const double share = static_cast<double>(pick(fs).n) / fs.all.n;
+    for (int m = 0; m < 3; ++m) {
+      const ClassStats& c = pick(m == 0 ? fs : m == 1 ? ss : ts);
+      const char* model = m == 0 ? "fast" : m == 1 ? "SGM plain" : "SGM textured";
+      std::printf("| %s | %ld (%.3f) | %s | %.3f | %.3f | %.3f | %.3f |\n", name, pick(fs).n, share,
+                  model, c.share(c.invalid), c.share(c.good), c.share(c.nearer), c.share(c.beyond));
+    }
+    // The criterion: the fast model keeps no more thin structure than SGM (good share), and
+    // hides no fewer obstacles behind edges and thin structure (beyond share), each within
+    // 0.05. (At edges the good share is not compared: SGM's fattened foregrounds are reported
+    // nearer, which loses good pixels on the conservative side.)
+    if (cls > 0) {
+      const ClassStats& f = pick(fs);
+      for (int m = 1; m < 3; ++m) {
+        const ClassStats& g = pick(m == 1 ? ss : ts);
+        bool& kinder = m == 1 ? kinder_than_plain : kinder_than_textured;
+        kinder = kinder || f.share(f.beyond) < g.share(g.beyond) - 0.05;
+        if (cls == 2) kinder = kinder || f.share(f.good) > g.share(g.good) + 0.05;
+      }
+    }
+  }
+  std::printf(
+      "\nCriterion (docs/sensing.md): on thin pixels the fast model's good share exceeds SGM's "
+      "by at most 0.05, and on edge and thin pixels its beyond share falls short of SGM's by "
+      "at most 0.05: against SGM plain %s, against SGM textured %s.\n",
+      kinder_than_plain ? "VIOLATED (the fast model is kinder)" : "met",
+      kinder_than_textured ? "VIOLATED (the fast model is kinder)" : "met");
+}
+
 int Main(int argc, char** argv) {
   Args a;
   if (argc < 2) {
     std::fprintf(stderr,
-                 "usage: sensing_measure planar|thin [--frames N] [--config FILE] "
+                 "usage: sensing_measure planar|thin|sgm [--frames N] [--config FILE] "
                  "[--seed S] [--ranges a,b,c]\n");
     return 2;
   }
@@ -289,6 +497,8 @@ int Main(int argc, char** argv) {
     Planar(a);
   else if (a.mode == "thin")
     Thin(a);
+  else if (a.mode == "sgm")
+    Sgm(a);
   else
     throw InputError("sensing_measure: unknown mode " + a.mode);
   return 0;
