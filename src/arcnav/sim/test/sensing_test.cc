@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <set>
 #include <string>
 
@@ -16,6 +17,7 @@
 #include "arcnav/common/yaml_archive.h"
 #include "arcnav/scene/depth_camera.h"
 #include "arcnav/scene/scene_registry.h"
+#include "arcnav/sim/sensing_hash.h"
 
 namespace arcnav {
 namespace {
@@ -411,6 +413,176 @@ TEST(StereoDepthModel, SeededAndDeterministicPerFrame) {
   DepthFrame b = StepFrame(1.7f, 5.0f, 150, 190);
   model.Apply(3, &b);
   EXPECT_EQ(b.depth_m, sensed(11, 3));
+}
+
+// A straightforward, pixel-by-pixel statement of the fast model (the optimised passes stream
+// rows, fuse loops and vectorise; this is what they compute), with the model's own hash keys.
+std::vector<float> ReferenceStereoModel(const StereoDepthOptions& o, const ThinStructureOptions& t,
+                                        std::uint64_t trial_seed, long long frame_index,
+                                        const DepthFrame& frame) {
+  using sensing_hash::Hash32;
+  using sensing_hash::SplitMix64;
+  const CameraIntrinsics& k = frame.intrinsics;
+  const int W = k.width_px, H = k.height_px;
+  const auto at = [W](int u, int v) { return static_cast<std::size_t>(v) * W + u; };
+  const float fB = static_cast<float>(k.fx_px * o.baseline_m);
+  const float min_z = static_cast<float>(k.min_range_m), max_z = static_cast<float>(k.max_range_m);
+  std::vector<float> d(frame.depth_m.size()), invalid(d.size(), 0.0f), z(d.size());
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    d[i] = frame.depth_m[i] > 0.0f ? fB / frame.depth_m[i] : 0.0f;
+  }
+  // Occlusion: u − d right of the least u' − d' of the pixels to the right, or below 0.
+  if (o.enabled && o.occlusion) {
+    for (int v = 0; v < H; ++v) {
+      for (int u = 0; u < W; ++u) {
+        float m = std::numeric_limits<float>::infinity();
+        for (int u2 = u + 1; u2 < W; ++u2) m = std::min(m, static_cast<float>(u2) - d[at(u2, v)]);
+        const float x = static_cast<float>(u) - d[at(u, v)];
+        invalid[at(u, v)] = d[at(u, v)] > 0.0f && (x > m || x < 0.0f) ? 1.0f : 0.0f;
+      }
+    }
+  }
+  // Thin structure: the opening along rows, then along columns (clamped at the borders):
+  // out[i] = max_{j<w} min_{l<w} a[clamp(i − j + l)] with the erosion's index clamped first.
+  if (t.enabled && t.min_width_px > 1) {
+    const int w = t.min_width_px;
+    const auto open = [w](const std::vector<float>& a) {
+      const int n = static_cast<int>(a.size());
+      std::vector<float> e(n), out(n);
+      for (int i = 0; i < n; ++i) {
+        e[i] = a[i];
+        for (int l = 1; l < w; ++l) e[i] = std::min(e[i], a[std::min(i + l, n - 1)]);
+      }
+      for (int i = 0; i < n; ++i) {
+        out[i] = e[i];
+        for (int j = 1; j < w; ++j) out[i] = std::max(out[i], e[std::max(i - j, 0)]);
+      }
+      return out;
+    };
+    std::vector<float> rows(d.size()), opened(d.size());
+    for (int v = 0; v < H; ++v) {
+      const std::vector<float> r = open(std::vector<float>(&d[at(0, v)], &d[at(0, v)] + W));
+      std::copy(r.begin(), r.end(), &rows[at(0, v)]);
+    }
+    for (int u = 0; u < W; ++u) {
+      std::vector<float> c(H);
+      for (int v = 0; v < H; ++v) c[v] = rows[at(u, v)];
+      const std::vector<float> oc = open(c);
+      for (int v = 0; v < H; ++v) opened[at(u, v)] = oc[v];
+    }
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const float lost = d[i] - opened[i] > 0.25f ? 1.0f : 0.0f;
+      if (t.replacement == ThinReplacement::kInvalid) invalid[i] = std::max(invalid[i], lost);
+      d[i] += lost * (opened[i] - d[i]);
+    }
+  }
+  if (!o.enabled) {
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      const float zi = fB / (d[i] > 0.0f ? d[i] : 1.0f);
+      z[i] = invalid[i] == 0.0f && d[i] > 0.0f && zi >= min_z && zi <= max_z ? zi : 0.0f;
+    }
+    return z;
+  }
+  const std::uint64_t seed = SplitMix64(trial_seed ^ 0xD3E97F1A2B3C4D5EULL);
+  const std::uint64_t key = SplitMix64(seed ^ SplitMix64(static_cast<std::uint64_t>(frame_index)));
+  const auto key_noise = static_cast<std::uint32_t>(key);
+  const auto key_dropout = static_cast<std::uint32_t>(SplitMix64(key));
+  const auto key_flying = static_cast<std::uint32_t>(key >> 32);
+  const auto threshold =
+      static_cast<std::uint32_t>(std::min(o.flying_pixel_probability, 1.0) * 4294967295.0);
+  const float step = static_cast<float>(o.disparity_step_px);
+  const float inv_step = step > 0.0f ? 1.0f / step : 0.0f;
+  const float p0 = static_cast<float>(o.dropout_probability);
+  const float dp_per_m = static_cast<float>(
+      (o.dropout_probability_at_max_range - o.dropout_probability) / k.max_range_m);
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const std::size_t i = at(u, v);
+      const auto ui = static_cast<std::uint32_t>(i);
+      float di = d[i];
+      // Flying pixels: the 4-neighbour (left, right, up, down; outside the image: itself) of
+      // the largest disparity difference, if beyond the jump, mixed in with the probability.
+      if (o.flying_pixel_probability > 0.0) {
+        float best = 0.0f, other = di;
+        const int nu[4] = {std::max(u - 1, 0), std::min(u + 1, W - 1), u, u};
+        const int nv[4] = {v, v, std::max(v - 1, 0), std::min(v + 1, H - 1)};
+        for (int q = 0; q < 4; ++q) {
+          const float dj = d[at(nu[q], nv[q])];
+          if (dj > 0.0f && std::abs(dj - di) > best) best = std::abs(dj - di), other = dj;
+        }
+        if (di <= 0.0f) best = 0.0f;
+        const std::uint32_t h = Hash32(ui ^ key_flying);
+        const float mix = static_cast<float>(static_cast<int>(h >> 8)) * 0x1.0p-24f;
+        if (best > static_cast<float>(o.edge_jump_px) && Hash32(h) <= threshold) {
+          di = di + mix * (other - di);
+        }
+      }
+      // Noise (an Irwin–Hall sum of the hash's four bytes), the step, the search range, the
+      // camera's range and the dropouts.
+      const std::uint32_t h = Hash32(ui ^ key_noise), g = Hash32(ui ^ key_dropout);
+      const bool had_return = di > 0.0f;
+      const std::uint32_t sum = (h & 0xFFu) + ((h >> 8) & 0xFFu) + ((h >> 16) & 0xFFu) + (h >> 24);
+      di += static_cast<float>(o.subpixel_rms_px) *
+            ((static_cast<float>(static_cast<int>(sum)) - 510.0f) * 0.0067658f);
+      if (step > 0.0f) di = static_cast<float>(static_cast<int>(di * inv_step + 0.5f)) * step;
+      const float zi = fB / (di > 0.0f ? di : 1.0f);
+      const float u01 = static_cast<float>(static_cast<int>(g >> 8)) * 0x1.0p-24f;
+      const bool ok = invalid[i] == 0.0f && had_return && di > 0.0f &&
+                      di <= static_cast<float>(o.max_disparity_px) && zi >= min_z && zi <= max_z &&
+                      u01 >= p0 + dp_per_m * zi;
+      z[i] = ok ? zi : 0.0f;
+    }
+  }
+  return z;
+}
+
+TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
+  // Forest frames with branches (every effect occurs), the defaults and variations of them,
+  // through both compiled variants: the model is exactly the reference above.
+  SceneOptions options;
+  options.forest.density_per_m2 = 0.1;
+  options.forest.branches.per_trunk = 2.0;
+  const SceneInstance forest = MakeScene("forest", options, 3);
+  const StartGoalPair& p = forest.pairs.front();
+  const Eigen::Vector3d dir = (p.goal_W - p.start_W).normalized();
+  const DepthCamera camera;
+  std::vector<std::pair<StereoDepthOptions, ThinStructureOptions>> variants(5);
+  variants[1].second.replacement = ThinReplacement::kInvalid;
+  variants[1].second.min_width_px = 4;
+  variants[2].first.disparity_step_px = 0.0;
+  variants[2].first.occlusion = false;
+  variants[2].second.enabled = false;
+  variants[3].first.enabled = false;  // thin structure alone
+  variants[4].first.flying_pixel_probability = 1.0;
+  variants[4].first.edge_jump_px = 0.2;
+  int compared = 0;
+  for (std::size_t vi = 0; vi < variants.size(); ++vi) {
+    const auto& [o, t] = variants[vi];
+    for (int k = 0, frames = 0; k < 12 && frames < 3; ++k) {
+      Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+      X_WB.translation() = p.start_W + (3.0 + 5.0 * k) * dir;
+      X_WB.linear() = Eigen::AngleAxisd(std::atan2(dir.y(), dir.x()), Eigen::Vector3d::UnitZ())
+                          .toRotationMatrix();
+      if (forest.scene.DistanceToSurface(X_WB.translation()) < 0.5) continue;
+      const DepthFrame ideal = camera.Render(forest.scene, X_WB, 0);
+      ++frames;
+      const std::vector<float> expected = ReferenceStereoModel(o, t, 17, k, ideal);
+      for (const auto isa : {StereoDepthModel::Isa::kDefault, StereoDepthModel::Isa::kAvx2}) {
+        if (!StereoDepthModel::Supports(isa)) continue;
+        StereoDepthModel model(o, t, 17);
+        DepthFrame f = ideal;
+        model.ApplyWith(isa, k, &f);
+        ASSERT_EQ(f.depth_m.size(), expected.size());
+        long differ = 0;
+        for (std::size_t i = 0; i < expected.size(); ++i) {
+          differ += std::memcmp(&f.depth_m[i], &expected[i], sizeof(float)) != 0;
+        }
+        EXPECT_EQ(differ, 0) << "variant " << vi << " frame " << k;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 30);
 }
 
 TEST(StereoDepthModel, Avx2VariantGivesTheSameBitsAsTheDefault) {

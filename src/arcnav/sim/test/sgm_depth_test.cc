@@ -17,6 +17,7 @@
 #include "arcnav/common/yaml_archive.h"
 #include "arcnav/scene/depth_camera.h"
 #include "arcnav/scene/scene_registry.h"
+#include "arcnav/sim/simulator.h"
 
 namespace arcnav {
 namespace {
@@ -234,6 +235,37 @@ TEST(SgmDepthModel, SeededAndDeterministic) {
   EXPECT_EQ(pair(4, 2), pair(4, 2));
   EXPECT_NE(pair(4, 2), pair(4, 3));  // the sensor noise is the frame's
   EXPECT_NE(pair(4, 2), pair(5, 2));  // and the trial's
+}
+
+TEST(SgmDepthModel, TheSimulatorSensesWithItWhenSelected) {
+  // sensing.depth.model: sgm (odometry off): the simulator's first frame is the SGM mode's
+  // frame of the true pose, the trial's sensing seed and frame index 0, bit for bit, and not
+  // the fast model's.
+  const Scene wall = Wall(3.0);
+  SimulatorSetup setup;
+  setup.scene = &wall;
+  setup.start_W = Eigen::Vector3d(0, 0, 1.5);
+  setup.goal_W = Eigen::Vector3d(2, 0, 1.5);
+  setup.speed_mps = 2.0;
+  setup.sensing.mode = SensingMode::kRealistic;
+  setup.sensing.depth.model = DepthModelKind::kSgm;
+  setup.sensing.odometry.enabled = false;
+  setup.sensing_seed = 77;
+  ASSERT_TRUE(setup.sensing.sgm_depth_model());
+  ASSERT_FALSE(setup.sensing.fast_depth_model());
+  Simulator sim(setup);
+  ASSERT_TRUE(sim.FrameDue());
+  const QuadrotorState truth = sim.state();
+  const Eigen::Isometry3d X_WB = Eigen::Translation3d(truth.p_WB) * truth.q_WB;
+  const DepthFrame f = sim.RenderFrame();
+  SgmDepthModel model(setup.sensing.sgm, setup.camera, setup.sensing.depth.baseline_m, 77);
+  const DepthFrame expected = model.Sense(wall, X_WB, 0, 0);
+  ASSERT_EQ(f.depth_m.size(), expected.depth_m.size());
+  EXPECT_EQ(f.depth_m, expected.depth_m);
+  EXPECT_TRUE(f.X_WC.isApprox(expected.X_WC));
+  DepthFrame fast = DepthCamera(setup.camera).Render(wall, X_WB, 0);
+  StereoDepthModel(setup.sensing.depth, setup.sensing.thin_structure, 77).Apply(0, &fast);
+  EXPECT_NE(f.depth_m, fast.depth_m);
 }
 
 TEST(SgmDepthModel, OptionsAreValidatedNamingTheKey) {
