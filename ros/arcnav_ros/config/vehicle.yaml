@@ -4,7 +4,7 @@
 # them to your mount, or use tf (arcnav_node ~use_tf:=true).
 camera:
   intrinsics:
-    min_range_m: 0.4
+    min_range_m: 0.4   # D455: nearer depths are dropped, i.e. read as no return (below)
     max_range_m: 8.0   # D455 depth is noisy beyond ~8 m
   p_BC_m: [0.10, 0.0, 0.02]
   rpy_BM_rad: [0.0, 0.0, 0.0]
@@ -12,6 +12,15 @@ forward_arc:
   library:                           # the speed is the node's ~speed_mps (vehicle.launch: speed)
     vz_values_mps: [-0.5, 0.0, 0.5]  # a few z primitives on hardware (DESIGN §3)
   collision_radius_m: 0.8
+  history:
+    # unknown, not free_to_range (the simulator's default): a D455 reports 0 ("no return") not
+    # only where nothing lies within range but also where something is there that it cannot
+    # match: random dropouts, the occlusion band beside the left edge of every foreground
+    # object, textureless or sunlit surfaces, branches it drops, and anything nearer than
+    # min_range_m. free_to_range would call such a ray free up to max_range_m, i.e. call the
+    # obstacle on it free space; unknown counts the ray's points as not seen (occluded), so
+    # only space in front of a measured surface is free (docs/perception.md, docs/sensing.md).
+    no_return_policy: unknown
   narrow:                            # the slow pass for narrow passages (docs/ros.md)
     speed_mps: 0.5
     collision_radius_m: 0.6

@@ -15,6 +15,16 @@ YAML::Node Section(const YAML::Node& doc, const std::string& key) {
   return YAML::Clone(SectionOf(doc, key));
 }
 
+PlannerInputs InputsOf(const NodeConfig& config, double speed_mps, std::uint64_t seed) {
+  PlannerInputs in;
+  in.speed_mps = speed_mps;
+  in.speed_source = "~speed_mps";
+  in.seed = seed;
+  in.seed_source = "~seed";
+  in.vehicle_radius_m = config.vehicle_radius_m;
+  return in;
+}
+
 }  // namespace
 
 NodeConfig LoadNodeConfig(const std::string& path, const std::string& planner) {
@@ -57,15 +67,15 @@ double NodeSpeed(const NodeConfig& config, std::optional<double> speed_param) {
 
 std::unique_ptr<Planner> BuildPlanner(const NodeConfig& config, double speed_mps,
                                       std::uint64_t seed, bool keep_details) {
-  PlannerInputs in;
-  in.speed_mps = speed_mps;
-  in.speed_source = "~speed_mps";
-  in.seed = seed;
-  in.seed_source = "~seed";
-  in.vehicle_radius_m = config.vehicle_radius_m;
-  std::unique_ptr<Planner> planner = MakePlanner(config.planner, config.planner_section, in);
+  std::unique_ptr<Planner> planner =
+      MakePlanner(config.planner, config.planner_section, InputsOf(config, speed_mps, seed));
   planner->KeepRoundDetails(keep_details);
   return planner;
+}
+
+YAML::Node ResolvedPlannerSection(const NodeConfig& config, double speed_mps, std::uint64_t seed) {
+  return ResolvePlannerSection(config.planner, config.planner_section,
+                               InputsOf(config, speed_mps, seed));
 }
 
 std::vector<LibraryStrip> LibraryStrips(const Planner& planner, int samples) {

@@ -350,6 +350,21 @@ TEST(NodeConfig, PackageConfigsLoadAndBuildPlanners) {
   EXPECT_LT((X_BC.linear() * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitX()).norm(), 1e-12);
 }
 
+// The vehicle's configuration is the one safe on a D455: a pixel without a return is unknown,
+// not free to range (dropouts, occlusion bands and near obstacles all read 0), and depth nearer
+// than the D455's 0.4 m is dropped.
+TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
+  const std::string dir = std::string(ARCNAV_SOURCE_DIR) + "/ros/arcnav_ros/config/";
+  const NodeConfig v = LoadNodeConfig(dir + "vehicle.yaml", "forward_arc");
+  EXPECT_DOUBLE_EQ(v.min_range_m, 0.4);
+  const YAML::Node resolved = ResolvedPlannerSection(v, NodeSpeed(v, 2.0), 1);
+  EXPECT_EQ(resolved["history"]["no_return_policy"].as<std::string>(), "unknown");
+  // The simulator's flight keeps the paper's default: the difference is the vehicle file's.
+  const NodeConfig sim = LoadNodeConfig(dir + "sim_test.yaml", "forward_arc");
+  EXPECT_EQ(ResolvedPlannerSection(sim, 3.0, 1)["history"]["no_return_policy"].as<std::string>(),
+            "free_to_range");
+}
+
 // Markers come from the generic round view: any planner that keeps its candidates draws.
 TEST(LibraryStrips, DrawTheLastRoundOfEveryPlanner) {
   for (const char* name : {"forward_arc", "florence"}) {

@@ -53,6 +53,10 @@ double NodeSpeed(const NodeConfig& config, std::optional<double> speed_param);
 std::unique_ptr<Planner> BuildPlanner(const NodeConfig& config, double speed_mps,
                                       std::uint64_t seed, bool keep_details);
 
+/// The planner's section as BuildPlanner flies it: every key with its value, defaults
+/// included (ResolvePlannerSection), for the node's start-up log and the tests.
+YAML::Node ResolvedPlannerSection(const NodeConfig& config, double speed_mps, std::uint64_t seed);
+
 /// One candidate of the last planning round, for markers (the paper's colours).
 struct LibraryStrip {
   enum Kind { kInfeasible, kFeasible, kChosen, kChosenStop } kind = kInfeasible;
