@@ -30,3 +30,7 @@ ros:
     depth_timeout_s: 0.3
     bad_input_hold_s: 0.5
     time_jump_hold_s: 1.0
+    time_jump_tolerance_s: 0.05  # a ROS clock step this far off the real one is a jump
+  odometry:                      # every message is checked (docs/ros.md "Safety behaviour")
+    quaternion_norm_tolerance: 1.0e-3  # |norm - 1| beyond: rejected, not normalised
+    max_future_stamp_s: 0.05     # a stamp further ahead of the node's clock: rejected

@@ -11,6 +11,8 @@
   <arg name="goal" default="goal"/>
   <arg name="world_frame" default="world"/>
   <arg name="body_frame" default="base_link"/>
+  <!-- the odometry's child_frame_id (checked on every message) -->
+  <arg name="odometry_child_frame" default="$(arg body_frame)"/>
   <arg name="use_tf" default="false"/>
   <arg name="velocity_in_body" default="true"/>
 
@@ -21,6 +23,7 @@
     <param name="seed" value="$(arg seed)"/>
     <param name="world_frame" value="$(arg world_frame)"/>
     <param name="body_frame" value="$(arg body_frame)"/>
+    <param name="odometry_child_frame" value="$(arg odometry_child_frame)"/>
     <param name="use_tf" value="$(arg use_tf)"/>
     <param name="velocity_in_body" value="$(arg velocity_in_body)"/>
     <remap from="depth/image" to="$(arg depth_image)"/>

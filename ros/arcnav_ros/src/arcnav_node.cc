@@ -5,8 +5,10 @@
 // is committed, so the planner's committed schedule runs out into its verified stop.
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
@@ -66,8 +68,19 @@ class ArcnavNode {
     pnh_.param("depth_timeout_s", wd.depth_timeout_s, wd.depth_timeout_s);
     pnh_.param("bad_input_hold_s", wd.bad_input_hold_s, wd.bad_input_hold_s);
     pnh_.param("time_jump_hold_s", wd.time_jump_hold_s, wd.time_jump_hold_s);
+    pnh_.param("time_jump_tolerance_s", wd.time_jump_tolerance_s, wd.time_jump_tolerance_s);
     wd.Validate();
     watchdog_ = ros_logic::Watchdog(wd);
+
+    odometry_checks_ = config.odometry;
+    pnh_.param("quaternion_norm_tolerance", odometry_checks_.quaternion_norm_tolerance,
+               odometry_checks_.quaternion_norm_tolerance);
+    pnh_.param("max_future_stamp_s", odometry_checks_.max_future_stamp_s,
+               odometry_checks_.max_future_stamp_s);
+    odometry_checks_.world_frame = world_frame_;
+    pnh_.param<std::string>("odometry_child_frame", odometry_checks_.child_frame, body_frame_);
+    odometry_checks_.velocity_in_body = velocity_in_body_;
+    odometry_checks_.Validate();
 
     const std::vector<double> p = GetVector(pnh_, "p_BC_m", config.p_BC_m);
     const std::vector<double> r = GetVector(pnh_, "rpy_BM_rad", config.rpy_BM_rad);
@@ -85,7 +98,11 @@ class ArcnavNode {
     if (!(rate_hz > 0 && rate_hz <= 1000))
       throw InputError("~reference_rate_hz: must be in (0, 1000]");
     tick_s_ = 1.0 / rate_hz;
-    clock_ = std::make_unique<ros_logic::MonotonicClock>(tick_s_, std::max(1.0, 20 * tick_s_));
+    // A forward step beyond max(1 s, 20 ticks) is a jump whatever the steady clock says (a
+    // stall that long is a fault); shorter ones are checked against the steady clock in real
+    // time and against the tick in sim time (MonotonicClock).
+    clock_ = std::make_unique<ros_logic::MonotonicClock>(tick_s_, std::max(1.0, 20 * tick_s_),
+                                                         wd.time_jump_tolerance_s);
 
     // TCP_NODELAY: small messages must not wait for Nagle's algorithm (a late odometry
     // message reads as stale).
@@ -107,10 +124,37 @@ class ArcnavNode {
     ROS_INFO("arcnav_node: planner %s at %.2f m/s, plans every %.1f ms, reference at %.0f Hz%s",
              planner_name_.c_str(), speed_mps, ToSeconds(period_ns_) * 1e3, rate_hz,
              config_path.empty() ? " (built-in defaults)" : (", config " + config_path).c_str());
+    if (planner_name_ == "forward_arc") {
+      const YAML::Node resolved =
+          ros_logic::ResolvedPlannerSection(config, speed_mps, static_cast<std::uint64_t>(seed));
+      ROS_INFO("arcnav_node: depth pixels without a return are %s (history.no_return_policy)",
+               resolved["history"]["no_return_policy"].as<std::string>().c_str());
+    }
+    ROS_INFO("arcnav_node: odometry in '%s' with child '%s', twist in the %s frame",
+             odometry_checks_.world_frame.c_str(), odometry_checks_.child_frame.c_str(),
+             velocity_in_body_ ? "child" : "world");
   }
 
  private:
   TimeNs NowPlanner() const { return clock_->ToPlanner(ToNs(ros::Time::now())); }
+
+  // Steady time for rate limits and, in real time, for the clock-jump check.
+  static TimeNs SteadyNs() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(
+               std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  }
+
+  // A warning per kind of fault at most once a second, with the count of those held back.
+  void Warn(const std::string& kind, const std::string& text) {
+    int held_back = 0;
+    if (!log_throttle_.Allow(kind, SteadyNs(), &held_back)) return;
+    if (held_back > 0) {
+      ROS_WARN("arcnav_node: %s (%d more since the last such warning)", text.c_str(), held_back);
+    } else {
+      ROS_WARN("arcnav_node: %s", text.c_str());
+    }
+  }
 
   void OnCameraInfo(const sensor_msgs::CameraInfo& msg) {
     info_.width = static_cast<int>(msg.width);
@@ -170,7 +214,7 @@ class ArcnavNode {
     }
     try {
       planner_->AddDepthFrame(*converted.frame);
-      watchdog_.DepthReceived(stamp);
+      watchdog_.DepthReceived(stamp, now);
     } catch (const std::exception& e) {
       watchdog_.PlannerError(now);
       ROS_WARN_THROTTLE(1.0, "arcnav_node: planner rejected a depth frame (committed stop): %s",
@@ -180,38 +224,29 @@ class ArcnavNode {
 
   void OnOdometry(const nav_msgs::Odometry& msg) {
     const TimeNs now = NowPlanner();
-    if (!msg.header.frame_id.empty() && msg.header.frame_id != world_frame_) {
-      watchdog_.BadInput(now);
-      ROS_WARN_THROTTLE(1.0, "arcnav_node: odometry in frame '%s', expected '%s': ignored",
-                        msg.header.frame_id.c_str(), world_frame_.c_str());
-      return;
-    }
-    Odometry o;
-    o.stamp_ns = clock_->ToPlanner(ToNs(msg.header.stamp));
+    ros_logic::OdometryView view;
+    view.frame_id = msg.header.frame_id;
+    view.child_frame_id = msg.child_frame_id;
+    view.stamp_ns = clock_->ToPlanner(ToNs(msg.header.stamp));
     const auto& p = msg.pose.pose.position;
     const auto& q = msg.pose.pose.orientation;
     const auto& v = msg.twist.twist.linear;
     const auto& w = msg.twist.twist.angular;
-    o.p_WB = {p.x, p.y, p.z};
-    o.q_WB = Eigen::Quaterniond(q.w, q.x, q.y, q.z);
-    const double qn = o.q_WB.norm();
-    if (!o.p_WB.allFinite() || !std::isfinite(qn) || std::abs(qn - 1.0) > 1e-2 ||
-        !std::isfinite(v.x + v.y + v.z + w.x + w.y + w.z)) {
+    view.p_WB = {p.x, p.y, p.z};
+    view.q_WB = Eigen::Quaterniond(q.w, q.x, q.y, q.z);
+    view.v = {v.x, v.y, v.z};
+    view.w_B = {w.x, w.y, w.z};
+    const ros_logic::CheckedOdometry checked =
+        ros_logic::CheckOdometry(view, odometry_checks_, now, odometry_.newest());
+    if (!checked.odometry) {
       watchdog_.BadInput(now);
-      ROS_WARN_THROTTLE(
-          1.0, "arcnav_node: non-finite odometry or non-unit quaternion: ignored (committed stop)");
+      Warn(std::string("odometry ") + ros_logic::ToString(checked.fault),
+           "odometry rejected (" + std::string(ros_logic::ToString(checked.fault)) +
+               "): " + checked.error + "; committed stop");
       return;
     }
-    o.q_WB.normalize();
-    const Eigen::Vector3d v_msg(v.x, v.y, v.z);
-    o.v_WB = velocity_in_body_ ? Eigen::Vector3d(o.q_WB * v_msg) : v_msg;
-    o.w_B = {w.x, w.y, w.z};
-    if (!odometry_.Add(o)) {
-      watchdog_.BadInput(now);
-      ROS_WARN_THROTTLE(1.0,
-                        "arcnav_node: odometry stamp went backwards: ignored (committed stop)");
-      return;
-    }
+    const Odometry& o = *checked.odometry;
+    odometry_.Add(o);  // checked against the newest: never refused
     try {
       if (!initialized_) {
         planner_->Reset(FlatState::Hover(o.p_WB, ros_logic::YawOf(o.q_WB)), now);
@@ -222,7 +257,7 @@ class ArcnavNode {
                  o.p_WB.y(), o.p_WB.z());
       }
       planner_->AddOdometry(o);
-      watchdog_.OdometryReceived(o.stamp_ns);
+      watchdog_.OdometryReceived(o.stamp_ns, now);
     } catch (const std::exception& e) {
       watchdog_.PlannerError(now);
       ROS_WARN_THROTTLE(1.0, "arcnav_node: planner rejected odometry (committed stop): %s",
@@ -253,12 +288,21 @@ class ArcnavNode {
 
   void OnTick(const ros::TimerEvent&) {
     const ros::Time now_ros = ros::Time::now();
-    const ros_logic::MonotonicClock::Tick tick = clock_->Advance(ToNs(now_ros));
+    const TimeNs steady = SteadyNs();
+    const ros_logic::MonotonicClock::Tick tick = clock_->Advance(
+        ToNs(now_ros), ros::Time::isSimTime() ? std::nullopt : std::optional<TimeNs>(steady));
     const TimeNs t = tick.planner_ns;
     if (tick.jumped) {
       watchdog_.TimeJump(t);
-      ROS_WARN("arcnav_node: clock jumped by %.3f s: committed stop, no planning for %.1f s",
-               tick.jump_s, watchdog_.options().time_jump_hold_s);
+      char text[200];
+      std::snprintf(
+          text, sizeof(text),
+          "ROS clock stepped %.3f s in a %.3f s tick (%s %.3f s): a jump; the "
+          "reference holds its time, committed stop, no planning for %.1f s",
+          tick.jump_s, tick_s_, ros::Time::isSimTime() ? "sim time, tolerance" : "steady clock",
+          ros::Time::isSimTime() ? watchdog_.options().time_jump_tolerance_s : tick.steady_step_s,
+          watchdog_.options().time_jump_hold_s);
+      Warn("time_jump", text);
     }
     const NodeStatus status = watchdog_.Check(t);
     if (!initialized_) {
@@ -371,6 +415,8 @@ class ArcnavNode {
   std::unique_ptr<Planner> planner_;
   TimeNs period_ns_ = 0, next_plan_ns_ = 0, last_path_ns_ = INT64_MIN / 2;
   ros_logic::Watchdog watchdog_;
+  ros_logic::OdometryCheckOptions odometry_checks_;
+  ros_logic::LogThrottle log_throttle_{1.0};
   std::unique_ptr<ros_logic::MonotonicClock> clock_;
   ros_logic::OdometryBuffer odometry_;
   ros_logic::ReferenceGuard guard_;

@@ -34,7 +34,7 @@ NodeConfig LoadNodeConfig(const std::string& path, const std::string& planner) {
   std::set<std::string> known{"camera", "vehicle", "ros", "trial", "scene"};
   for (const auto& p : PlannerNames()) known.insert(p);
   CheckSections(doc, known, what);
-  CheckSections(Section(doc, "ros"), {"watchdog"}, what + ": ros");
+  CheckSections(Section(doc, "ros"), {"watchdog", "odometry"}, what + ": ros");
   const auto camera = LoadOptions<DepthCameraOptions>(Section(doc, "camera"), "camera");
   const auto vehicle = LoadOptions<VehicleParams>(Section(doc, "vehicle"), "vehicle");
   NodeConfig c;
@@ -46,6 +46,8 @@ NodeConfig LoadNodeConfig(const std::string& path, const std::string& planner) {
   c.vehicle_radius_m = vehicle.radius_m;
   c.watchdog =
       LoadOptions<WatchdogOptions>(Section(Section(doc, "ros"), "watchdog"), "ros.watchdog");
+  c.odometry =
+      LoadOptions<OdometryCheckOptions>(Section(Section(doc, "ros"), "odometry"), "ros.odometry");
   c.planner_section = Section(doc, planner);
   c.planner = planner;
   return c;

@@ -146,6 +146,7 @@ void WatchdogOptions::Validate(const std::string& path) const {
   CheckPositive(path + ".depth_timeout_s", depth_timeout_s);
   CheckNonNegative(path + ".bad_input_hold_s", bad_input_hold_s);
   CheckNonNegative(path + ".time_jump_hold_s", time_jump_hold_s);
+  CheckPositive(path + ".time_jump_tolerance_s", time_jump_tolerance_s);
 }
 
 Watchdog::Watchdog(const WatchdogOptions& options) : options_(options) { options_.Validate(); }
@@ -166,14 +167,19 @@ NodeStatus Watchdog::Check(TimeNs now_ns) const {
   return NodeStatus::kOk;
 }
 
-MonotonicClock::MonotonicClock(double nominal_step_s, double max_forward_step_s)
-    : nominal_ns_(FromSeconds(nominal_step_s)), max_forward_ns_(FromSeconds(max_forward_step_s)) {
-  ARCNAV_THROW_UNLESS(nominal_ns_ > 0 && max_forward_ns_ >= nominal_ns_,
-                      "clock: need 0 < nominal step <= max forward step");
+MonotonicClock::MonotonicClock(double nominal_step_s, double max_forward_step_s,
+                               double jump_tolerance_s)
+    : nominal_ns_(FromSeconds(nominal_step_s)),
+      max_forward_ns_(FromSeconds(max_forward_step_s)),
+      tolerance_ns_(FromSeconds(jump_tolerance_s)) {
+  ARCNAV_THROW_UNLESS(nominal_ns_ > 0 && max_forward_ns_ >= nominal_ns_ && tolerance_ns_ > 0,
+                      "clock: need 0 < nominal step <= max forward step and a positive tolerance");
 }
 
-MonotonicClock::Tick MonotonicClock::Advance(TimeNs ros_ns) {
+MonotonicClock::Tick MonotonicClock::Advance(TimeNs ros_ns, std::optional<TimeNs> steady_ns) {
   Tick tick;
+  const std::optional<TimeNs> last_steady = last_steady_ns_;
+  last_steady_ns_ = steady_ns;
   if (!last_ros_ns_) {
     last_ros_ns_ = ros_ns;
     offset_ns_ = 0;
@@ -182,7 +188,15 @@ MonotonicClock::Tick MonotonicClock::Advance(TimeNs ros_ns) {
     return tick;
   }
   const TimeNs step = ros_ns - *last_ros_ns_;
-  if (step < 0 || step > max_forward_ns_) {
+  bool jumped = step < 0 || step > max_forward_ns_;
+  if (steady_ns && last_steady) {
+    const TimeNs steady_step = *steady_ns - *last_steady;
+    tick.steady_step_s = ToSeconds(steady_step);
+    jumped = jumped || std::abs(step - steady_step) > tolerance_ns_;
+  } else {
+    jumped = jumped || step > nominal_ns_ + tolerance_ns_;
+  }
+  if (jumped) {
     tick.jumped = true;
     tick.jump_s = ToSeconds(step);
     // Continue the planner clock by one nominal step from where it was.
@@ -192,6 +206,129 @@ MonotonicClock::Tick MonotonicClock::Advance(TimeNs ros_ns) {
   last_planner_ns_ = ros_ns + offset_ns_;
   tick.planner_ns = last_planner_ns_;
   return tick;
+}
+
+void OdometryCheckOptions::Validate(const std::string& path) const {
+  CheckInRange(path + ".quaternion_norm_tolerance", quaternion_norm_tolerance, 1e-12, 0.1);
+  CheckInRange(path + ".max_future_stamp_s", max_future_stamp_s, 0.0, 1.0);
+  ARCNAV_THROW_UNLESS(!world_frame.empty(), "~world_frame: must not be empty");
+  ARCNAV_THROW_UNLESS(!child_frame.empty(), "~odometry_child_frame: must not be empty");
+  ARCNAV_THROW_UNLESS(!(velocity_in_body && child_frame == world_frame),
+                      "~odometry_child_frame '"
+                          << child_frame << "' is the world frame, so the twist is in the world "
+                          << "frame (REP-105): set ~velocity_in_body:=false");
+}
+
+const char* ToString(OdometryFault fault) {
+  switch (fault) {
+    case OdometryFault::kNone:
+      return "none";
+    case OdometryFault::kWrongFrame:
+      return "wrong_frame";
+    case OdometryFault::kWrongChildFrame:
+      return "wrong_child_frame";
+    case OdometryFault::kNonFinite:
+      return "non_finite";
+    case OdometryFault::kQuaternionNorm:
+      return "quaternion_norm";
+    case OdometryFault::kFutureStamp:
+      return "future_stamp";
+    case OdometryFault::kStampBackwards:
+      return "stamp_backwards";
+  }
+  return "unknown";
+}
+
+namespace {
+
+std::string Format(const Eigen::Vector3d& x) {
+  std::ostringstream s;
+  s << "(" << x.x() << ", " << x.y() << ", " << x.z() << ")";
+  return s.str();
+}
+
+}  // namespace
+
+CheckedOdometry CheckOdometry(const OdometryView& m, const OdometryCheckOptions& o, TimeNs now_ns,
+                              const Odometry* newest) {
+  CheckedOdometry out;
+  const auto fail = [&](OdometryFault fault, const std::string& why) {
+    out.fault = fault;
+    out.error = why;
+    return out;
+  };
+  if (m.frame_id != o.world_frame) {
+    return fail(OdometryFault::kWrongFrame, "header.frame_id '" + m.frame_id +
+                                                "' is not the world frame '" + o.world_frame +
+                                                "' (~world_frame)");
+  }
+  if (m.child_frame_id != o.child_frame) {
+    return fail(OdometryFault::kWrongChildFrame, "child_frame_id '" + m.child_frame_id +
+                                                     "' is not the body frame '" + o.child_frame +
+                                                     "' (~odometry_child_frame)");
+  }
+  const Eigen::Vector4d q = m.q_WB.coeffs();
+  if (!m.p_WB.allFinite()) {
+    return fail(OdometryFault::kNonFinite, "position " + Format(m.p_WB) + " is not finite");
+  }
+  if (!q.allFinite()) {
+    std::ostringstream s;
+    s << "orientation (w " << m.q_WB.w() << ", x " << m.q_WB.x() << ", y " << m.q_WB.y() << ", z "
+      << m.q_WB.z() << ") is not finite";
+    return fail(OdometryFault::kNonFinite, s.str());
+  }
+  if (!m.v.allFinite()) {
+    return fail(OdometryFault::kNonFinite, "linear velocity " + Format(m.v) + " is not finite");
+  }
+  if (!m.w_B.allFinite()) {
+    return fail(OdometryFault::kNonFinite, "angular velocity " + Format(m.w_B) + " is not finite");
+  }
+  const double norm = q.norm();
+  if (std::abs(norm - 1.0) > o.quaternion_norm_tolerance) {
+    std::ostringstream s;
+    s << "orientation quaternion has norm " << norm << ", |norm - 1| > "
+      << o.quaternion_norm_tolerance << " (ros.odometry.quaternion_norm_tolerance)";
+    return fail(OdometryFault::kQuaternionNorm, s.str());
+  }
+  if (m.stamp_ns - now_ns > FromSeconds(o.max_future_stamp_s)) {
+    std::ostringstream s;
+    s << "stamp " << ToSeconds(m.stamp_ns - now_ns) << " s ahead of the node's clock (limit "
+      << o.max_future_stamp_s << " s, ros.odometry.max_future_stamp_s)";
+    return fail(OdometryFault::kFutureStamp, s.str());
+  }
+  if (newest && m.stamp_ns < newest->stamp_ns) {
+    std::ostringstream s;
+    s << "stamp " << ToSeconds(newest->stamp_ns - m.stamp_ns)
+      << " s before the newest accepted odometry";
+    return fail(OdometryFault::kStampBackwards, s.str());
+  }
+  Odometry a;
+  a.stamp_ns = m.stamp_ns;
+  a.p_WB = m.p_WB;
+  a.q_WB = m.q_WB.normalized();
+  a.v_WB = o.velocity_in_body ? Eigen::Vector3d(a.q_WB * m.v) : m.v;
+  a.w_B = m.w_B;
+  out.odometry = a;
+  return out;
+}
+
+bool LogThrottle::Allow(const std::string& kind, TimeNs now_ns, int* suppressed) {
+  auto it =
+      std::find_if(kinds_.begin(), kinds_.end(), [&](const auto& k) { return k.first == kind; });
+  if (it == kinds_.end()) {
+    kinds_.push_back({kind, Entry{now_ns, 0}});
+    if (suppressed) *suppressed = 0;
+    return true;
+  }
+  Entry& e = it->second;
+  if (now_ns - e.last_ns < period_ns_) {
+    ++e.suppressed;
+    return false;
+  }
+  if (suppressed) *suppressed = e.suppressed;
+  e.last_ns = now_ns;
+  e.suppressed = 0;
+  return true;
 }
 
 bool OdometryBuffer::Add(const Odometry& odometry) {

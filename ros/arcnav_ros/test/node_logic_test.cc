@@ -58,6 +58,35 @@ Image16 MakeImage16(std::mt19937_64& rng, int w, int h, int pad, bool big_endian
   return im;
 }
 
+// A Forward-Arc planner flying straight through free space for `rounds` rounds from t = 0, its
+// odometry and depth following its own reference. Returns the time of the next round.
+TimeNs FlyStraight(ForwardArcPlanner& planner, int rounds) {
+  const FlatState start = FlatState::Hover({0, 0, 1.5}, 0.0);
+  planner.Reset(start, 0);
+  planner.SetGoal({40, 0, 1.5});
+  CameraIntrinsics k;
+  DepthFrame frame;
+  frame.intrinsics = k;
+  frame.depth_m.assign(static_cast<std::size_t>(k.width_px) * k.height_px, 0.0f);  // all free
+  TimeNs t = 0;
+  for (int round = 0; round < rounds; ++round) {
+    const FlatState ref = planner.Reference(t);
+    Odometry o;
+    o.stamp_ns = t;
+    o.p_WB = ref.p_W;
+    o.v_WB = ref.v_W;
+    frame.stamp_ns = t;
+    frame.X_WC = Eigen::Translation3d(ref.p_W) *
+                 Eigen::Quaterniond(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()));
+    planner.AddOdometry(o);
+    planner.AddDepthFrame(frame);
+    planner.Plan(t);
+    t += planner.period_ns();
+  }
+  return t;
+}
+
 TEST(ConvertDepthImage, MillimetresRoundTripOverRandomImages) {
   std::mt19937_64 rng(11);
   for (int trial = 0; trial < 40; ++trial) {
@@ -142,32 +171,50 @@ TEST(Watchdog, PriorityAndTimeouts) {
   Watchdog w(o);
   const TimeNs s = kNsPerSecond;
   EXPECT_EQ(w.Check(0), NodeStatus::kWaitingOdometry);
-  w.OdometryReceived(0);
+  w.OdometryReceived(0, 0);
   EXPECT_EQ(w.Check(0), NodeStatus::kWaitingGoal);
   w.GoalReceived();
   EXPECT_EQ(w.Check(0), NodeStatus::kWaitingDepth);
-  w.DepthReceived(0);
+  w.DepthReceived(0, 0);
   EXPECT_EQ(w.Check(0), NodeStatus::kOk);
   // Odometry goes stale just past its limit; depth later.
   EXPECT_EQ(w.Check(FromSeconds(o.odometry_timeout_s)), NodeStatus::kOk);
   EXPECT_EQ(w.Check(FromSeconds(o.odometry_timeout_s) + 1), NodeStatus::kStaleOdometry);
-  w.OdometryReceived(s);
+  w.OdometryReceived(s, s);
   EXPECT_EQ(w.Check(s), NodeStatus::kStaleDepth);
-  w.DepthReceived(s);
+  w.DepthReceived(s, s);
   EXPECT_EQ(w.Check(s), NodeStatus::kOk);
   w.BadInput(s);
   EXPECT_EQ(w.Check(s + 1), NodeStatus::kBadInput);
-  w.OdometryReceived(s + FromSeconds(o.bad_input_hold_s));
-  w.DepthReceived(s + FromSeconds(o.bad_input_hold_s));
+  const TimeNs later = s + FromSeconds(o.bad_input_hold_s);
+  w.OdometryReceived(later, later);
+  w.DepthReceived(later, later);
   EXPECT_EQ(w.Check(s + FromSeconds(o.bad_input_hold_s)), NodeStatus::kOk);
   w.TimeJump(2 * s);
   EXPECT_EQ(w.Check(2 * s), NodeStatus::kTimeJump);
   EXPECT_THROW(Watchdog(WatchdogOptions{.odometry_timeout_s = 0.0}), InputError);
+  EXPECT_THROW(Watchdog(WatchdogOptions{.time_jump_tolerance_s = 0.0}), InputError);
+}
+
+// A stamp from the future counts as received on arrival: an hour-ahead stamp that got past the
+// odometry check (or a depth frame's) must not keep the input "fresh" for an hour.
+TEST(Watchdog, FutureStampsCountFromTheirArrival) {
+  WatchdogOptions o;
+  const TimeNs now = 50 * kNsPerSecond, hour = 3600 * kNsPerSecond;
+  Watchdog w(o);
+  w.GoalReceived();
+  w.OdometryReceived(now + hour, now);
+  w.DepthReceived(now + hour, now);
+  EXPECT_EQ(w.Check(now), NodeStatus::kOk);
+  EXPECT_EQ(w.Check(now + FromSeconds(o.odometry_timeout_s)), NodeStatus::kOk);
+  EXPECT_EQ(w.Check(now + FromSeconds(o.odometry_timeout_s) + 1), NodeStatus::kStaleOdometry);
+  w.OdometryReceived(now + FromSeconds(o.depth_timeout_s), now + FromSeconds(o.depth_timeout_s));
+  EXPECT_EQ(w.Check(now + FromSeconds(o.depth_timeout_s) + 1), NodeStatus::kStaleDepth);
 }
 
 TEST(MonotonicClock, NeverGoesBackwardsAndAbsorbsJumps) {
   std::mt19937_64 rng(5);
-  MonotonicClock clock(0.01, 1.0);
+  MonotonicClock clock(0.01, 1.0, 0.05);
   TimeNs ros = 5 * kNsPerSecond;
   TimeNs last = clock.Advance(ros).planner_ns;
   int jumps = 0;
@@ -190,6 +237,318 @@ TEST(MonotonicClock, NeverGoesBackwardsAndAbsorbsJumps) {
     last = t.planner_ns;
   }
   EXPECT_GT(jumps, 50);
+}
+
+// Forward jumps under a second are jumps: in sim time (no independent clock) any step longer
+// than a tick plus the tolerance, in real time any step the steady clock disagrees with. A late
+// tick in real time (both clocks advanced) is not one: that time really passed.
+TEST(MonotonicClock, DetectsForwardJumpsUnderOneSecond) {
+  const double tick_s = 0.01, tolerance_s = 0.05;
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> jump_s(tolerance_s + 0.002, 0.99);
+  std::uniform_real_distribution<double> jitter_s(-0.5 * tick_s, 0.4 * tolerance_s);  // step > 0
+  std::uniform_real_distribution<double> late_s(0.0, 0.9);
+  for (const bool real_time : {false, true}) {
+    MonotonicClock clock(tick_s, 1.0, tolerance_s);
+    TimeNs ros = 7 * kNsPerSecond, steady = 123 * kNsPerSecond;
+    const auto steady_or_none = [&]() {
+      return real_time ? std::optional<TimeNs>(steady) : std::nullopt;
+    };
+    TimeNs last = clock.Advance(ros, steady_or_none()).planner_ns;
+    int jumps = 0, late = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const int r = static_cast<int>(rng() % 20);
+      TimeNs ros_step = FromSeconds(tick_s), steady_step = FromSeconds(tick_s);
+      bool expect_jump = false;
+      if (r == 0) {  // the ROS clock steps forward by 0.05..1 s
+        const double j = jump_s(rng);
+        ros_step += FromSeconds(j);
+        expect_jump = true;
+      } else if (r == 1 && real_time) {  // a late tick: both clocks advanced
+        const TimeNs l = FromSeconds(late_s(rng));
+        ros_step += l;
+        steady_step += l;
+        ++late;
+      } else if (real_time) {  // ordinary disagreement within the tolerance
+        ros_step += FromSeconds(jitter_s(rng));
+      }
+      ros += ros_step;
+      steady += steady_step;
+      const MonotonicClock::Tick t = clock.Advance(ros, steady_or_none());
+      ASSERT_EQ(t.jumped, expect_jump)
+          << (real_time ? "real" : "sim") << " step " << k << ": " << ToSeconds(ros_step) << " s";
+      if (t.jumped) {
+        ++jumps;
+        EXPECT_EQ(t.planner_ns - last, FromSeconds(tick_s));  // holds its time
+      } else {
+        EXPECT_EQ(t.planner_ns - last, ros_step);
+      }
+      last = t.planner_ns;
+    }
+    EXPECT_GT(jumps, 100);
+    if (real_time) {
+      EXPECT_GT(late, 100);
+    }
+  }
+  // Backwards by a little is a jump in both modes; forward beyond max_forward_step_s (a stall
+  // of a second) even when the steady clock agrees.
+  MonotonicClock real(tick_s, 1.0, tolerance_s);
+  real.Advance(kNsPerSecond, 0);
+  EXPECT_TRUE(real.Advance(kNsPerSecond - FromSeconds(0.001), FromSeconds(0.01)).jumped);
+  EXPECT_TRUE(real.Advance(3 * kNsPerSecond, FromSeconds(2.02)).jumped);
+  EXPECT_THROW(MonotonicClock(tick_s, 1.0, 0.0), InputError);
+}
+
+// The property the clock exists for: a 0.5 s forward step of the ROS clock does not move the
+// reference along the committed path (a flying planner at ~3 m/s would leap 1.5 m). With the
+// detection disabled (tolerance and max step 1 s, the node before this check) it does leap, so
+// the test can fail.
+TEST(MonotonicClock, ReferenceDoesNotLeapWhenTheClockJumpsForward) {
+  const double tick_s = 0.01;
+  const auto max_leap_m = [&](double tolerance_s, bool real_time) {
+    ForwardArcPlanner planner;
+    const TimeNs t0 = FlyStraight(planner, 24);
+    EXPECT_GT(planner.Reference(t0).v_W.norm(), 2.0) << "the planner should be cruising";
+    MonotonicClock clock(tick_s, 1.0, tolerance_s);
+    // ROS time far from the planner's: the offset is the clock's business.
+    TimeNs ros = 1000 * kNsPerSecond, steady = 5 * kNsPerSecond;
+    const auto steady_or_none = [&]() {
+      return real_time ? std::optional<TimeNs>(steady) : std::nullopt;
+    };
+    const TimeNs offset = t0 - clock.Advance(ros, steady_or_none()).planner_ns;
+    Eigen::Vector3d last = planner.Reference(t0).p_W;
+    double leap = 0.0;
+    for (int k = 1; k <= 60; ++k) {
+      ros += FromSeconds(k == 30 ? tick_s + 0.5 : tick_s);  // the jump at tick 30
+      steady += FromSeconds(tick_s);
+      const MonotonicClock::Tick t = clock.Advance(ros, steady_or_none());
+      const Eigen::Vector3d p = planner.Reference(t.planner_ns + offset).p_W;
+      leap = std::max(leap, (p - last).norm());
+      last = p;
+    }
+    return leap;
+  };
+  for (const bool real_time : {false, true}) {
+    EXPECT_LT(max_leap_m(0.05, real_time), 0.05) << (real_time ? "real" : "sim") << " time";
+    EXPECT_GT(max_leap_m(1.0, real_time), 1.0) << "without the check the reference leaps";
+  }
+}
+
+OdometryView GoodOdometry(TimeNs stamp_ns) {
+  OdometryView m;
+  m.frame_id = "world";
+  m.child_frame_id = "base_link";
+  m.stamp_ns = stamp_ns;
+  m.p_WB = {1.0, 2.0, 1.5};
+  m.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  m.v = {2.0, 0.0, 0.1};
+  m.w_B = {0.0, 0.0, 0.3};
+  return m;
+}
+
+TEST(CheckOdometry, AcceptsAGoodMessageWithItsTwistInTheWorldFrame) {
+  OdometryCheckOptions o;
+  const TimeNs now = 10 * kNsPerSecond;
+  const CheckedOdometry c = CheckOdometry(GoodOdometry(now), o, now, nullptr);
+  ASSERT_TRUE(c.odometry) << c.error;
+  EXPECT_EQ(c.fault, OdometryFault::kNone);
+  EXPECT_TRUE(c.error.empty());
+  EXPECT_EQ(c.odometry->stamp_ns, now);
+  EXPECT_EQ(c.odometry->p_WB, Eigen::Vector3d(1.0, 2.0, 1.5));
+  // Body x is world y after a quarter turn: a body-frame twist (REP-105) is rotated into W.
+  EXPECT_LT((c.odometry->v_WB - Eigen::Vector3d(0.0, 2.0, 0.1)).norm(), 1e-12);
+  EXPECT_EQ(c.odometry->w_B, Eigen::Vector3d(0.0, 0.0, 0.3));
+  // VINS-Fusion: child frame "world", twist in the world frame, taken as it is.
+  o.child_frame = "world";
+  o.velocity_in_body = false;
+  EXPECT_NO_THROW(o.Validate());
+  OdometryView vins = GoodOdometry(now);
+  vins.child_frame_id = "world";
+  const CheckedOdometry v = CheckOdometry(vins, o, now, nullptr);
+  ASSERT_TRUE(v.odometry) << v.error;
+  EXPECT_EQ(v.odometry->v_WB, Eigen::Vector3d(2.0, 0.0, 0.1));
+  // ... and a child frame that is the world frame with a body twist is a configuration error.
+  o.velocity_in_body = true;
+  try {
+    o.Validate();
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("~velocity_in_body"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(OdometryCheckOptions{.quaternion_norm_tolerance = 0.0}.Validate(), InputError);
+  EXPECT_THROW(OdometryCheckOptions{.max_future_stamp_s = -0.1}.Validate(), InputError);
+}
+
+TEST(CheckOdometry, RejectsEveryNonFiniteFieldNamingIt) {
+  const OdometryCheckOptions o;
+  const double bad[] = {std::numeric_limits<double>::quiet_NaN(),
+                        std::numeric_limits<double>::infinity(),
+                        -std::numeric_limits<double>::infinity()};
+  // The 13 numbers of a message: position 3, orientation 4, linear 3, angular 3.
+  for (int field = 0; field < 13; ++field) {
+    for (const double x : bad) {
+      OdometryView m = GoodOdometry(0);
+      std::string name;
+      if (field < 3) {
+        m.p_WB[field] = x, name = "position";
+      } else if (field < 7) {
+        m.q_WB.coeffs()[field - 3] = x, name = "orientation";
+      } else if (field < 10) {
+        m.v[field - 7] = x, name = "linear velocity";
+      } else {
+        m.w_B[field - 10] = x, name = "angular velocity";
+      }
+      const CheckedOdometry c = CheckOdometry(m, o, 0, nullptr);
+      EXPECT_FALSE(c.odometry) << "field " << field << " = " << x;
+      EXPECT_EQ(c.fault, OdometryFault::kNonFinite) << "field " << field;
+      EXPECT_NE(c.error.find(name), std::string::npos) << c.error;
+      EXPECT_NE(c.error.find("not finite"), std::string::npos) << c.error;
+    }
+  }
+}
+
+// Rejected beyond |‖q‖ - 1| > 1e-3, never silently normalised; normalised within.
+TEST(CheckOdometry, RejectsQuaternionsFarFromUnitNorm) {
+  const OdometryCheckOptions o;
+  ASSERT_DOUBLE_EQ(o.quaternion_norm_tolerance, 1e-3);
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> scale(0.99, 1.01);
+  int accepted = 0, rejected = 0;
+  for (int i = 0; i < 2000; ++i) {
+    Eigen::Vector4d c(n(rng), n(rng), n(rng), n(rng));
+    c.normalize();
+    const double norm = scale(rng);
+    OdometryView m = GoodOdometry(0);
+    m.q_WB.coeffs() = norm * c;
+    const CheckedOdometry r = CheckOdometry(m, o, 0, nullptr);
+    if (std::abs(norm - 1.0) > o.quaternion_norm_tolerance) {
+      ++rejected;
+      ASSERT_FALSE(r.odometry) << "norm " << norm;
+      EXPECT_EQ(r.fault, OdometryFault::kQuaternionNorm);
+      EXPECT_NE(r.error.find("norm"), std::string::npos) << r.error;
+    } else {
+      ++accepted;
+      ASSERT_TRUE(r.odometry) << "norm " << norm << ": " << r.error;
+      EXPECT_NEAR(r.odometry->q_WB.norm(), 1.0, 1e-12);
+      EXPECT_LT((r.odometry->q_WB.coeffs() - c).norm(), 1e-12);
+    }
+  }
+  EXPECT_GT(accepted, 100);
+  EXPECT_GT(rejected, 1000);
+  // An unset orientation (all zero) and a hand-typed 45° yaw.
+  OdometryView zero = GoodOdometry(0);
+  zero.q_WB.coeffs().setZero();
+  EXPECT_EQ(CheckOdometry(zero, o, 0, nullptr).fault, OdometryFault::kQuaternionNorm);
+  OdometryView typed = GoodOdometry(0);
+  typed.q_WB = Eigen::Quaterniond(0.924, 0.0, 0.0, 0.383);
+  EXPECT_TRUE(CheckOdometry(typed, o, 0, nullptr).odometry);
+}
+
+TEST(CheckOdometry, RejectsFramesOtherThanTheConfiguredOnes) {
+  OdometryCheckOptions o;
+  o.world_frame = "map";
+  o.child_frame = "body";
+  OdometryView m = GoodOdometry(0);
+  m.frame_id = "map";
+  m.child_frame_id = "body";
+  EXPECT_TRUE(CheckOdometry(m, o, 0, nullptr).odometry);
+  for (const char* frame : {"world", "", "odom", "Map"}) {
+    OdometryView w = m;
+    w.frame_id = frame;
+    const CheckedOdometry c = CheckOdometry(w, o, 0, nullptr);
+    EXPECT_FALSE(c.odometry) << frame;
+    EXPECT_EQ(c.fault, OdometryFault::kWrongFrame) << frame;
+    EXPECT_NE(c.error.find("'" + std::string(frame) + "' is not the world frame 'map'"),
+              std::string::npos)
+        << c.error;
+  }
+  for (const char* child : {"base_link", "", "map", "camera"}) {
+    OdometryView w = m;
+    w.child_frame_id = child;
+    const CheckedOdometry c = CheckOdometry(w, o, 0, nullptr);
+    EXPECT_FALSE(c.odometry) << child;
+    EXPECT_EQ(c.fault, OdometryFault::kWrongChildFrame) << child;
+    EXPECT_NE(c.error.find("~odometry_child_frame"), std::string::npos) << c.error;
+  }
+}
+
+TEST(CheckOdometry, RejectsStampsBeforeTheNewest) {
+  const OdometryCheckOptions o;
+  const TimeNs now = 20 * kNsPerSecond;
+  OdometryBuffer buffer;
+  ASSERT_TRUE(buffer.Add(*CheckOdometry(GoodOdometry(now - 5), o, now, nullptr).odometry));
+  const CheckedOdometry back = CheckOdometry(GoodOdometry(now - 6), o, now, buffer.newest());
+  EXPECT_FALSE(back.odometry);
+  EXPECT_EQ(back.fault, OdometryFault::kStampBackwards);
+  EXPECT_NE(back.error.find("before the newest"), std::string::npos) << back.error;
+  EXPECT_TRUE(CheckOdometry(GoodOdometry(now - 5), o, now, buffer.newest()).odometry);  // equal
+  EXPECT_TRUE(CheckOdometry(GoodOdometry(now), o, now, buffer.newest()).odometry);
+}
+
+// The node's odometry path (arcnav_node.cc OnOdometry) at 100 Hz: a message stamped an hour
+// ahead is rejected (it would have stood in the buffer ahead of every honest message and kept
+// the watchdog quiet for an hour); the honest stream goes on; one stamped within the tolerance
+// ahead counts from its arrival; when the stream stops, staleness is detected on time.
+TEST(CheckOdometry, FutureStampsDoNotDisableTheStalenessWatchdog) {
+  const OdometryCheckOptions o;
+  WatchdogOptions wo;
+  Watchdog watchdog(wo);
+  watchdog.GoalReceived();
+  OdometryBuffer buffer;
+  const auto receive = [&](TimeNs stamp, TimeNs now) {
+    const CheckedOdometry c = CheckOdometry(GoodOdometry(stamp), o, now, buffer.newest());
+    if (!c.odometry) {
+      watchdog.BadInput(now);
+      return c;
+    }
+    EXPECT_TRUE(buffer.Add(*c.odometry));
+    watchdog.OdometryReceived(c.odometry->stamp_ns, now);
+    return c;
+  };
+  const TimeNs tick = FromSeconds(0.01);
+  TimeNs now = 100 * kNsPerSecond;
+  for (int k = 0; k < 100; ++k, now += tick) {
+    ASSERT_TRUE(receive(now - FromSeconds(0.02), now).odometry);  // 20 ms latency
+    watchdog.DepthReceived(now, now);
+  }
+  const CheckedOdometry hour = receive(now + 3600 * kNsPerSecond, now);
+  EXPECT_FALSE(hour.odometry);
+  EXPECT_EQ(hour.fault, OdometryFault::kFutureStamp);
+  EXPECT_NE(hour.error.find("3600"), std::string::npos) << hour.error;
+  EXPECT_NE(hour.error.find("ahead of the node's clock"), std::string::npos) << hour.error;
+  EXPECT_EQ(watchdog.Check(now), NodeStatus::kBadInput);
+  // Just past the limit: rejected; within it: accepted, counted from its arrival.
+  EXPECT_EQ(receive(now + FromSeconds(o.max_future_stamp_s) + 1, now).fault,
+            OdometryFault::kFutureStamp);
+  now += tick;
+  ASSERT_TRUE(receive(now + FromSeconds(0.04), now).odometry);
+  watchdog.DepthReceived(now, now);
+  // The stream stops here. Odometry goes stale one timeout after the last arrival, not after
+  // its stamp (40 ms later) and not an hour later.
+  const TimeNs last_arrival = now;
+  const TimeNs stale_at = last_arrival + FromSeconds(wo.odometry_timeout_s) + 1;
+  EXPECT_EQ(watchdog.Check(stale_at), NodeStatus::kStaleOdometry);
+  EXPECT_EQ(watchdog.Check(last_arrival + 1800 * kNsPerSecond), NodeStatus::kStaleOdometry);
+}
+
+TEST(LogThrottle, OncePerPeriodPerKindCountingTheRest) {
+  LogThrottle throttle(1.0);
+  const TimeNs s = kNsPerSecond;
+  int held = -1;
+  EXPECT_TRUE(throttle.Allow("odometry non_finite", 0, &held));
+  EXPECT_EQ(held, 0);
+  // Another kind is not hidden by the first.
+  EXPECT_TRUE(throttle.Allow("odometry wrong_frame", 1, &held));
+  for (int k = 1; k <= 99; ++k) EXPECT_FALSE(throttle.Allow("odometry non_finite", k * s / 100));
+  EXPECT_FALSE(throttle.Allow("odometry wrong_frame", s / 2));
+  EXPECT_TRUE(throttle.Allow("odometry non_finite", s, &held));
+  EXPECT_EQ(held, 99);
+  EXPECT_TRUE(throttle.Allow("odometry wrong_frame", s + 1, &held));
+  EXPECT_EQ(held, 1);
+  EXPECT_FALSE(throttle.Allow("odometry non_finite", s + s / 2, &held));
+  EXPECT_TRUE(throttle.Allow("odometry non_finite", 3 * s, &held));
+  EXPECT_EQ(held, 1);
 }
 
 TEST(OdometryBuffer, InterpolatesAgainstTheTruePath) {
@@ -257,29 +616,7 @@ TEST(ReferenceGuard, NeverPassesNonFinite) {
 // relies on, for a planner that has been flying straight.
 TEST(SampleSchedule, CommittedScheduleEndsAtRestWhenPlanningStops) {
   ForwardArcPlanner planner;
-  const FlatState start = FlatState::Hover({0, 0, 1.5}, 0.0);
-  planner.Reset(start, 0);
-  planner.SetGoal({40, 0, 1.5});
-  CameraIntrinsics k;
-  DepthFrame frame;
-  frame.intrinsics = k;
-  frame.depth_m.assign(static_cast<std::size_t>(k.width_px) * k.height_px, 0.0f);  // all free
-  TimeNs t = 0;
-  for (int round = 0; round < 24; ++round) {
-    const FlatState ref = planner.Reference(t);
-    Odometry o;
-    o.stamp_ns = t;
-    o.p_WB = ref.p_W;
-    o.v_WB = ref.v_W;
-    frame.stamp_ns = t;
-    frame.X_WC = Eigen::Translation3d(ref.p_W) *
-                 Eigen::Quaterniond(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitZ()) *
-                                    Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()));
-    planner.AddOdometry(o);
-    planner.AddDepthFrame(frame);
-    planner.Plan(t);
-    t += planner.period_ns();
-  }
+  const TimeNs t = FlyStraight(planner, 24);
   ASSERT_GT(planner.Reference(t).v_W.norm(), 0.5) << "the planner should be flying";
   const std::vector<FlatState> path = SampleSchedule(planner, t, 20.0, 0.05);
   ASSERT_GE(path.size(), 2u);
@@ -308,6 +645,9 @@ TEST(NodeConfig, PackageConfigsLoadAndBuildPlanners) {
   EXPECT_NEAR(v.p_BC_m.x(), 0.10, 1e-12);
   EXPECT_NEAR(v.max_range_m, 8.0, 1e-12);
   EXPECT_NEAR(v.watchdog.depth_timeout_s, 0.3, 1e-12);
+  EXPECT_DOUBLE_EQ(v.watchdog.time_jump_tolerance_s, 0.05);
+  EXPECT_DOUBLE_EQ(v.odometry.quaternion_norm_tolerance, 1e-3);
+  EXPECT_DOUBLE_EQ(v.odometry.max_future_stamp_s, 0.05);
   // Unknown keys are errors naming the key, as everywhere in arcnav.
   const std::string bad = std::string(ARCNAV_TEST_TMPDIR) + "/bad.yaml";
   std::filesystem::create_directories(ARCNAV_TEST_TMPDIR);
@@ -317,6 +657,14 @@ TEST(NodeConfig, PackageConfigsLoadAndBuildPlanners) {
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("odometry_timeout"), std::string::npos) << e.what();
+  }
+  std::ofstream(bad) << "ros:\n  odometry:\n    max_future_stamp_s: 5.0\n";
+  try {
+    LoadNodeConfig(bad, "forward_arc");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ros.odometry.max_future_stamp_s"), std::string::npos)
+        << e.what();
   }
   // The speed is the node's ~speed_mps, or the config's when the parameter is not given; both
   // and different is an error naming both.

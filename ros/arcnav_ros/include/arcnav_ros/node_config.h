@@ -23,7 +23,7 @@ namespace arcnav::ros_logic {
 /// What arcnav_node reads from its configuration document: the format of `arcnav fly
 /// --config` (sections camera, vehicle and the planners'; trial and scene are the simulator's
 /// and ignored here, so that one file serves the bridge and the node), plus a `ros` section with
-/// `watchdog`. Unknown sections and keys are errors naming the key.
+/// `watchdog` and `odometry`. Unknown sections and keys are errors naming the key.
 struct NodeConfig {
   Eigen::Vector3d p_BC_m = Eigen::Vector3d::Zero();      ///< camera.p_BC_m
   Eigen::Vector3d rpy_BM_rad = Eigen::Vector3d::Zero();  ///< camera.rpy_BM_rad
@@ -32,8 +32,10 @@ struct NodeConfig {
   double controller_rate_hz = 100.0;                     ///< vehicle.controller.outer_rate_hz
   double vehicle_radius_m = 0.3;                         ///< vehicle.radius_m
   WatchdogOptions watchdog;                              ///< ros.watchdog
-  YAML::Node planner_section;                            ///< the planner's section (may be null)
-  std::string planner;                                   ///< its name
+  /// ros.odometry (its two tolerances; the frames are the node's parameters).
+  OdometryCheckOptions odometry;
+  YAML::Node planner_section;  ///< the planner's section (may be null)
+  std::string planner;         ///< its name
 };
 
 /// Loads `path` ("" = built-in defaults) for planner `planner`. Throws InputError naming the key.

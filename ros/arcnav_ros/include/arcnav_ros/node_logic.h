@@ -9,6 +9,7 @@
 // but kOk the node stops calling Plan(), so the planner's committed schedule — which always
 // ends at rest in space verified free (DESIGN §4) — runs out: that is "the committed stop".
 
+#include <algorithm>
 #include <cstdint>
 #include <deque>
 #include <optional>
@@ -18,6 +19,7 @@
 #include <Eigen/Geometry>
 
 #include "arcnav/common/flat_state.h"
+#include "arcnav/common/odometry.h"
 #include "arcnav/common/time.h"
 #include "arcnav/perception/depth_frame.h"
 #include "arcnav/planning/planner.h"
@@ -78,6 +80,13 @@ struct WatchdogOptions {
   double depth_timeout_s = 0.5;     ///< newest depth frame older than this -> stale
   double bad_input_hold_s = 0.5;    ///< after a rejected message, no planning for this long
   double time_jump_hold_s = 1.0;    ///< after a clock jump, no planning for this long
+  /// How far a step of the ROS clock between two reference ticks may differ from the time
+  /// that really passed before it counts as a jump [s]. In real time the step is compared with
+  /// the steady clock (an NTP step, a clock set by hand); in sim time, where no independent
+  /// clock exists, with the nominal tick (a step longer than tick + this is a jump). Below 1 s
+  /// on purpose: a forward jump of 0.5 s at 3 m/s would move the reference 1.5 m along the
+  /// path in one tick. Undetected, a jump moves it at most this times the speed (0.15 m).
+  double time_jump_tolerance_s = 0.05;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -85,18 +94,27 @@ struct WatchdogOptions {
     a->Visit("depth_timeout_s", &depth_timeout_s);
     a->Visit("bad_input_hold_s", &bad_input_hold_s);
     a->Visit("time_jump_hold_s", &time_jump_hold_s);
+    a->Visit("time_jump_tolerance_s", &time_jump_tolerance_s);
   }
   /// Throws InputError naming the key (non-positive values).
   void Validate(const std::string& path = "ros.watchdog") const;
 };
 
 /// Decides, from the stamps of the newest inputs on the planner clock, whether planning may
-/// run. Stamps are compared with `now`; a stamp in the future counts as fresh.
+/// run. A message's freshness is its stamp, but never later than the time it arrived: a stamp
+/// in the future (a sender whose clock is ahead) counts as received now, so staleness is still
+/// detected once messages stop.
 class Watchdog {
  public:
   explicit Watchdog(const WatchdogOptions& options = {});
-  void OdometryReceived(TimeNs stamp_ns) { last_odometry_ns_ = stamp_ns; }
-  void DepthReceived(TimeNs stamp_ns) { last_depth_ns_ = stamp_ns; }
+  /// Odometry stamped `stamp_ns` arrived at `now_ns`.
+  void OdometryReceived(TimeNs stamp_ns, TimeNs now_ns) {
+    last_odometry_ns_ = std::min(stamp_ns, now_ns);
+  }
+  /// A depth frame stamped `stamp_ns` arrived at `now_ns`.
+  void DepthReceived(TimeNs stamp_ns, TimeNs now_ns) {
+    last_depth_ns_ = std::min(stamp_ns, now_ns);
+  }
   void GoalReceived() { have_goal_ = true; }
   /// A message was rejected at `now`: hold for bad_input_hold_s.
   void BadInput(TimeNs now_ns) {
@@ -124,29 +142,126 @@ class Watchdog {
 };
 
 /// Maps the ROS clock (which may jump: sim time restarting, a bag looping, an NTP step) onto
-/// a monotonic planner clock. Within normal steps planner = ros + offset; a step backwards, or
-/// forwards by more than max_forward_step_s, changes the offset so that the planner clock
-/// advances by nominal_step_s only, and reports the jump.
+/// a monotonic planner clock. Within normal steps planner = ros + offset; a jump changes the
+/// offset so that the planner clock advances by nominal_step_s only, and is reported. A jump
+/// is a step backwards, a step forwards by more than max_forward_step_s (a stall that long is a
+/// fault whatever its cause), and a step that disagrees with the time that really passed by
+/// more than jump_tolerance_s: with a steady clock (real time), |ROS step - steady step|;
+/// without one (sim time), a step longer than nominal_step_s + jump_tolerance_s. So a late
+/// tick in real time (both clocks agree) is no jump, and a 0.5 s step of the ROS clock is.
 class MonotonicClock {
  public:
-  MonotonicClock(double nominal_step_s, double max_forward_step_s);
+  MonotonicClock(double nominal_step_s, double max_forward_step_s, double jump_tolerance_s);
   struct Tick {
     TimeNs planner_ns = 0;
     bool jumped = false;
-    double jump_s = 0.0;  ///< ros step that was absorbed (negative: backwards)
+    double jump_s = 0.0;         ///< ros step that was absorbed (negative: backwards)
+    double steady_step_s = 0.0;  ///< the steady clock's step (0 without one)
   };
-  /// Advances to ROS time `ros_ns`.
-  Tick Advance(TimeNs ros_ns);
+  /// Advances to ROS time `ros_ns`; `steady_ns` is a steady (never stepped) clock read at the
+  /// same moment, or nullopt when the ROS clock is simulated.
+  Tick Advance(TimeNs ros_ns, std::optional<TimeNs> steady_ns = std::nullopt);
   /// A message stamp on the planner clock (same offset as the last Advance).
   TimeNs ToPlanner(TimeNs ros_ns) const { return ros_ns + offset_ns_; }
   TimeNs ToRos(TimeNs planner_ns) const { return planner_ns - offset_ns_; }
   bool started() const { return last_ros_ns_.has_value(); }
 
  private:
-  TimeNs nominal_ns_, max_forward_ns_;
+  TimeNs nominal_ns_, max_forward_ns_, tolerance_ns_;
   TimeNs offset_ns_ = 0;
-  std::optional<TimeNs> last_ros_ns_;
+  std::optional<TimeNs> last_ros_ns_, last_steady_ns_;
   TimeNs last_planner_ns_ = 0;
+};
+
+/// The fields of a nav_msgs/Odometry the node reads, as received (no ROS types here).
+struct OdometryView {
+  std::string frame_id;                            ///< header.frame_id
+  std::string child_frame_id;                      ///< child_frame_id
+  TimeNs stamp_ns = 0;                             ///< header.stamp, on the planner clock
+  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();  ///< pose.pose.position
+  /// pose.pose.orientation as received (not normalised).
+  Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();    ///< twist.twist.linear
+  Eigen::Vector3d w_B = Eigen::Vector3d::Zero();  ///< twist.twist.angular
+};
+
+/// What an odometry message must satisfy (docs/ros.md "Safety behaviour"). The two
+/// tolerances are `ros.odometry` keys; the frames and the twist's frame are the node's
+/// parameters (~world_frame, ~odometry_child_frame, ~velocity_in_body).
+struct OdometryCheckOptions {
+  /// Largest accepted |‖q‖ - 1| of the orientation quaternion. A publisher normalises its
+  /// quaternion to ~1e-7 even through float32 (MAVROS), and "0.707, 0.707" typed by hand is
+  /// 1.5e-4 off; 1e-3 rejects anything else (a zero quaternion of an unset message, a
+  /// publisher that writes something other than a rotation) rather than guessing what it
+  /// meant. Within the tolerance the quaternion is normalised.
+  double quaternion_norm_tolerance = 1e-3;
+  /// Largest accepted lead of a stamp over the node's clock [s]. More is a sender whose clock
+  /// is not the node's (or a bad stamp): rejected, since it would stand in the odometry buffer
+  /// ahead of every honest message. Within it, the watchdog takes the arrival time (Watchdog).
+  /// 50 ms covers the order in which the sim clock and a message arrive (up to two 10 ms ticks)
+  /// and chrony-synchronised computers (< 1 ms).
+  double max_future_stamp_s = 0.05;
+  /// header.frame_id must equal this (~world_frame).
+  std::string world_frame = "world";
+  /// child_frame_id must equal this (~odometry_child_frame, default ~body_frame). VINS-Fusion
+  /// publishes "world" there, with its twist in the world frame.
+  std::string child_frame = "base_link";
+  /// The twist is in the child (body) frame (REP-105), else in the world frame.
+  bool velocity_in_body = true;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("quaternion_norm_tolerance", &quaternion_norm_tolerance);
+    a->Visit("max_future_stamp_s", &max_future_stamp_s);
+  }
+  /// Throws InputError naming the key: tolerances in (0, 0.1] and [0, 1]; frames non-empty; a
+  /// child frame equal to the world frame with velocity_in_body (the twist is in the child
+  /// frame, REP-105, so it would be read in the wrong frame).
+  void Validate(const std::string& path = "ros.odometry") const;
+};
+
+/// Why an odometry message was rejected.
+enum class OdometryFault {
+  kNone,
+  kWrongFrame,       ///< header.frame_id is not the world frame
+  kWrongChildFrame,  ///< child_frame_id is not the configured body frame
+  kNonFinite,        ///< a NaN or inf in position, orientation or twist
+  kQuaternionNorm,   ///< |‖q‖ - 1| beyond quaternion_norm_tolerance
+  kFutureStamp,      ///< stamped more than max_future_stamp_s after the node's clock
+  kStampBackwards,   ///< stamped before the newest accepted message
+};
+const char* ToString(OdometryFault fault);
+
+/// An accepted sample, or why the message was rejected.
+struct CheckedOdometry {
+  std::optional<Odometry> odometry;  ///< q_WB normalised, v_WB in the world frame
+  OdometryFault fault = OdometryFault::kNone;
+  std::string error;  ///< names the field, its value and what was expected; empty if accepted
+};
+
+/// Checks an odometry message arriving at `now_ns` (planner clock) after `newest` (the newest
+/// accepted sample, or null), in this order: frame, child frame, finite values, quaternion
+/// norm, future stamp, stamp before the newest (equal stamps pass). Never throws.
+CheckedOdometry CheckOdometry(const OdometryView& message, const OdometryCheckOptions& options,
+                              TimeNs now_ns, const Odometry* newest);
+
+/// Rate limit for warnings that differ by kind: each kind is let through at most once per
+/// period, and counts what it held back, so one bad input does not hide another and the log
+/// still says how often each happened. Times are a steady clock's (not the ROS clock's).
+class LogThrottle {
+ public:
+  explicit LogThrottle(double period_s = 1.0) : period_ns_(FromSeconds(period_s)) {}
+  /// True when `kind` may be logged at `now_ns`; then `*suppressed` (if given) is the number of
+  /// messages of this kind held back since it was last let through.
+  bool Allow(const std::string& kind, TimeNs now_ns, int* suppressed = nullptr);
+
+ private:
+  struct Entry {
+    TimeNs last_ns;
+    int suppressed;
+  };
+  TimeNs period_ns_;
+  std::vector<std::pair<std::string, Entry>> kinds_;
 };
 
 /// The last second of odometry, for posing depth frames at their own stamps.
