@@ -89,10 +89,15 @@ if(ARCNAV_BUILD_TESTS)
   add_test(NAME ros_node_links_no_simulator
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/check_node_links.sh
                    $<TARGET_FILE:arcnav_node> $<TARGET_FILE:arcnav_sim_bridge>)
-  foreach(scenario reach_goal odometry_loss bad_depth)
+  foreach(scenario reach_goal odometry_loss bad_depth realistic d455)
     add_test(NAME ros_integration_${scenario}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/run_integration.sh ${scenario}
                      ${ARCNAV_ROS_WS} ${CMAKE_CURRENT_BINARY_DIR}/integration_${scenario})
     set_tests_properties(ros_integration_${scenario} PROPERTIES TIMEOUT 120 LABELS ros)
   endforeach()
+  # The D455 flight (realistic sensing, history.no_return_policy unknown) does not reach the
+  # goal yet: the planner stops on no_feasible_plan and times out 3.6 m short (docs/ros.md,
+  # Tests). Its check is the reach_goal check, unchanged; it runs once the depth history's
+  # handling of no-return pixels is fixed (issue 18): remove this line then.
+  set_tests_properties(ros_integration_d455 PROPERTIES DISABLED TRUE)
 endif()

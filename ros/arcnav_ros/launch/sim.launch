@@ -12,6 +12,8 @@
   <arg name="pair" default="0"/>
   <arg name="seed" default="1"/>
   <arg name="depth_encoding" default="16UC1"/>
+  <!-- the sensor stage (docs/sensing.md): ideal or realistic; "" = the config's sensing.mode -->
+  <arg name="sensing" default=""/>
   <!-- fault injection: stop the odometry this long [s] after the node took over; negative = never -->
   <arg name="odometry_stop_after_s" default="-1"/>
   <!-- fault injection: depth images one row short of camera_info from this time [s] -->
@@ -33,6 +35,7 @@
     <param name="seed" value="$(arg seed)"/>
     <param name="speed_mps" value="$(arg speed)"/>
     <param name="depth_encoding" value="$(arg depth_encoding)"/>
+    <param name="sensing" value="$(arg sensing)"/>
     <param name="odometry_stop_after_s" value="$(arg odometry_stop_after_s)"/>
     <param name="bad_depth_after_s" value="$(arg bad_depth_after_s)"/>
     <param name="max_sim_time_s" value="$(arg max_sim_time_s)"/>

@@ -5,7 +5,9 @@
 // the outcome, and flies the vehicle on arcnav_node's reference messages.
 //
 // Odometry is published at every control tick (100 Hz) and at every camera frame's tick, so
-// the node poses each frame with the state at its own stamp.
+// the node poses each frame with the state at its own stamp. With realistic sensing (~sensing
+// or the config's sensing.mode, sim/sensing.h) the depth is the D455 model's and the odometry
+// the drifting VIO estimate, latency_s old; sim/ground_truth is always the true state.
 //
 // Lock-step: once the node answers, each control tick waits (up to lockstep_timeout_s of wall
 // time) for a reference stamped at the previous control tick or later, so a slow machine slows
@@ -44,7 +46,7 @@ class Bridge {
  public:
   Bridge(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh) {
     FlightRequest request;  // the one request type of `arcnav fly` and campaigns
-    request.sources = {"~speed_mps", "~density", "~seed"};
+    request.sources = {"~speed_mps", "~density", "~seed", "~sensing"};
     std::string config_path;
     pnh.param<std::string>("config", config_path, "");
     pnh.param<std::string>("scene", request.scene, request.scene);
@@ -56,6 +58,11 @@ class Bridge {
     if (seed < 0) throw InputError("~seed: must be >= 0, got " + std::to_string(seed));
     request.seed = static_cast<std::uint64_t>(seed);
     pnh.param("speed_mps", request.speed_mps, request.speed_mps);
+    // The sensor stage (sim/sensing.h), as `arcnav fly --sensing`: "" = the config's
+    // sensing.mode, else ideal.
+    std::string sensing;
+    pnh.param<std::string>("sensing", sensing, "");
+    if (!sensing.empty()) request.sensing = sensing;
     pnh.param("odometry_stop_after_s", odometry_stop_after_s_, -1.0);
     pnh.param("bad_depth_after_s", bad_depth_after_s_, -1.0);
     pnh.param("lockstep_timeout_s", lockstep_timeout_s_, 1.0);
@@ -69,7 +76,8 @@ class Bridge {
       throw InputError("~depth_encoding: expected 16UC1 or 32FC1, got " + encoding_);
     }
 
-    sim_ = std::make_unique<ros_logic::SimCore>(request, config_path, density_given);
+    sim_ = std::make_unique<ros_logic::SimCore>(request, config_path, density_given,
+                                                /*sensing_given=*/!sensing.empty());
     double limit_s = sim_->time_limit_s();
     pnh.param("max_sim_time_s", limit_s, limit_s);
     limit_ns_ = FromSeconds(limit_s);
@@ -127,7 +135,8 @@ class Bridge {
           PublishStatus("odometry_stopped");
           odometry_stopped = true;
         }
-        PublishOdometry(sim_->CurrentOdometry(), !stop);
+        if (!stop) PublishOdometry(odom_pub_, sim_->CurrentOdometry());
+        PublishOdometry(truth_pub_, sim_->TrueOdometry());
       }
       if (frame) {
         // Fault injection: depth images that do not match their camera_info.
@@ -228,7 +237,7 @@ class Bridge {
     status_pub_.publish(m);
   }
 
-  void PublishOdometry(const Odometry& s, bool to_node) {
+  void PublishOdometry(const ros::Publisher& pub, const Odometry& s) {
     nav_msgs::Odometry o;
     o.header.stamp = FromNs(s.stamp_ns + kEpochNs);
     o.header.frame_id = world_frame_;
@@ -242,8 +251,7 @@ class Bridge {
     o.twist.twist.linear.z = v_B.z();
     o.twist.twist.angular.x = s.w_B.x(), o.twist.twist.angular.y = s.w_B.y(),
     o.twist.twist.angular.z = s.w_B.z();
-    truth_pub_.publish(o);
-    if (to_node) odom_pub_.publish(o);
+    pub.publish(o);
   }
 
   void PublishDepth(const DepthFrame& f, TimeNs t, bool crop_rows = false) {

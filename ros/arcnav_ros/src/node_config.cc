@@ -31,7 +31,7 @@ NodeConfig LoadNodeConfig(const std::string& path, const std::string& planner) {
   CheckPlannerName(planner);
   const YAML::Node doc = path.empty() ? YAML::Node() : LoadYamlFile(path);
   const std::string what = path.empty() ? "configuration" : path;
-  std::set<std::string> known{"camera", "vehicle", "ros", "trial", "scene"};
+  std::set<std::string> known{"camera", "vehicle", "ros", "trial", "scene", "sensing"};
   for (const auto& p : PlannerNames()) known.insert(p);
   CheckSections(doc, known, what);
   CheckSections(Section(doc, "ros"), {"watchdog", "odometry"}, what + ": ros");

@@ -14,7 +14,8 @@ struct SimCore::Impl {
   std::unique_ptr<Simulator> sim;
 };
 
-SimCore::SimCore(FlightRequest fr, const std::string& config_path, bool density_given)
+SimCore::SimCore(FlightRequest fr, const std::string& config_path, bool density_given,
+                 bool sensing_given)
     : impl_(std::make_unique<Impl>()) {
   if (!config_path.empty()) {
     YAML::Node doc = LoadYamlFile(config_path);
@@ -22,7 +23,7 @@ SimCore::SimCore(FlightRequest fr, const std::string& config_path, bool density_
     fr.config = doc;
   }
   // The speed is the node's (~speed_mps there); here only the time limit uses it.
-  fr = AdoptConfiguredValues(fr, /*speed_given=*/true, density_given);
+  fr = AdoptConfiguredValues(fr, /*speed_given=*/true, density_given, sensing_given);
   impl_->flight = PrepareFlight(fr);
   impl_->sim = std::make_unique<Simulator>(impl_->flight->setup);
 }
@@ -40,6 +41,7 @@ bool SimCore::FrameDue() const { return impl_->sim->FrameDue(); }
 DepthFrame SimCore::RenderFrame() { return impl_->sim->RenderFrame(); }
 bool SimCore::ControlDue() const { return impl_->sim->ControlDue(); }
 Odometry SimCore::CurrentOdometry() const { return impl_->sim->CurrentOdometry(); }
+Odometry SimCore::TrueOdometry() const { return impl_->sim->TrueOdometry(); }
 void SimCore::Step(const FlatState& reference) { impl_->sim->Step(reference); }
 
 std::string SimCore::outcome() const {

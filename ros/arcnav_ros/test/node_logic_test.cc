@@ -627,7 +627,7 @@ TEST(SampleSchedule, CommittedScheduleEndsAtRestWhenPlanningStops) {
 
 // The package's configuration files load, and build every planner the node can run.
 TEST(NodeConfig, PackageConfigsLoadAndBuildPlanners) {
-  for (const char* file : {"sim_test.yaml", "vehicle.yaml"}) {
+  for (const char* file : {"sim_test.yaml", "vehicle.yaml", "sim_d455.yaml"}) {
     const std::string path = std::string(ARCNAV_SOURCE_DIR) + "/ros/arcnav_ros/config/" + file;
     for (const char* planner : {"forward_arc", "rappids", "florence"}) {
       const NodeConfig c = LoadNodeConfig(path, planner);
@@ -711,6 +711,15 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   const NodeConfig sim = LoadNodeConfig(dir + "sim_test.yaml", "forward_arc");
   EXPECT_EQ(ResolvedPlannerSection(sim, 3.0, 1)["history"]["no_return_policy"].as<std::string>(),
             "free_to_range");
+  // The integration test's D455 flight: the vehicle's policy over sim_test.yaml's forest, with
+  // realistic sensing (the node ignores the simulator's `sensing` section).
+  const NodeConfig d455 = LoadNodeConfig(dir + "sim_d455.yaml", "forward_arc");
+  EXPECT_EQ(ResolvedPlannerSection(d455, 3.0, 1)["history"]["no_return_policy"].as<std::string>(),
+            "unknown");
+  const YAML::Node d455_doc = YAML::LoadFile(dir + "sim_d455.yaml");
+  EXPECT_EQ(YAML::Dump(d455_doc["scene"]),
+            YAML::Dump(YAML::LoadFile(dir + "sim_test.yaml")["scene"]));
+  EXPECT_EQ(d455_doc["sensing"]["mode"].as<std::string>(), "realistic");
 }
 
 // Markers come from the generic round view: any planner that keeps its candidates draws.

@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # ROS integration test of arcnav_ros: a real roscore on a free port, then sim.launch (bridge +
 # node, recorded with rosbag), observed by arcnav_ros_check.
-#   run_integration.sh reach_goal|odometry_loss|bad_depth <ros_ws prefix> <output dir>
+#   run_integration.sh reach_goal|odometry_loss|bad_depth|realistic|d455 <ros_ws prefix> <output dir>
+# realistic: reach_goal with the simulator's realistic sensing (D455 stereo model, drifting and
+# delayed VIO odometry); d455: the same with the vehicle's history.no_return_policy unknown
+# (config/sim_d455.yaml). Both must reach the goal without a collision, like reach_goal.
 # Exit 0 on pass. Every process it starts is stopped on exit (by its pid).
 set -uo pipefail
 
 scenario=$1
-ws=$2
+ws=$(cd "$2" && pwd)  # absolute: roslaunch runs the nodes in ROS_HOME
 out=$3
 rm -rf "$out"
 mkdir -p "$out"
@@ -52,10 +55,19 @@ echo "roscore up at $ROS_MASTER_URI"
 
 args=(record:=true bag:="$out/flight.bag" max_sim_time_s:=45 required:=true ${ARCNAV_ROS_LAUNCH_ARGS:-})
 timeout_s=90
+check_mode=$scenario
+# Lines the launch log must hold: the flight is the one the scenario names.
+expect_log=()
 case $scenario in
   reach_goal) ;;
   odometry_loss) args+=(odometry_stop_after_s:=4.0 max_sim_time_s:=20); timeout_s=60 ;;
   bad_depth) args+=(bad_depth_after_s:=4.0 max_sim_time_s:=20); timeout_s=60 ;;
+  realistic)
+    args+=(sensing:=realistic); check_mode=reach_goal
+    expect_log=("realistic sensing" "pixels without a return are free_to_range") ;;
+  d455)
+    args+=(config:="$ws/share/arcnav_ros/config/sim_d455.yaml"); check_mode=reach_goal
+    expect_log=("realistic sensing" "pixels without a return are unknown") ;;
   *) echo "unknown scenario $scenario"; exit 2 ;;
 esac
 setsid roslaunch --wait arcnav_ros sim.launch "${args[@]}" >"$out/launch.log" 2>&1 &
@@ -63,7 +75,7 @@ launch_pid=$!
 pids=("$launch_pid" "${pids[@]}")
 
 start=$(date +%s)
-"$ws/lib/arcnav_ros/arcnav_ros_check" "$scenario" "$timeout_s" >"$out/check.log" 2>&1 &
+"$ws/lib/arcnav_ros/arcnav_ros_check" "$check_mode" "$timeout_s" >"$out/check.log" 2>&1 &
 check_pid=$!
 pids+=("$check_pid")
 # Wait for the observer; if the launch dies first (a node failed), give it 3 s, then stop it.
@@ -86,6 +98,12 @@ grep -E "arcnav_sim_bridge: (success|collision|timeout|diverged|odometry stopped
 # Let the bag close cleanly, then check that it holds the flight.
 kill -INT "$launch_pid" 2>/dev/null
 for _ in $(seq 100); do kill -0 "$launch_pid" 2>/dev/null || break; sleep 0.1; done
+# (after the launch ended: the nodes' output reaches the log when they exit)
+for line in "${expect_log[@]}"; do
+  if ! grep -q "$line" "$out/launch.log"; then
+    echo "FAIL: the launch log does not say '$line'"; rc=1
+  fi
+done
 if [[ $rc == 0 ]]; then
   bag=$(ls "$out"/flight*.bag 2>/dev/null | head -1)
   if [[ -z "$bag" ]]; then

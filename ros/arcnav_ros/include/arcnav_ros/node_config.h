@@ -21,9 +21,9 @@
 namespace arcnav::ros_logic {
 
 /// What arcnav_node reads from its configuration document: the format of `arcnav fly
-/// --config` (sections camera, vehicle and the planners'; trial and scene are the simulator's
-/// and ignored here, so that one file serves the bridge and the node), plus a `ros` section with
-/// `watchdog` and `odometry`. Unknown sections and keys are errors naming the key.
+/// --config` (sections camera, vehicle and the planners'; trial, scene and sensing are the
+/// simulator's and ignored here, so that one file serves the bridge and the node), plus a `ros`
+/// section with `watchdog` and `odometry`. Unknown sections and keys are errors naming the key.
 struct NodeConfig {
   Eigen::Vector3d p_BC_m = Eigen::Vector3d::Zero();      ///< camera.p_BC_m
   Eigen::Vector3d rpy_BM_rad = Eigen::Vector3d::Zero();  ///< camera.rpy_BM_rad

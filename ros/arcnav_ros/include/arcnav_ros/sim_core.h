@@ -24,9 +24,10 @@ class SimCore {
   /// The flight `request` (the one request type of `arcnav fly` and campaigns) with its
   /// configuration document read from `config_path` ("" = defaults; the `ros` section is the
   /// node's and ignored). `density_given` false: the document's scene.forest.density_per_m2 if
-  /// it sets one. Throws InputError on a bad request or configuration (naming the key /
-  /// parameter).
-  SimCore(FlightRequest request, const std::string& config_path, bool density_given);
+  /// it sets one; `sensing_given` false: the document's sensing.mode if it sets one (else
+  /// ideal). Throws InputError on a bad request or configuration (naming the key / parameter).
+  SimCore(FlightRequest request, const std::string& config_path, bool density_given,
+          bool sensing_given);
   ~SimCore();
 
   TimeNs t_ns() const;
@@ -40,7 +41,10 @@ class SimCore {
   bool FrameDue() const;
   DepthFrame RenderFrame();  ///< the camera's frame now (advances the camera clock)
   bool ControlDue() const;
-  Odometry CurrentOdometry() const;  ///< exact state, stamped t_ns()
+  /// The odometry a planner gets now: the true state stamped t_ns() with ideal sensing, the
+  /// estimate (drifting, latency_s old and stamped then) with realistic sensing.
+  Odometry CurrentOdometry() const;
+  Odometry TrueOdometry() const;  ///< the true state, stamped t_ns() (sim/ground_truth)
   /// One physics tick (at a control tick the controller tracks `reference`).
   void Step(const FlatState& reference);
   /// "" while flying, else "success", "collision" or "timeout".

@@ -1,0 +1,27 @@
+# The integration tests' forest of sim_test.yaml (the same scene section; a test checks they
+# agree) flown the way a D455 vehicle flies it: the simulator's realistic sensing (the D455
+# stereo model and the drifting, delayed VIO estimate, docs/sensing.md) and the vehicle's
+# history.no_return_policy unknown (config/vehicle.yaml says why). The planner otherwise at
+# its defaults, the camera the simulator's.
+scene:
+  forest:
+    goal_distance_m: 25.0
+    length_m: 35.0
+    width_m: 24.0
+    pair_spread_m: 12.0
+    pair_count: 4
+sensing:
+  mode: realistic
+forward_arc:
+  history:
+    no_return_policy: unknown
+ros:
+  watchdog:
+    odometry_timeout_s: 0.1
+    depth_timeout_s: 0.5
+    bad_input_hold_s: 0.5
+    time_jump_hold_s: 1.0
+    time_jump_tolerance_s: 0.05
+  odometry:
+    quaternion_norm_tolerance: 1.0e-3
+    max_future_stamp_s: 0.05
