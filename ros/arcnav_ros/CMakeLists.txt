@@ -89,7 +89,7 @@ if(ARCNAV_BUILD_TESTS)
   add_test(NAME ros_node_links_no_simulator
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/check_node_links.sh
                    $<TARGET_FILE:arcnav_node> $<TARGET_FILE:arcnav_sim_bridge>)
-  foreach(scenario reach_goal odometry_loss bad_depth realistic d455)
+  foreach(scenario reach_goal odometry_loss bad_depth future_odometry realistic d455)
     add_test(NAME ros_integration_${scenario}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/run_integration.sh ${scenario}
                      ${ARCNAV_ROS_WS} ${CMAKE_CURRENT_BINARY_DIR}/integration_${scenario})

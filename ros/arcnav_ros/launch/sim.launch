@@ -18,6 +18,8 @@
   <arg name="odometry_stop_after_s" default="-1"/>
   <!-- fault injection: depth images one row short of camera_info from this time [s] -->
   <arg name="bad_depth_after_s" default="-1"/>
+  <!-- fault injection: odometry stamped an hour ahead from this time [s] -->
+  <arg name="future_odometry_after_s" default="-1"/>
   <arg name="max_sim_time_s" default="60"/>
   <arg name="real_time_factor" default="0"/>
   <arg name="record" default="false"/>
@@ -38,6 +40,7 @@
     <param name="sensing" value="$(arg sensing)"/>
     <param name="odometry_stop_after_s" value="$(arg odometry_stop_after_s)"/>
     <param name="bad_depth_after_s" value="$(arg bad_depth_after_s)"/>
+    <param name="future_odometry_after_s" value="$(arg future_odometry_after_s)"/>
     <param name="max_sim_time_s" value="$(arg max_sim_time_s)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
   </node>

@@ -65,6 +65,8 @@ class Bridge {
     if (!sensing.empty()) request.sensing = sensing;
     pnh.param("odometry_stop_after_s", odometry_stop_after_s_, -1.0);
     pnh.param("bad_depth_after_s", bad_depth_after_s_, -1.0);
+    pnh.param("future_odometry_after_s", future_odometry_after_s_, -1.0);
+    pnh.param("future_odometry_lead_s", future_odometry_lead_s_, 3600.0);
     pnh.param("lockstep_timeout_s", lockstep_timeout_s_, 1.0);
     pnh.param("real_time_factor", real_time_factor_, 0.0);
     pnh.param<std::string>("depth_encoding", encoding_, "16UC1");
@@ -116,7 +118,7 @@ class Bridge {
 
     std::string outcome;
     const auto wall_start = std::chrono::steady_clock::now();
-    bool odometry_stopped = false, bad_depth_started = false;
+    bool odometry_stopped = false, bad_depth_started = false, odometry_future = false;
     while (ros::ok() && outcome.empty()) {
       const TimeNs t = sim_->t_ns();
       if (t >= limit_ns_) {
@@ -135,7 +137,21 @@ class Bridge {
           PublishStatus("odometry_stopped");
           odometry_stopped = true;
         }
-        if (!stop) PublishOdometry(odom_pub_, sim_->CurrentOdometry());
+        // Fault injection: odometry stamped future_odometry_lead_s ahead (a sender on a clock
+        // that is not the node's).
+        const bool future = future_odometry_after_s_ >= 0 && first_reference_ns_ &&
+                            t >= *first_reference_ns_ + FromSeconds(future_odometry_after_s_);
+        if (future && !odometry_future) {
+          ROS_WARN(
+              "arcnav_sim_bridge: odometry stamped %.0f s ahead from t=%.2f s (fault "
+              "injection)",
+              future_odometry_lead_s_, ToSeconds(t));
+          PublishStatus("odometry_future_stamped");
+          odometry_future = true;
+        }
+        Odometry odometry = sim_->CurrentOdometry();
+        if (future) odometry.stamp_ns += FromSeconds(future_odometry_lead_s_);
+        if (!stop) PublishOdometry(odom_pub_, odometry);
         PublishOdometry(truth_pub_, sim_->TrueOdometry());
       }
       if (frame) {
@@ -298,8 +314,9 @@ class Bridge {
   ros::NodeHandle nh_;
   std::unique_ptr<ros_logic::SimCore> sim_;
   TimeNs limit_ns_ = 0;
-  double odometry_stop_after_s_ = -1, bad_depth_after_s_ = -1, lockstep_timeout_s_ = 1.0,
-         real_time_factor_ = 0.0, linger_s_ = 1.0;
+  double odometry_stop_after_s_ = -1, bad_depth_after_s_ = -1, future_odometry_after_s_ = -1,
+         future_odometry_lead_s_ = 3600.0, lockstep_timeout_s_ = 1.0, real_time_factor_ = 0.0,
+         linger_s_ = 1.0;
   std::string encoding_, world_frame_, body_frame_, camera_frame_;
   std::optional<FlatState> reference_;
   std::optional<TimeNs> first_reference_ns_;

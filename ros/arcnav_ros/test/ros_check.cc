@@ -5,6 +5,8 @@
 //       status "stale_odometry", comes to rest and stays there for 1 s.
 //   arcnav_ros_check bad_depth <timeout_s>: the same when the bridge starts sending depth
 //       images that do not match their camera_info: status "bad_input".
+//   arcnav_ros_check future_odometry <timeout_s>: the same when the bridge stamps its odometry
+//       an hour ahead: the node rejects it, so the odometry goes stale: "stale_odometry".
 // Every reference must be finite. Wall-clock timeouts; prints what it saw.
 
 #include <chrono>
@@ -34,7 +36,9 @@ struct Observer {
 
   void OnStatus(const std_msgs::String& m) {
     sim_status = m.data;
-    if ((m.data == "odometry_stopped" || m.data == "bad_depth_started") && !loss_seen) {
+    if ((m.data == "odometry_stopped" || m.data == "bad_depth_started" ||
+         m.data == "odometry_future_stamped") &&
+        !loss_seen) {
       loss_seen = true;
       speed_at_loss = last_speed;
     }
@@ -76,7 +80,8 @@ int main(int argc, char** argv) {
   ros::init(argc, argv, "arcnav_ros_check", ros::init_options::AnonymousName);
   if (argc < 3) {
     std::fprintf(stderr,
-                 "usage: arcnav_ros_check reach_goal|odometry_loss|bad_depth <timeout_s>\n");
+                 "usage: arcnav_ros_check reach_goal|odometry_loss|bad_depth|future_odometry "
+                 "<timeout_s>\n");
     return 2;
   }
   const std::string mode = argv[1];
@@ -101,7 +106,7 @@ int main(int argc, char** argv) {
       if (obs.sim_status == "collision" || obs.sim_status == "timeout" ||
           obs.sim_status == "diverged")
         break;
-    } else if (mode == "odometry_loss" || mode == "bad_depth") {
+    } else if (mode == "odometry_loss" || mode == "bad_depth" || mode == "future_odometry") {
       if (obs.rest_confirmed) {
         rc = 0;
         break;

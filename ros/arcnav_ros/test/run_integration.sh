@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # ROS integration test of arcnav_ros: a real roscore on a free port, then sim.launch (bridge +
 # node, recorded with rosbag), observed by arcnav_ros_check.
-#   run_integration.sh reach_goal|odometry_loss|bad_depth|realistic|d455 <ros_ws prefix> <output dir>
+#   run_integration.sh reach_goal|odometry_loss|bad_depth|future_odometry|realistic|d455 <ros_ws> <out dir>
+# future_odometry: from 4 s on the bridge stamps its odometry 3600 s ahead; the node must reject
+# it (logging future_stamp) and come to rest on stale_odometry, as when the odometry stops.
 # realistic: reach_goal with the simulator's realistic sensing (D455 stereo model, drifting and
 # delayed VIO odometry); d455: the same with the vehicle's history.no_return_policy unknown
 # (config/sim_d455.yaml). Both must reach the goal without a collision, like reach_goal.
@@ -62,6 +64,9 @@ case $scenario in
   reach_goal) ;;
   odometry_loss) args+=(odometry_stop_after_s:=4.0 max_sim_time_s:=20); timeout_s=60 ;;
   bad_depth) args+=(bad_depth_after_s:=4.0 max_sim_time_s:=20); timeout_s=60 ;;
+  future_odometry)
+    args+=(future_odometry_after_s:=4.0 max_sim_time_s:=20); timeout_s=60
+    expect_log=("odometry rejected (future_stamp): stamp 3600") ;;
   realistic)
     args+=(sensing:=realistic); check_mode=reach_goal
     expect_log=("realistic sensing" "pixels without a return are free_to_range") ;;
