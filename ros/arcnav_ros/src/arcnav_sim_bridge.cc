@@ -5,7 +5,9 @@
 // the outcome, and flies the vehicle on arcnav_node's reference messages.
 //
 // Odometry is published at every control tick (100 Hz) and at every camera frame's tick, so
-// the node poses each frame with the state at its own stamp.
+// the node poses each frame with the state at its own stamp. With realistic sensing (~sensing
+// or the config's sensing.mode, sim/sensing.h) the depth is the D455 model's and the odometry
+// the drifting VIO estimate, latency_s old; sim/ground_truth is always the true state.
 //
 // Lock-step: once the node answers, each control tick waits (up to lockstep_timeout_s of wall
 // time) for a reference stamped at the previous control tick or later, so a slow machine slows
@@ -44,7 +46,7 @@ class Bridge {
  public:
   Bridge(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh) {
     FlightRequest request;  // the one request type of `arcnav fly` and campaigns
-    request.sources = {"~speed_mps", "~density", "~seed"};
+    request.sources = {"~speed_mps", "~density", "~seed", "~sensing"};
     std::string config_path;
     pnh.param<std::string>("config", config_path, "");
     pnh.param<std::string>("scene", request.scene, request.scene);
@@ -56,8 +58,15 @@ class Bridge {
     if (seed < 0) throw InputError("~seed: must be >= 0, got " + std::to_string(seed));
     request.seed = static_cast<std::uint64_t>(seed);
     pnh.param("speed_mps", request.speed_mps, request.speed_mps);
+    // The sensor stage (sim/sensing.h), as `arcnav fly --sensing`: "" = the config's
+    // sensing.mode, else ideal.
+    std::string sensing;
+    pnh.param<std::string>("sensing", sensing, "");
+    if (!sensing.empty()) request.sensing = sensing;
     pnh.param("odometry_stop_after_s", odometry_stop_after_s_, -1.0);
     pnh.param("bad_depth_after_s", bad_depth_after_s_, -1.0);
+    pnh.param("future_odometry_after_s", future_odometry_after_s_, -1.0);
+    pnh.param("future_odometry_lead_s", future_odometry_lead_s_, 3600.0);
     pnh.param("lockstep_timeout_s", lockstep_timeout_s_, 1.0);
     pnh.param("real_time_factor", real_time_factor_, 0.0);
     pnh.param<std::string>("depth_encoding", encoding_, "16UC1");
@@ -69,7 +78,8 @@ class Bridge {
       throw InputError("~depth_encoding: expected 16UC1 or 32FC1, got " + encoding_);
     }
 
-    sim_ = std::make_unique<ros_logic::SimCore>(request, config_path, density_given);
+    sim_ = std::make_unique<ros_logic::SimCore>(request, config_path, density_given,
+                                                /*sensing_given=*/!sensing.empty());
     double limit_s = sim_->time_limit_s();
     pnh.param("max_sim_time_s", limit_s, limit_s);
     limit_ns_ = FromSeconds(limit_s);
@@ -108,7 +118,7 @@ class Bridge {
 
     std::string outcome;
     const auto wall_start = std::chrono::steady_clock::now();
-    bool odometry_stopped = false, bad_depth_started = false;
+    bool odometry_stopped = false, bad_depth_started = false, odometry_future = false;
     while (ros::ok() && outcome.empty()) {
       const TimeNs t = sim_->t_ns();
       if (t >= limit_ns_) {
@@ -127,7 +137,22 @@ class Bridge {
           PublishStatus("odometry_stopped");
           odometry_stopped = true;
         }
-        PublishOdometry(sim_->CurrentOdometry(), !stop);
+        // Fault injection: odometry stamped future_odometry_lead_s ahead (a sender on a clock
+        // that is not the node's).
+        const bool future = future_odometry_after_s_ >= 0 && first_reference_ns_ &&
+                            t >= *first_reference_ns_ + FromSeconds(future_odometry_after_s_);
+        if (future && !odometry_future) {
+          ROS_WARN(
+              "arcnav_sim_bridge: odometry stamped %.0f s ahead from t=%.2f s (fault "
+              "injection)",
+              future_odometry_lead_s_, ToSeconds(t));
+          PublishStatus("odometry_future_stamped");
+          odometry_future = true;
+        }
+        Odometry odometry = sim_->CurrentOdometry();
+        if (future) odometry.stamp_ns += FromSeconds(future_odometry_lead_s_);
+        if (!stop) PublishOdometry(odom_pub_, odometry);
+        PublishOdometry(truth_pub_, sim_->TrueOdometry());
       }
       if (frame) {
         // Fault injection: depth images that do not match their camera_info.
@@ -228,7 +253,7 @@ class Bridge {
     status_pub_.publish(m);
   }
 
-  void PublishOdometry(const Odometry& s, bool to_node) {
+  void PublishOdometry(const ros::Publisher& pub, const Odometry& s) {
     nav_msgs::Odometry o;
     o.header.stamp = FromNs(s.stamp_ns + kEpochNs);
     o.header.frame_id = world_frame_;
@@ -242,8 +267,7 @@ class Bridge {
     o.twist.twist.linear.z = v_B.z();
     o.twist.twist.angular.x = s.w_B.x(), o.twist.twist.angular.y = s.w_B.y(),
     o.twist.twist.angular.z = s.w_B.z();
-    truth_pub_.publish(o);
-    if (to_node) odom_pub_.publish(o);
+    pub.publish(o);
   }
 
   void PublishDepth(const DepthFrame& f, TimeNs t, bool crop_rows = false) {
@@ -290,8 +314,9 @@ class Bridge {
   ros::NodeHandle nh_;
   std::unique_ptr<ros_logic::SimCore> sim_;
   TimeNs limit_ns_ = 0;
-  double odometry_stop_after_s_ = -1, bad_depth_after_s_ = -1, lockstep_timeout_s_ = 1.0,
-         real_time_factor_ = 0.0, linger_s_ = 1.0;
+  double odometry_stop_after_s_ = -1, bad_depth_after_s_ = -1, future_odometry_after_s_ = -1,
+         future_odometry_lead_s_ = 3600.0, lockstep_timeout_s_ = 1.0, real_time_factor_ = 0.0,
+         linger_s_ = 1.0;
   std::string encoding_, world_frame_, body_frame_, camera_frame_;
   std::optional<FlatState> reference_;
   std::optional<TimeNs> first_reference_ns_;

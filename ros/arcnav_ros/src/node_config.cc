@@ -15,16 +15,26 @@ YAML::Node Section(const YAML::Node& doc, const std::string& key) {
   return YAML::Clone(SectionOf(doc, key));
 }
 
+PlannerInputs InputsOf(const NodeConfig& config, double speed_mps, std::uint64_t seed) {
+  PlannerInputs in;
+  in.speed_mps = speed_mps;
+  in.speed_source = "~speed_mps";
+  in.seed = seed;
+  in.seed_source = "~seed";
+  in.vehicle_radius_m = config.vehicle_radius_m;
+  return in;
+}
+
 }  // namespace
 
 NodeConfig LoadNodeConfig(const std::string& path, const std::string& planner) {
   CheckPlannerName(planner);
   const YAML::Node doc = path.empty() ? YAML::Node() : LoadYamlFile(path);
   const std::string what = path.empty() ? "configuration" : path;
-  std::set<std::string> known{"camera", "vehicle", "ros", "trial", "scene"};
+  std::set<std::string> known{"camera", "vehicle", "ros", "trial", "scene", "sensing"};
   for (const auto& p : PlannerNames()) known.insert(p);
   CheckSections(doc, known, what);
-  CheckSections(Section(doc, "ros"), {"watchdog"}, what + ": ros");
+  CheckSections(Section(doc, "ros"), {"watchdog", "odometry"}, what + ": ros");
   const auto camera = LoadOptions<DepthCameraOptions>(Section(doc, "camera"), "camera");
   const auto vehicle = LoadOptions<VehicleParams>(Section(doc, "vehicle"), "vehicle");
   NodeConfig c;
@@ -36,6 +46,8 @@ NodeConfig LoadNodeConfig(const std::string& path, const std::string& planner) {
   c.vehicle_radius_m = vehicle.radius_m;
   c.watchdog =
       LoadOptions<WatchdogOptions>(Section(Section(doc, "ros"), "watchdog"), "ros.watchdog");
+  c.odometry =
+      LoadOptions<OdometryCheckOptions>(Section(Section(doc, "ros"), "odometry"), "ros.odometry");
   c.planner_section = Section(doc, planner);
   c.planner = planner;
   return c;
@@ -57,15 +69,15 @@ double NodeSpeed(const NodeConfig& config, std::optional<double> speed_param) {
 
 std::unique_ptr<Planner> BuildPlanner(const NodeConfig& config, double speed_mps,
                                       std::uint64_t seed, bool keep_details) {
-  PlannerInputs in;
-  in.speed_mps = speed_mps;
-  in.speed_source = "~speed_mps";
-  in.seed = seed;
-  in.seed_source = "~seed";
-  in.vehicle_radius_m = config.vehicle_radius_m;
-  std::unique_ptr<Planner> planner = MakePlanner(config.planner, config.planner_section, in);
+  std::unique_ptr<Planner> planner =
+      MakePlanner(config.planner, config.planner_section, InputsOf(config, speed_mps, seed));
   planner->KeepRoundDetails(keep_details);
   return planner;
+}
+
+YAML::Node ResolvedPlannerSection(const NodeConfig& config, double speed_mps, std::uint64_t seed) {
+  return ResolvePlannerSection(config.planner, config.planner_section,
+                               InputsOf(config, speed_mps, seed));
 }
 
 std::vector<LibraryStrip> LibraryStrips(const Planner& planner, int samples) {

@@ -21,9 +21,9 @@
 namespace arcnav::ros_logic {
 
 /// What arcnav_node reads from its configuration document: the format of `arcnav fly
-/// --config` (sections camera, vehicle and the planners'; trial and scene are the simulator's
-/// and ignored here, so that one file serves the bridge and the node), plus a `ros` section with
-/// `watchdog`. Unknown sections and keys are errors naming the key.
+/// --config` (sections camera, vehicle and the planners'; trial, scene and sensing are the
+/// simulator's and ignored here, so that one file serves the bridge and the node), plus a `ros`
+/// section with `watchdog` and `odometry`. Unknown sections and keys are errors naming the key.
 struct NodeConfig {
   Eigen::Vector3d p_BC_m = Eigen::Vector3d::Zero();      ///< camera.p_BC_m
   Eigen::Vector3d rpy_BM_rad = Eigen::Vector3d::Zero();  ///< camera.rpy_BM_rad
@@ -32,8 +32,10 @@ struct NodeConfig {
   double controller_rate_hz = 100.0;                     ///< vehicle.controller.outer_rate_hz
   double vehicle_radius_m = 0.3;                         ///< vehicle.radius_m
   WatchdogOptions watchdog;                              ///< ros.watchdog
-  YAML::Node planner_section;                            ///< the planner's section (may be null)
-  std::string planner;                                   ///< its name
+  /// ros.odometry (its two tolerances; the frames are the node's parameters).
+  OdometryCheckOptions odometry;
+  YAML::Node planner_section;  ///< the planner's section (may be null)
+  std::string planner;         ///< its name
 };
 
 /// Loads `path` ("" = built-in defaults) for planner `planner`. Throws InputError naming the key.
@@ -52,6 +54,10 @@ double NodeSpeed(const NodeConfig& config, std::optional<double> speed_param);
 /// `keep_details` its rounds keep their candidates (for LibraryStrips).
 std::unique_ptr<Planner> BuildPlanner(const NodeConfig& config, double speed_mps,
                                       std::uint64_t seed, bool keep_details);
+
+/// The planner's section as BuildPlanner flies it: every key with its value, defaults
+/// included (ResolvePlannerSection), for the node's start-up log and the tests.
+YAML::Node ResolvedPlannerSection(const NodeConfig& config, double speed_mps, std::uint64_t seed);
 
 /// One candidate of the last planning round, for markers (the paper's colours).
 struct LibraryStrip {
