@@ -95,9 +95,4 @@ if(ARCNAV_BUILD_TESTS)
                      ${ARCNAV_ROS_WS} ${CMAKE_CURRENT_BINARY_DIR}/integration_${scenario})
     set_tests_properties(ros_integration_${scenario} PROPERTIES TIMEOUT 120 LABELS ros)
   endforeach()
-  # The D455 flight (realistic sensing, history.no_return_policy unknown) does not reach the
-  # goal yet: the planner stops on no_feasible_plan and times out 3.6 m short (docs/ros.md,
-  # Tests). Its check is the reach_goal check, unchanged; it runs once the depth history's
-  # handling of no-return pixels is fixed (issue 18): remove this line then.
-  set_tests_properties(ros_integration_d455 PROPERTIES DISABLED TRUE)
 endif()

@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -292,8 +293,10 @@ class Bridge {
     if (encoding_ == "16UC1") {
       img.step = 2 * k.width_px;
       img.data.resize(2 * n);
+      // A return beyond the range goes out as a D455 sends one: a reading past max_range_m
+      // (65.535 m, the encoding's largest), which the node flags beyond_range.
       for (std::size_t i = 0; i < n; ++i) {
-        const double mm = std::round(f.depth_m[i] * 1000.0);
+        const double mm = f.BeyondRange(i) ? 65535.0 : std::round(f.depth_m[i] * 1000.0);
         const std::uint16_t v = static_cast<std::uint16_t>(std::clamp(mm, 0.0, 65535.0));
         img.data[2 * i] = static_cast<std::uint8_t>(v & 0xff);
         img.data[2 * i + 1] = static_cast<std::uint8_t>(v >> 8);
@@ -301,7 +304,11 @@ class Bridge {
     } else {
       img.step = 4 * k.width_px;
       img.data.resize(4 * n);
-      std::memcpy(img.data.data(), f.depth_m.data(), 4 * n);
+      std::vector<float> metres(f.depth_m);
+      for (std::size_t i = 0; i < n; ++i) {  // REP 118: +inf, too far
+        if (f.BeyondRange(i)) metres[i] = std::numeric_limits<float>::infinity();
+      }
+      std::memcpy(img.data.data(), metres.data(), 4 * n);
     }
     if (crop_rows) {  // one row short of what camera_info says
       img.height -= 1;

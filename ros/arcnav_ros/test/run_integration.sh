@@ -58,7 +58,8 @@ echo "roscore up at $ROS_MASTER_URI"
 args=(record:=true bag:="$out/flight.bag" max_sim_time_s:=45 required:=true ${ARCNAV_ROS_LAUNCH_ARGS:-})
 timeout_s=90
 check_mode=$scenario
-# Lines the launch log must hold: the flight is the one the scenario names.
+# Lines the launch log must hold (grep basic regular expressions): the flight is the one the
+# scenario names.
 expect_log=()
 case $scenario in
   reach_goal) ;;
@@ -66,7 +67,8 @@ case $scenario in
   bad_depth) args+=(bad_depth_after_s:=4.0 max_sim_time_s:=20); timeout_s=60 ;;
   future_odometry)
     args+=(future_odometry_after_s:=4.0 max_sim_time_s:=20); timeout_s=60
-    expect_log=("odometry rejected (future_stamp): stamp 3600") ;;
+    # 3600 s ahead of the bridge's clock, which the node's may trail by a tick: 3599.99.
+    expect_log=("odometry rejected (future_stamp): stamp 3\(599\.9\|600\)") ;;
   realistic)
     args+=(sensing:=realistic); check_mode=reach_goal
     expect_log=("realistic sensing" "pixels without a return are free_to_range") ;;
