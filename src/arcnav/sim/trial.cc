@@ -51,6 +51,9 @@ TrialResult RunTrial(const SimulatorSetup& setup, Planner* planner,
       result.planner_wall_s += d.compute_ms * 1e-3;
       sim.RecordRound(planner->last_round());
       if (observers.on_round) observers.on_round(*planner);
+      if (observers.on_round_truth) {
+        observers.on_round_truth(*planner, sim.state(), sim.EstimatedState());
+      }
       next_plan = CeilToTick(++plan_k * plan_ns, sim.physics_period_ns());
     }
     if (control_tick) {

@@ -25,6 +25,10 @@ struct TrialResult : SimulatorResult {
 struct TrialObservers {
   std::function<void(const DepthFrame&)> on_frame;
   std::function<void(const Planner&)> on_round;
+  /// After on_round: the round with the simulator's truth and the planner's estimate of the
+  /// vehicle (they differ under the odometry model), for checks against the true scene.
+  std::function<void(const Planner&, const QuadrotorState& truth, const QuadrotorState& estimate)>
+      on_round_truth;
 };
 
 /// Flies `planner` through `setup`. Throws InputError on a bad setup.

@@ -18,6 +18,8 @@
 // be.
 
 #include <cstdlib>
+#include <limits>
+#include <random>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -245,6 +247,127 @@ TEST(ForwardArcSafety, DisasterScenesCommittedScheduleKeepsClearOfTheScene) {
 
 TEST(ForwardArcSafety, DisasterScenesAdaptiveSpeedKeepsTheInvariant) {
   FlyDisasterFlightsChecked(/*adaptive_speed=*/true);
+}
+
+// ---- Under realistic sensing (docs/sensing.md): the D455 stereo model, VIO drift, and the
+// vehicle's no_return_policy unknown. The planner plans in its estimate's frame, so each
+// commit's reference is carried into the true frame by the estimate's error at the round,
+// e = p_true - p_est, and checked against the true scene with the margin per error source:
+//   sampling and pixels, as above:                         s/2 + 0.001 + 0.034 = 0.110 m
+//   depth error: 2 sigma of Intel's RMS at 3 m (the last second's view of what the
+//     committed schedule passes, at 3 m/s), 2 * 3^2 * 0.08 / (212.5 * 0.095):   0.071 m
+//   odometry: the error's change between the frames that verified a point and the round
+//     (the position walk over 3 m flown, 0.03 sqrt(3) per axis, 0.073 m horizontally),
+//     the 20 ms latency at 3 m/s (0.06 m) and the jitter (0.003 m), summed:        0.136 m
+// so delta = 0.317 m: with r_coll = 0.6 m the true schedule keeps 0.283 m, about the vehicle's
+// radius. The worst margin measured is printed (how much of the budget the flights used).
+struct RealisticCase {
+  std::string scene;
+  std::uint64_t seed = 1;
+  int pair = 0;
+  int run = 0;
+};
+
+void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_cap_s,
+                         const char* label) {
+  const ForwardArcOptions options;
+  const double delta_ideal = options.library.sample_spacing_m / 2.0 + 0.001 + 0.034;
+  const double delta = delta_ideal + 0.071 + 0.136;
+  int flights = 0, successes = 0, collisions = 0;
+  double worst_m = std::numeric_limits<double>::infinity();  // min over points of clear - r_coll
+  Commits commits;
+  std::vector<Violation> violations;
+  for (const RealisticCase& c : cases) {
+    FlightRequest request;
+    request.scene = c.scene;
+    request.seed = c.seed;
+    request.pair = c.pair;
+    request.run = c.run;
+    request.sensing = "realistic";
+    YAML::Node config(YAML::NodeType::Map);
+    config["trial"]["timeout_base_s"] = time_cap_s;
+    config["trial"]["timeout_factor"] = 0.0;
+    config["forward_arc"]["history"]["no_return_policy"] = "unknown";
+    if (c.scene == "forest") {
+      request.density_per_m2 = 0.1;
+      YAML::Node f = config["scene"]["forest"];
+      f["goal_distance_m"] = 25.0;
+      f["length_m"] = 35.0;
+      f["width_m"] = 30.0;
+      f["pair_spread_m"] = 20.0;
+    }
+    request.config = config;
+    const std::unique_ptr<PreparedFlight> flight = PrepareFlight(request);
+    const Scene& scene = flight->scene.scene;
+    const std::unique_ptr<Planner> planner = MakeFlightPlanner(request, flight->resolved);
+    VerifiedRadius radius(options);
+    TrialObservers observers;
+    observers.on_round_truth = [&](const Planner& planner, const QuadrotorState& truth,
+                                   const QuadrotorState& estimate) {
+      const RoundView& round = planner.last_round();
+      ASSERT_TRUE(round.rest_time_s.has_value());
+      const double t_k = ToSeconds(round.t_ns), t_end = *round.rest_time_s;
+      const FlatState end = planner.Reference(FromSeconds(t_end + 1.0));
+      ASSERT_LT(end.v_W.norm() + end.a_W.norm() + std::abs(end.yaw_rate), 1e-6)
+          << "round at " << t_k << ": the committed reference does not end at rest";
+      if (!round.committed) return;
+      ++commits.primitives;
+      const Eigen::Vector3d e_W = truth.p_WB - estimate.p_WB;
+      for (double ts = t_k; ts <= t_end + 1e-9; ts += 0.01) {
+        const Eigen::Vector3d p_W = planner.Reference(FromSeconds(ts)).p_W + e_W;
+        const double clearance = scene.DistanceToSurface(p_W);
+        const double r_coll = radius.At(ts, round);
+        worst_m = std::min(worst_m, clearance - r_coll);
+        if (clearance < r_coll - delta) {
+          violations.push_back({t_k, ts, clearance, r_coll});
+          break;
+        }
+      }
+      radius.Committed(round);
+    };
+    const TrialResult trial = RunTrial(flight->setup, planner.get(), observers);
+    ++flights;
+    successes += trial.metrics.outcome == TrialOutcome::kSuccess ? 1 : 0;
+    collisions += trial.metrics.outcome == TrialOutcome::kCollision ? 1 : 0;
+    EXPECT_NE(trial.metrics.outcome, TrialOutcome::kCollision)
+        << c.scene << " seed " << c.seed << " pair " << c.pair << " run " << c.run;
+  }
+  for (std::size_t i = 0; i < std::min<std::size_t>(violations.size(), 10); ++i) {
+    ADD_FAILURE() << "round t_k = " << violations[i].t_k_s << " s: true schedule at "
+                  << violations[i].t_s << " s is " << violations[i].clearance_m
+                  << " m from the scene (< r_coll - delta = " << violations[i].r_coll_m - delta
+                  << ")";
+  }
+  EXPECT_TRUE(violations.empty()) << violations.size() << " violating commits";
+  EXPECT_GT(commits.primitives, 20 * flights);
+  std::printf(
+      "realistic safety (%s): %d flights, %d successes, %d collisions, %d commits, worst true "
+      "clearance - r_coll %.3f m (budget -%.3f m), %zu violations\n",
+      label, flights, successes, collisions, commits.primitives, worst_m, delta, violations.size());
+}
+
+// 30 forest flights drawn at random (seeded): forest layout seed and pair.
+TEST(ForwardArcSafety, RealisticSensingForestKeepsClearOfTheTrueScene) {
+  std::mt19937_64 rng(2026);
+  std::vector<RealisticCase> cases;
+  for (int i = 0; i < 30; ++i) {
+    cases.push_back({"forest", 1 + rng() % 1000, static_cast<int>(rng() % 10), 0});
+  }
+  FlyRealisticChecked(cases, 12.0, "forest");
+}
+
+// 20 disaster flights drawn at random (seeded): scene, pair and start perturbation.
+TEST(ForwardArcSafety, RealisticSensingDisasterKeepsClearOfTheTrueScene) {
+  const std::vector<std::string> scenes{"cave1",  "cave2",  "industry2", "mine",   "sewer1",
+                                        "sewer2", "sewer3", "sewer4",    "sewer5", "sewer6"};
+  std::mt19937_64 rng(18);
+  std::vector<RealisticCase> cases;
+  for (int i = 0; i < 20; ++i) {
+    const std::string& name = scenes[rng() % scenes.size()];
+    const int pairs = static_cast<int>(MakeScene(name, SceneOptions(), 1).pairs.size());
+    cases.push_back({name, 1, static_cast<int>(rng() % pairs), static_cast<int>(rng() % 3)});
+  }
+  FlyRealisticChecked(cases, 10.0, "disaster");
 }
 
 }  // namespace

@@ -429,7 +429,10 @@ std::vector<float> ReferenceStereoModel(const StereoDepthOptions& o, const ThinS
   const float min_z = static_cast<float>(k.min_range_m), max_z = static_cast<float>(k.max_range_m);
   std::vector<float> d(frame.depth_m.size()), invalid(d.size(), 0.0f), z(d.size());
   for (std::size_t i = 0; i < d.size(); ++i) {
-    d[i] = frame.depth_m[i] > 0.0f ? fB / frame.depth_m[i] : 0.0f;
+    // A pixel flagged beyond the range is matched as a surface at 1.5 × the range.
+    const float zi =
+        frame.BeyondRange(i) ? static_cast<float>(1.5 * k.max_range_m) : frame.depth_m[i];
+    d[i] = zi > 0.0f ? fB / zi : 0.0f;
   }
   // Occlusion: u − d right of the least u' − d' of the pixels to the right, or below 0.
   if (o.enabled && o.occlusion) {
@@ -578,6 +581,18 @@ TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
           differ += std::memcmp(&f.depth_m[i], &expected[i], sizeof(float)) != 0;
         }
         EXPECT_EQ(differ, 0) << "variant " << vi << " frame " << k;
+        // Beyond-range flags survive only where the input had one and no return is reported.
+        long flagged_in = 0, flagged_out = 0;
+        for (std::size_t i = 0; i < expected.size(); ++i) {
+          flagged_in += ideal.BeyondRange(i);
+          flagged_out += f.BeyondRange(i);
+          if (f.BeyondRange(i)) {
+            ASSERT_TRUE(ideal.BeyondRange(i)) << i;
+            ASSERT_EQ(f.depth_m[i], 0.0f) << i;
+          }
+        }
+        EXPECT_GT(flagged_in, 1000) << "the forest beyond the range";
+        EXPECT_GT(flagged_out, 0.6 * flagged_in);  // most: dropouts, bands and mixes take some
         ++compared;
       }
     }
