@@ -20,7 +20,7 @@ sensing:
     dropout_probability_at_max_range: 0.05  # ... this at the camera's max_range_m
   thin_structure:                           # what a window-based matcher loses
     enabled: true
-    min_width_px: 3                         # foreground narrower than this (rows or columns) is lost
+    min_width_px: 4                         # foreground narrower than this (rows or columns) is lost (4: no kinder than SGM)
     replacement: background                 # background (matched through it) | invalid
   sgm:                                      # depth.model sgm (src/arcnav/sim/sgm_depth.h)
     projector:                              # a fixed dot pattern from the left imager's centre

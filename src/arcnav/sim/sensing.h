@@ -125,10 +125,11 @@ enum class ThinReplacement {
 struct ThinStructureOptions {
   /// Apply this part (with sensing.mode: realistic).
   bool enabled = true;
-  /// Foreground narrower than this many pixels is lost; 1 = nothing is lost. 3 px: a 7x7
-  /// census or SAD window keeps a structure that fills about half of it (docs/sensing.md has
-  /// the survival of 1-5 cm branches at 1-8 m under this model).
-  int min_width_px = 3;
+  /// Foreground narrower than this many pixels is lost; 1 = nothing is lost. 4 px: the
+  /// narrowest window at which the fast model is no kinder than OpenCV's semi-global matcher
+  /// on the same frames (the projector on untextured scenes; docs/sensing.md, "The fast model
+  /// against SGM"); 3 px kept more thin structure than SGM does.
+  int min_width_px = 4;
   /// What the lost pixels become.
   ThinReplacement replacement = ThinReplacement::kBackground;
 

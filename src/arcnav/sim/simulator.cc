@@ -160,7 +160,12 @@ void Simulator::Judge() {
   const double yaw_rate_radps = (after.q_WB * after.w_B).z();
   metrics_.AddVehicleSample(ToSeconds(t_), after.p_WB, after.v_WB, yaw_rate_radps, distance,
                             reference_.p_W);
-  const double goal_distance_m = (after.p_WB - setup_.goal_W).norm();
+  // The goal is where the vehicle's own estimate says (as on hardware, where it is given in
+  // the odometry's frame); collisions are judged on the truth. Without the odometry model the
+  // two are the same.
+  const Eigen::Vector3d p_nav_W =
+      odometry_model_ ? odometry_model_->Estimate(after).p_WB : after.p_WB;
+  const double goal_distance_m = (p_nav_W - setup_.goal_W).norm();
   failures_.GoalDistance(t_, goal_distance_m);
   const double radius = setup_.vehicle.radius_m;
   if (distance < radius) {

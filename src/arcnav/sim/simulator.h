@@ -16,7 +16,9 @@
 //   sim.Step(reference);  // control update (at a control tick), physics, collision / goal
 //
 // Collisions are judged with the vehicle's radius (vehicle.radius_m) against the scene's exact
-// distance query; success is within trial.goal_tolerance_m of the goal; timeout at the time
+// distance query; success is within trial.goal_tolerance_m of the goal (by the vehicle's own
+// estimate under the odometry model, as on hardware: collisions are judged on the truth, and
+// final_goal_distance_m is the true distance); timeout at the time
 // limit.
 //
 // The sensor stage (sim/sensing.h, setup.sensing): with sensing.mode realistic, each frame is

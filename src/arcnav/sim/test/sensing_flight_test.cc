@@ -139,6 +139,34 @@ TEST(SensingFlight, TheEstimateFliesAndTheTruthCollides) {
   }
 }
 
+// The goal is reached where the vehicle's estimate says, as on hardware (the goal is given in
+// the odometry's frame): an estimate that reads distances long stops the truth short of a goal
+// 12 m away by more than the 1 m tolerance, and the trial is still a success, with the true
+// distance in final_goal_distance_m.
+TEST(SensingFlight, TheGoalIsReachedByTheEstimate) {
+  const Scene scene = WallScene(100.0);
+  const SensingOptions sensing = ScaleOnly();
+  std::uint64_t long_seed = 0;
+  for (std::uint64_t seed = 1; seed < 200 && !long_seed; ++seed) {
+    if (ScaleErrorOf(sensing, seed) > 0.12) long_seed = seed;
+  }
+  ASSERT_TRUE(long_seed);
+  for (const bool realistic : {false, true}) {
+    SimulatorSetup setup = MakeSetup(&scene, realistic ? sensing : SensingOptions{}, long_seed);
+    setup.goal_W = Eigen::Vector3d(12, 0, 1.5);
+    GoToPlanner planner(12.0, 9.0);
+    const TrialResult r = RunTrial(setup, &planner);
+    EXPECT_EQ(r.metrics.outcome, TrialOutcome::kSuccess) << realistic;
+    if (realistic) {
+      EXPECT_GT(r.metrics.final_goal_distance_m, 1.0);  // the truth is short of it
+      // The last recorded sample, up to a record period before the tick that ended the trial.
+      EXPECT_LT((r.trajectory.back().p_est_W - setup.goal_W).norm(), 1.05);
+    } else {
+      EXPECT_LT(r.metrics.final_goal_distance_m, 1.0);
+    }
+  }
+}
+
 TEST(SensingFlight, PlannerGetsSensedFramesPosedWithTheDelayedEstimate) {
   // The simulator stepped by hand, as the trial runner and the ROS bridge do.
   const Scene scene = WallScene(12.0);
