@@ -27,7 +27,8 @@ struct DepthCameraOptions {
   /// Simulator only: a surface between max_range_m and this distance gives no return but flags
   /// its pixel beyond_range (DepthFrame), as a D455 reports far surfaces that the range then
   /// cuts off; a pixel that sees nothing nearer (the sky) is a plain no-return. At most
-  /// intrinsics.max_range_m (0 included): no flags. Default 20 m (a D455 reports surfaces to about 20 m).
+  /// intrinsics.max_range_m (0 included): no flags. Default 20 m (a D455 reports surfaces to about
+  /// 20 m).
   double far_returns_m = 20.0;
   Eigen::Vector3d p_BC_m = Eigen::Vector3d::Zero();      ///< camera origin in B
   Eigen::Vector3d rpy_BM_rad = Eigen::Vector3d::Zero();  ///< mount rotation, see above

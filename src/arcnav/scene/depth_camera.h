@@ -8,8 +8,9 @@
 // of the first surface hit (not the range along the ray), quantised to `quantization_m`; a
 // pixel whose first surface is nearer than min_range_m or farther than max_range_m (or that
 // sees nothing) is 0 = no return; one whose first surface lies between max_range_m and
-// far_returns_m is also flagged beyond_range (the ray is free to the range). Rendering is exact for the scene's analytic shapes (ground
-// plane, cylinders, planar box faces) up to float ray arithmetic (~1e-5 m).
+// far_returns_m is also flagged beyond_range (the ray is free to the range). Rendering is exact for
+// the scene's analytic shapes (ground plane, cylinders, planar box faces) up to float ray
+// arithmetic (~1e-5 m).
 //
 // How (a ray's parameter is its depth, since its direction has z_C = 1):
 //  - the ground plane analytically, at every pixel;
