@@ -64,9 +64,12 @@ struct Commits {
 };
 
 // Checks the round's commit against the true scene: the reference ends at rest, and every
-// point of it from t_k on keeps r_coll − δ. Appends violations; counts the commit.
+// point of it from t_k on, carried into the true frame by e_W (the estimate's error; 0 with
+// ideal odometry), keeps r_coll − δ. Appends violations; counts the commit; lowers *worst_m
+// to the least clearance − r_coll seen when given.
 void CheckCommit(const Planner& planner, const Scene& scene, double delta, VerifiedRadius* radius,
-                 Commits* commits, std::vector<Violation>* violations) {
+                 Commits* commits, std::vector<Violation>* violations,
+                 const Eigen::Vector3d& e_W = Eigen::Vector3d::Zero(), double* worst_m = nullptr) {
   const RoundView& round = planner.last_round();
   ASSERT_TRUE(round.rest_time_s.has_value());
   const double t_k = ToSeconds(round.t_ns), t_end = *round.rest_time_s;
@@ -89,9 +92,10 @@ void CheckCommit(const Planner& planner, const Scene& scene, double delta, Verif
       ADD_FAILURE() << "a commit with status " << ToString(round.diagnostics.status);
   }
   for (double ts = t_k; ts <= t_end + 1e-9; ts += 0.01) {
-    const Eigen::Vector3d p_W = planner.Reference(FromSeconds(ts)).p_W;
+    const Eigen::Vector3d p_W = planner.Reference(FromSeconds(ts)).p_W + e_W;
     const double clearance = scene.DistanceToSurface(p_W);
     const double r_coll = radius->At(ts, round);
+    if (worst_m != nullptr) *worst_m = std::min(*worst_m, clearance - r_coll);
     if (clearance < r_coll - delta) {
       violations->push_back({t_k, ts, clearance, r_coll});
       break;
@@ -302,28 +306,10 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
     const std::unique_ptr<Planner> planner = MakeFlightPlanner(request, flight->resolved);
     VerifiedRadius radius(options);
     TrialObservers observers;
-    observers.on_round_truth = [&](const Planner& planner, const QuadrotorState& truth,
+    observers.on_round_truth = [&](const Planner& p, const QuadrotorState& truth,
                                    const QuadrotorState& estimate) {
-      const RoundView& round = planner.last_round();
-      ASSERT_TRUE(round.rest_time_s.has_value());
-      const double t_k = ToSeconds(round.t_ns), t_end = *round.rest_time_s;
-      const FlatState end = planner.Reference(FromSeconds(t_end + 1.0));
-      ASSERT_LT(end.v_W.norm() + end.a_W.norm() + std::abs(end.yaw_rate), 1e-6)
-          << "round at " << t_k << ": the committed reference does not end at rest";
-      if (!round.committed) return;
-      ++commits.primitives;
-      const Eigen::Vector3d e_W = truth.p_WB - estimate.p_WB;
-      for (double ts = t_k; ts <= t_end + 1e-9; ts += 0.01) {
-        const Eigen::Vector3d p_W = planner.Reference(FromSeconds(ts)).p_W + e_W;
-        const double clearance = scene.DistanceToSurface(p_W);
-        const double r_coll = radius.At(ts, round);
-        worst_m = std::min(worst_m, clearance - r_coll);
-        if (clearance < r_coll - delta) {
-          violations.push_back({t_k, ts, clearance, r_coll});
-          break;
-        }
-      }
-      radius.Committed(round);
+      CheckCommit(p, scene, delta, &radius, &commits, &violations, truth.p_WB - estimate.p_WB,
+                  &worst_m);
     };
     const TrialResult trial = RunTrial(flight->setup, planner.get(), observers);
     ++flights;
@@ -341,9 +327,11 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
   EXPECT_TRUE(violations.empty()) << violations.size() << " violating commits";
   EXPECT_GT(commits.primitives, 20 * flights);
   std::printf(
-      "realistic safety (%s): %d flights, %d successes, %d collisions, %d commits, worst true "
-      "clearance - r_coll %.3f m (budget -%.3f m), %zu violations\n",
-      label, flights, successes, collisions, commits.primitives, worst_m, delta, violations.size());
+      "realistic safety (%s): %d flights, %d successes, %d collisions, %d commits (%d "
+      "primitives, %d turns in place, %d goal stops), worst true clearance - r_coll %.3f m "
+      "(budget -%.3f m), %zu violations\n",
+      label, flights, successes, collisions, commits.total(), commits.primitives, commits.turns,
+      commits.goal_stops, worst_m, delta, violations.size());
 }
 
 // 30 forest flights drawn at random (seeded): forest layout seed and pair.
