@@ -1,0 +1,10 @@
+# Forward-Arc under realistic sensing with the vehicle's no_return_policy unknown, 3 m/s.
+#   arcnav campaign campaigns/density_realistic.yaml --out results/density_realistic --jobs 2
+name: density_realistic_unknown
+planners: [forward_arc]
+scenes:
+  - {name: forest, densities_per_m2: [0.05, 0.075, 0.10], seeds: [1, 2, 3, 4, 5], pairs: 10}
+speeds_mps: [3]
+runs: 1
+sensing: [realistic]
+overrides: {forward_arc: {history: {no_return_policy: unknown}}}
