@@ -1,12 +1,13 @@
 # The integration tests' forest of sim_test.yaml (the same scene section; a test checks they
-# agree) flown the way a D455 vehicle flies it: the simulator's realistic sensing (the D455
-# stereo model and the drifting, delayed VIO estimate, docs/sensing.md) and the vehicle's
-# history.no_return_policy unknown (config/vehicle.yaml says why). The planner otherwise at
-# its defaults, the camera the simulator's.
+# agree, and sim_test.yaml says why the forest goes on past the goal) flown the way a D455
+# vehicle flies it: the simulator's realistic sensing (the D455 stereo model and the drifting,
+# delayed VIO estimate, docs/sensing.md) and the vehicle's history.no_return_policy unknown
+# (config/vehicle.yaml says why). The planner otherwise at its defaults, the camera the
+# simulator's.
 scene:
   forest:
     goal_distance_m: 25.0
-    length_m: 35.0
+    length_m: 55.0   # the forest goes on 15 m past the goal: see below
     width_m: 24.0
     pair_spread_m: 12.0
     pair_count: 4

@@ -1,10 +1,15 @@
 # The ROS integration tests' flight (test/run_integration.sh): a short forest at 0.05
 # trunks/m^2, 25 m from start to goal, the planner at its defaults (config/forward_arc.yaml).
 # The same document format as `arcnav fly --config`, plus the node's own `ros` section.
+# The forest goes on 15 m past the goal (starts at x = 15, goals at x = 40), as a real one
+# would: with a forest that ends just behind the goal, the camera looks into empty space there,
+# which returns nothing, and under history.no_return_policy unknown (sim_d455.yaml) nothing at
+# the camera's own height can then be verified free (docs/perception.md "The forest's edge"):
+# the vehicle stops short of the goal, safely, and the flight times out.
 scene:
   forest:
     goal_distance_m: 25.0
-    length_m: 35.0
+    length_m: 55.0   # the forest goes on 15 m past the goal: see below
     width_m: 24.0
     pair_spread_m: 12.0
     pair_count: 4
