@@ -22,7 +22,7 @@ forward_arc:
   history:
     history_s: 1.0               # 30 frames at 30 Hz
     max_frames: 30
-    no_return_policy: free_to_range  # or: unknown
+    no_return_policy: free_to_range  # or: unknown, free_past_blind_band (docs/perception.md)
     occlusion_margin_m: 0.1
     answer_rule: held_view       # a frame answers only for samples whose r_coll-ball it holds;
                                  # near field (r_coll / sin narrowest half-angle): every kept

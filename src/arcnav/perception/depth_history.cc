@@ -192,8 +192,7 @@ QueryStatus DepthHistory::Frame::See(const Eigen::Vector3d& p_C,
   if (d > 0.0) return z < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
   // A return beyond the range: the ray is free up to it (z <= max_range_m here).
   if (!beyond_range.empty() && beyond_range[i] != 0) return QueryStatus::kFree;
-  return o.no_return_policy == NoReturnPolicy::kFreeToRange ? QueryStatus::kFree
-                                                            : QueryStatus::kOccluded;
+  return NoReturnIsFree(o.no_return_policy) ? QueryStatus::kFree : QueryStatus::kOccluded;
 }
 
 bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m,
@@ -207,9 +206,10 @@ bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m,
   const double x = p_C.x(), y = p_C.y(), z = p_C.z();
   // The far side of the ball must be within range too: beyond it nothing is measured.
   if (z + m > K.max_range_m) return false;
-  // With kUnknown a surface nearer than min_range_m leaves no return: the ball must lie beyond
-  // it, or an obstacle inside the blind band would not be among the frame's points.
-  if (o.no_return_policy == NoReturnPolicy::kUnknown && z - m < K.min_range_m) return false;
+  // A surface nearer than min_range_m leaves no return: with kUnknown and kFreePastBlindBand
+  // the ball must lie beyond it, or an obstacle inside the blind band would not be among the
+  // frame's points.
+  if (BlindBandIsUnseen(o.no_return_policy) && z - m < K.min_range_m) return false;
   return (x - a0 * z) >= m * std::sqrt(1.0 + a0 * a0) &&
          (a1 * z - x) >= m * std::sqrt(1.0 + a1 * a1) &&
          (y - b0 * z) >= m * std::sqrt(1.0 + b0 * b0) &&
@@ -406,7 +406,8 @@ void DepthHistoryOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".keyframe_angle_rad", keyframe_angle_rad, 0.0, 4.0);
   CheckInRange(path + ".keyframe_max_age_s", keyframe_max_age_s, 0.0, 3600.0);
   ARCNAV_THROW_UNLESS(no_return_policy == NoReturnPolicy::kFreeToRange ||
-                          no_return_policy == NoReturnPolicy::kUnknown,
+                          no_return_policy == NoReturnPolicy::kUnknown ||
+                          no_return_policy == NoReturnPolicy::kFreePastBlindBand,
                       path << ".no_return_policy: unknown value");
 }
 
@@ -560,11 +561,11 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
   if (fallback >= 0) {
     // No frame holds the ball: only the near field of the newest frame that sees p free.
     const Frame& f = *frames_[fallback];
-    // With kUnknown no frame holds a ball that reaches into its blind band (nearer than
-    // min_range_m). At take-off nothing else can either: the take-off camera's blind band is
-    // assumed clear (the take-off zone), and balls reaching into it are answered like the near
-    // field's.
-    const bool takeoff_zone = options_.no_return_policy == NoReturnPolicy::kUnknown &&
+    // With kUnknown and kFreePastBlindBand no frame holds a ball that reaches into its blind
+    // band (nearer than min_range_m). At take-off nothing else can either: the take-off
+    // camera's blind band is assumed clear (the take-off zone), and balls reaching into it are
+    // answered like the near field's.
+    const bool takeoff_zone = BlindBandIsUnseen(options_.no_return_policy) &&
                               have_takeoff_ &&
                               (p_W - takeoff_c_W_).norm() <= takeoff_min_range_m_ + r;
     if (!takeoff_zone && fallback_p_C.norm() > r * f.near_field_per_m) {

@@ -10,17 +10,18 @@
 //      p_C.z > 0 (else kBehind), p projects onto a pixel of the image (else kOutsideView),
 //      p_C.z <= max_range_m (else kBeyondRange), and the pixel has a return with
 //      p_C.z < depth - occlusion_margin_m (else kOccluded), or no return and either the pixel
-//      is flagged beyond_range (a return beyond the range: free to it) or the policy is
-//      kFreeToRange (with kUnknown: kOccluded).
+//      is flagged beyond_range (a return beyond the range: free to it) or the policy calls
+//      no return free (kFreeToRange, kFreePastBlindBand; with kUnknown: kOccluded).
 //   2. The first frame that sees p free answers: its obstacle points are the back-projections
 //      of its pixels with a return (CameraIntrinsics::BackProject). The nearest one (k = 1)
 //      gives nearest_distance_m; p is in collision (kNearObstacle) if that distance < r_coll.
 //   3. If no frame sees p free, the status is the newest frame's reason; kNoData when empty.
 //   The answer rule refines step 2 (answer_rule; NanoMap's by default, the Forward-Arc planner
 //   uses kHeldView): with kHeldView the answering frame must also hold the whole r_coll-ball
-//   about p in its view and range (with kUnknown also beyond its min_range_m: the blind band
-//   leaves no return), and a point that no frame holds is answered only in the near field of
-//   the newest frame that sees it free, or with kUnknown in the take-off zone (within
+//   about p in its view and range (with kUnknown and kFreePastBlindBand also beyond its
+//   min_range_m: the blind band leaves no return), and a point that no frame holds is answered
+//   only in the near field of the newest frame that sees it free, or with those two policies in
+//   the take-off zone (within
 //   min_range_m + r of the first camera since construction or Clear: its blind band, which no
 //   frame can see and the take-off assumes clear), against every kept frame's points.
 //   max_keyframes keeps frames that left the window, queried after it.
@@ -79,7 +80,22 @@ enum class NoReturnPolicy {
   /// flagged beyond_range; and no frame answers for a ball reaching into its blind band
   /// (nearer than min_range_m), where a surface leaves no return either.
   kUnknown,
+  /// free past the blind band: a pixel without a return is free to the range, as with
+  /// kFreeToRange, but no frame answers for a ball reaching into its blind band, as with
+  /// kUnknown. The paper's policy without the hazard of surfaces nearer than min_range_m; it
+  /// still calls free what a dropout, an occlusion band or open sky hides.
+  kFreePastBlindBand,
 };
+
+/// Whether `policy` counts a pixel without a return as free along its ray (to the range).
+inline bool NoReturnIsFree(NoReturnPolicy policy) {
+  return policy != NoReturnPolicy::kUnknown;
+}
+/// Whether `policy` keeps frames from answering within their blind band (and so needs the
+/// take-off zone).
+inline bool BlindBandIsUnseen(NoReturnPolicy policy) {
+  return policy != NoReturnPolicy::kFreeToRange;
+}
 
 struct DepthHistoryOptions {
   /// Length of the history window [s]. A frame is kept while its age relative to the newest
@@ -124,8 +140,10 @@ struct DepthHistoryOptions {
     a->Visit("history_s", &history_s);
     a->Visit("max_frames", &max_frames);
     a->VisitEnum("no_return_policy", &no_return_policy,
-                 EnumNames<NoReturnPolicy>{{NoReturnPolicy::kFreeToRange, "free_to_range"},
-                                           {NoReturnPolicy::kUnknown, "unknown"}});
+                 EnumNames<NoReturnPolicy>{
+                     {NoReturnPolicy::kFreeToRange, "free_to_range"},
+                     {NoReturnPolicy::kUnknown, "unknown"},
+                     {NoReturnPolicy::kFreePastBlindBand, "free_past_blind_band"}});
     a->Visit("occlusion_margin_m", &occlusion_margin_m);
     a->VisitEnum("answer_rule", &answer_rule,
                  EnumNames<AnswerRule>{{AnswerRule::kNanoMap, "nanomap"},

@@ -48,8 +48,8 @@ QueryStatus RefSee(const DepthFrame& f, const DepthHistoryOptions& o, const Eige
   if (d == 0.0) {
     const std::size_t i = static_cast<std::size_t>(v) * K.width_px + static_cast<std::size_t>(u);
     if (f.BeyondRange(i)) return QueryStatus::kFree;  // a return beyond the range
-    return o.no_return_policy == NoReturnPolicy::kFreeToRange ? QueryStatus::kFree
-                                                              : QueryStatus::kOccluded;
+    return o.no_return_policy == NoReturnPolicy::kUnknown ? QueryStatus::kOccluded
+                                                          : QueryStatus::kFree;
   }
   return p_C.z() < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
 }
@@ -83,13 +83,14 @@ std::vector<Eigen::Vector3d> RefSidePlanes(const CameraIntrinsics& K) {
   return n;
 }
 
-// The ball of radius r about p_W lies inside the frame's frustum and range (with kUnknown,
-// also beyond min_range_m: nearer, a surface leaves no return).
+// The ball of radius r about p_W lies inside the frame's frustum and range (with kUnknown and
+// kFreePastBlindBand, also beyond min_range_m: nearer, a surface leaves no return).
 bool RefHolds(const DepthFrame& f, const DepthHistoryOptions& o, const Eigen::Vector3d& p_W,
               double r) {
   const Eigen::Vector3d p_C = f.X_WC.inverse() * p_W;
   if (p_C.z() + r > f.intrinsics.max_range_m) return false;
-  if (o.no_return_policy == NoReturnPolicy::kUnknown && p_C.z() - r < f.intrinsics.min_range_m) {
+  if (o.no_return_policy != NoReturnPolicy::kFreeToRange &&
+      p_C.z() - r < f.intrinsics.min_range_m) {
     return false;
   }
   for (const Eigen::Vector3d& n : RefSidePlanes(f.intrinsics)) {
@@ -134,10 +135,10 @@ RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthFrame& take
   }
   if (first_free < 0) return out;
   // held_view, and no frame holds the ball: the near field of the newest frame seeing p free,
-  // or with kUnknown the take-off camera's blind band, against every frame's points.
+  // or with the blind band unseen the take-off camera's, against every frame's points.
   const DepthFrame& f = frames[first_free];
   const bool takeoff_zone =
-      o.no_return_policy == NoReturnPolicy::kUnknown &&
+      o.no_return_policy != NoReturnPolicy::kFreeToRange &&
       (p_W - takeoff.X_WC.translation()).norm() <= takeoff.intrinsics.min_range_m + r;
   if (!takeoff_zone && (f.X_WC.inverse() * p_W).norm() > RefNearField(f.intrinsics, r)) {
     out.status = out.status == QueryStatus::kFree ? QueryStatus::kOutsideView : out.status;
@@ -217,7 +218,9 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
   DepthHistoryOptions o;
   o.occlusion_margin_m = std::uniform_real_distribution<double>(0.0, 0.3)(rng);
   o.self_radius_m = std::uniform_real_distribution<double>(0.0, 0.5)(rng);
-  o.no_return_policy = rng() % 2 ? NoReturnPolicy::kFreeToRange : NoReturnPolicy::kUnknown;
+  constexpr NoReturnPolicy kPolicies[] = {NoReturnPolicy::kFreeToRange, NoReturnPolicy::kUnknown,
+                                          NoReturnPolicy::kFreePastBlindBand};
+  o.no_return_policy = kPolicies[rng() % 3];
   o.max_frames = 1 + static_cast<int>(rng() % 8);
   o.answer_rule = rng() % 2 ? AnswerRule::kHeldView : AnswerRule::kNanoMap;
   const AnalyticScene scene = RandomScene(rng);
@@ -368,7 +371,9 @@ TEST(DepthHistory, UnknownNeverVouchesForItsBlindBand) {
       scene.Render(K, CameraPose(Eigen::Vector3d::Zero(), 0, 0), kNsPerSecond + 33'000'000);
   ASSERT_GT(far.CountValid(), 0);
   const Eigen::Vector3d p(1.6, 0.0, 0.0);  // 0.46 m from the sphere
-  for (const NoReturnPolicy policy : {NoReturnPolicy::kUnknown, NoReturnPolicy::kFreeToRange}) {
+  for (const NoReturnPolicy policy : {NoReturnPolicy::kUnknown, NoReturnPolicy::kFreePastBlindBand,
+                                      NoReturnPolicy::kFreeToRange}) {
+    SCOPED_TRACE(static_cast<int>(policy));
     DepthHistoryOptions o;
     o.answer_rule = AnswerRule::kHeldView;
     o.no_return_policy = policy;
@@ -377,7 +382,7 @@ TEST(DepthHistory, UnknownNeverVouchesForItsBlindBand) {
     h.Insert(near);
     ASSERT_EQ(h.Visibility(p, 0), QueryStatus::kFree);  // the newest frame sees the wall past p
     const QueryResult q = h.Query(p, 0.6);
-    if (policy == NoReturnPolicy::kUnknown) {
+    if (policy != NoReturnPolicy::kFreeToRange) {
       EXPECT_EQ(q.status, QueryStatus::kNearObstacle);
       EXPECT_EQ(q.frame_index, 1);  // the frame 6 m back
       // The nearest return of the sphere's side facing that frame: within r, no nearer than
@@ -387,39 +392,45 @@ TEST(DepthHistory, UnknownNeverVouchesForItsBlindBand) {
       EXPECT_EQ(h.IsFree(p, 0.6), QueryStatus::kNearObstacle);
     } else {
       // The paper's policy: the sphere's pixels have no return, so they are free to the range
-      // and the newest frame answers without the sphere. This is why a D455 needs kUnknown.
+      // and the newest frame answers without the sphere. This is why a D455 needs kUnknown or
+      // kFreePastBlindBand.
       EXPECT_EQ(q.status, QueryStatus::kFree);
       EXPECT_EQ(q.frame_index, 0);
     }
   }
 }
 
-// With kUnknown the take-off camera's blind band is assumed clear (nothing could ever see it),
-// and only the take-off camera's: the same point in front of a camera that arrived there is not
-// verified by that camera alone.
+// With kUnknown (and kFreePastBlindBand) the take-off camera's blind band is assumed clear
+// (nothing could ever see it), and only the take-off camera's: the same point in front of a
+// camera that arrived there is not verified by that camera alone.
 TEST(DepthHistory, UnknownTakeOffZoneIsTheFirstCamerasOnly) {
   AnalyticScene scene;
   scene.boxes.push_back({Eigen::Vector3d(8.0, -30.0, -30.0), Eigen::Vector3d(9.0, 30.0, 30.0)});
   CameraIntrinsics K;
   K.min_range_m = 1.25;
-  DepthHistoryOptions o;
-  o.answer_rule = AnswerRule::kHeldView;
-  o.no_return_policy = NoReturnPolicy::kUnknown;
-  const Eigen::Vector3d p(1.5, 0.0, 0.0);  // beyond the 1.22 m near field, inside 1.25 + 0.6
-  const DepthFrame here =
-      scene.Render(K, CameraPose(Eigen::Vector3d::Zero(), 0, 0), 2 * kNsPerSecond);
-  DepthHistory takeoff(o);
-  takeoff.Insert(here);
-  EXPECT_EQ(takeoff.IsFree(p, 0.6), QueryStatus::kFree);
-  // The first frame far away (looking the other way): the same frame no longer answers for p.
-  DepthHistory arrived(o);
-  arrived.Insert(scene.Render(K, CameraPose(Eigen::Vector3d(-20, 0, 0), 3.14159, 0), kNsPerSecond));
-  arrived.Insert(here);
-  EXPECT_NE(arrived.IsFree(p, 0.6), QueryStatus::kFree);
-  // After Clear the next frame is the take-off camera again.
-  arrived.Clear();
-  arrived.Insert(here);
-  EXPECT_EQ(arrived.IsFree(p, 0.6), QueryStatus::kFree);
+  for (const NoReturnPolicy policy :
+       {NoReturnPolicy::kUnknown, NoReturnPolicy::kFreePastBlindBand}) {
+    SCOPED_TRACE(static_cast<int>(policy));
+    DepthHistoryOptions o;
+    o.answer_rule = AnswerRule::kHeldView;
+    o.no_return_policy = policy;
+    const Eigen::Vector3d p(1.5, 0.0, 0.0);  // beyond the 1.22 m near field, inside 1.25 + 0.6
+    const DepthFrame here =
+        scene.Render(K, CameraPose(Eigen::Vector3d::Zero(), 0, 0), 2 * kNsPerSecond);
+    DepthHistory takeoff(o);
+    takeoff.Insert(here);
+    EXPECT_EQ(takeoff.IsFree(p, 0.6), QueryStatus::kFree);
+    // The first frame far away (looking the other way): the same frame no longer answers for p.
+    DepthHistory arrived(o);
+    arrived.Insert(
+        scene.Render(K, CameraPose(Eigen::Vector3d(-20, 0, 0), 3.14159, 0), kNsPerSecond));
+    arrived.Insert(here);
+    EXPECT_NE(arrived.IsFree(p, 0.6), QueryStatus::kFree);
+    // After Clear the next frame is the take-off camera again.
+    arrived.Clear();
+    arrived.Insert(here);
+    EXPECT_EQ(arrived.IsFree(p, 0.6), QueryStatus::kFree);
+  }
 }
 
 // A pixel without a return whose surface lies beyond the range (DepthFrame::beyond_range) is
@@ -442,6 +453,12 @@ TEST(DepthHistory, BeyondRangeReturnsAreFreeToTheRange) {
   DepthHistory plain(o);
   plain.Insert(f);
   EXPECT_EQ(plain.IsFree(p, 0.6), QueryStatus::kOccluded);
+  // kFreePastBlindBand: past the blind band a pixel without a return is free to the range,
+  // flagged or not, as under kFreeToRange.
+  o.no_return_policy = NoReturnPolicy::kFreePastBlindBand;
+  DepthHistory past(o);
+  past.Insert(f);
+  EXPECT_EQ(past.IsFree(p, 0.6), QueryStatus::kFree);
 }
 
 TEST(DepthHistory, EmptyHistoryIsNoData) {
@@ -904,6 +921,8 @@ TEST(DepthHistoryOptions, DefaultsYamlAndValidation) {
     return LoadOptions<DepthHistoryOptions>(ParseYaml(text, "test"), "depth_history");
   };
   EXPECT_EQ(load("no_return_policy: unknown").no_return_policy, NoReturnPolicy::kUnknown);
+  EXPECT_EQ(load("no_return_policy: free_past_blind_band").no_return_policy,
+            NoReturnPolicy::kFreePastBlindBand);
   const DepthHistoryOptions round = load(CanonicalYaml(SaveOptions(load("history_s: 0.5"))));
   EXPECT_EQ(round.history_s, 0.5);
   for (const char* bad :
