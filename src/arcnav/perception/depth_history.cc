@@ -565,8 +565,7 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
     // band (nearer than min_range_m). At take-off nothing else can either: the take-off
     // camera's blind band is assumed clear (the take-off zone), and balls reaching into it are
     // answered like the near field's.
-    const bool takeoff_zone = BlindBandIsUnseen(options_.no_return_policy) &&
-                              have_takeoff_ &&
+    const bool takeoff_zone = BlindBandIsUnseen(options_.no_return_policy) && have_takeoff_ &&
                               (p_W - takeoff_c_W_).norm() <= takeoff_min_range_m_ + r;
     if (!takeoff_zone && fallback_p_C.norm() > r * f.near_field_per_m) {
       return newest_status == QueryStatus::kFree ? QueryStatus::kOutsideView : newest_status;

@@ -88,9 +88,7 @@ enum class NoReturnPolicy {
 };
 
 /// Whether `policy` counts a pixel without a return as free along its ray (to the range).
-inline bool NoReturnIsFree(NoReturnPolicy policy) {
-  return policy != NoReturnPolicy::kUnknown;
-}
+inline bool NoReturnIsFree(NoReturnPolicy policy) { return policy != NoReturnPolicy::kUnknown; }
 /// Whether `policy` keeps frames from answering within their blind band (and so needs the
 /// take-off zone).
 inline bool BlindBandIsUnseen(NoReturnPolicy policy) {
@@ -139,11 +137,11 @@ struct DepthHistoryOptions {
   void Serialize(Archive* a) {
     a->Visit("history_s", &history_s);
     a->Visit("max_frames", &max_frames);
-    a->VisitEnum("no_return_policy", &no_return_policy,
-                 EnumNames<NoReturnPolicy>{
-                     {NoReturnPolicy::kFreeToRange, "free_to_range"},
-                     {NoReturnPolicy::kUnknown, "unknown"},
-                     {NoReturnPolicy::kFreePastBlindBand, "free_past_blind_band"}});
+    a->VisitEnum(
+        "no_return_policy", &no_return_policy,
+        EnumNames<NoReturnPolicy>{{NoReturnPolicy::kFreeToRange, "free_to_range"},
+                                  {NoReturnPolicy::kUnknown, "unknown"},
+                                  {NoReturnPolicy::kFreePastBlindBand, "free_past_blind_band"}});
     a->Visit("occlusion_margin_m", &occlusion_margin_m);
     a->VisitEnum("answer_rule", &answer_rule,
                  EnumNames<AnswerRule>{{AnswerRule::kNanoMap, "nanomap"},
