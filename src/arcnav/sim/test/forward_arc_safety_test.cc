@@ -253,10 +253,12 @@ TEST(ForwardArcSafety, DisasterScenesAdaptiveSpeedKeepsTheInvariant) {
   FlyDisasterFlightsChecked(/*adaptive_speed=*/true);
 }
 
-// ---- Under realistic sensing (docs/sensing.md): the D455 stereo model, VIO drift, and the
-// vehicle's no_return_policy unknown. The planner plans in its estimate's frame, so each
-// commit's reference is carried into the true frame by the estimate's error at the round,
-// e = p_true - p_est, and checked against the true scene with the margin per error source:
+// ---- Under realistic sensing (docs/sensing.md): the D455 stereo model, VIO drift, and every
+// other flight under the vehicle's no_return_policy unknown, the others under
+// free_past_blind_band (the one that calls a pixel without a return free). The planner plans
+// in its estimate's frame, so each commit's reference is carried into the true frame by the
+// estimate's error at the round, e = p_true - p_est, and checked against the true scene with
+// the margin per error source:
 //   sampling and pixels, as above:                         s/2 + 0.001 + 0.034 = 0.110 m
 //   depth error: 2 sigma of Intel's RMS at 3 m (the last second's view of what the
 //     committed schedule passes, at 3 m/s), 2 * 3^2 * 0.08 / (212.5 * 0.095):   0.071 m
@@ -270,6 +272,7 @@ struct RealisticCase {
   std::uint64_t seed = 1;
   int pair = 0;
   int run = 0;
+  std::string no_return_policy = "unknown";
 };
 
 void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_cap_s,
@@ -291,7 +294,7 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
     YAML::Node config(YAML::NodeType::Map);
     config["trial"]["timeout_base_s"] = time_cap_s;
     config["trial"]["timeout_factor"] = 0.0;
-    config["forward_arc"]["history"]["no_return_policy"] = "unknown";
+    config["forward_arc"]["history"]["no_return_policy"] = c.no_return_policy;
     if (c.scene == "forest") {
       request.density_per_m2 = 0.1;
       YAML::Node f = config["scene"]["forest"];
@@ -316,7 +319,8 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
     successes += trial.metrics.outcome == TrialOutcome::kSuccess ? 1 : 0;
     collisions += trial.metrics.outcome == TrialOutcome::kCollision ? 1 : 0;
     EXPECT_NE(trial.metrics.outcome, TrialOutcome::kCollision)
-        << c.scene << " seed " << c.seed << " pair " << c.pair << " run " << c.run;
+        << c.scene << " seed " << c.seed << " pair " << c.pair << " run " << c.run << " "
+        << c.no_return_policy;
   }
   for (std::size_t i = 0; i < std::min<std::size_t>(violations.size(), 10); ++i) {
     ADD_FAILURE() << "round t_k = " << violations[i].t_k_s << " s: true schedule at "
@@ -334,12 +338,16 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
       commits.goal_stops, worst_m, delta, violations.size());
 }
 
+// The policy of the i-th case: unknown and free_past_blind_band in turn.
+std::string AlternatePolicy(int i) { return i % 2 == 0 ? "unknown" : "free_past_blind_band"; }
+
 // 30 forest flights drawn at random (seeded): forest layout seed and pair.
 TEST(ForwardArcSafety, RealisticSensingForestKeepsClearOfTheTrueScene) {
   std::mt19937_64 rng(2026);
   std::vector<RealisticCase> cases;
   for (int i = 0; i < 30; ++i) {
-    cases.push_back({"forest", 1 + rng() % 1000, static_cast<int>(rng() % 10), 0});
+    cases.push_back(
+        {"forest", 1 + rng() % 1000, static_cast<int>(rng() % 10), 0, AlternatePolicy(i)});
   }
   FlyRealisticChecked(cases, 12.0, "forest");
 }
@@ -353,7 +361,8 @@ TEST(ForwardArcSafety, RealisticSensingDisasterKeepsClearOfTheTrueScene) {
   for (int i = 0; i < 20; ++i) {
     const std::string& name = scenes[rng() % scenes.size()];
     const int pairs = static_cast<int>(MakeScene(name, SceneOptions(), 1).pairs.size());
-    cases.push_back({name, 1, static_cast<int>(rng() % pairs), static_cast<int>(rng() % 3)});
+    cases.push_back({name, 1, static_cast<int>(rng() % pairs), static_cast<int>(rng() % 3),
+                     AlternatePolicy(i)});
   }
   FlyRealisticChecked(cases, 10.0, "disaster");
 }
