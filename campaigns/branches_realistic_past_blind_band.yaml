@@ -1,0 +1,12 @@
+# Forward-Arc in branch forests (thin obstacles, 1-5 cm) under realistic sensing with
+# no_return_policy free_past_blind_band (docs/perception.md), 3 m/s: 2 and 4 branches per
+# trunk at rho = 0.075.
+#   arcnav campaign campaigns/branches_realistic_past_blind_band.yaml --out results/branches_realistic_past_blind_band --jobs 2
+name: branches_realistic_past_blind_band
+planners: [forward_arc]
+scenes:
+  - {name: forest, densities_per_m2: [0.075], branches_per_trunk: [2, 4], seeds: [1, 2, 3, 4, 5], pairs: 10}
+speeds_mps: [3]
+runs: 1
+sensing: [realistic]
+overrides: {forward_arc: {history: {no_return_policy: free_past_blind_band}}}

@@ -1,0 +1,11 @@
+# Forward-Arc under realistic sensing with no_return_policy free_past_blind_band
+# (docs/perception.md), 3 m/s.
+#   arcnav campaign campaigns/density_realistic_past_blind_band.yaml --out results/density_realistic_past_blind_band --jobs 2
+name: density_realistic_past_blind_band
+planners: [forward_arc]
+scenes:
+  - {name: forest, densities_per_m2: [0.05, 0.075, 0.10], seeds: [1, 2, 3, 4, 5], pairs: 10}
+speeds_mps: [3]
+runs: 1
+sensing: [realistic]
+overrides: {forward_arc: {history: {no_return_policy: free_past_blind_band}}}

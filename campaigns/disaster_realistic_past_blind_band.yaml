@@ -1,0 +1,22 @@
+# The disaster suite for Forward-Arc under realistic sensing with no_return_policy
+# free_past_blind_band (docs/perception.md).
+#   arcnav campaign campaigns/disaster_realistic_past_blind_band.yaml --out results/disaster_realistic_past_blind_band --jobs 2
+# 450 trials; run r > 0 perturbs the start (0.5 m, 0.2 rad) by the seed.
+name: disaster_realistic_past_blind_band
+planners: [forward_arc]
+scenes:
+  - {name: cave1, pairs: 6}
+  - {name: cave2, pairs: 8}
+  - {name: industry1, pairs: 6}
+  - {name: industry2, pairs: 20}
+  - {name: mine, pairs: 2}
+  - {name: sewer1, pairs: 6}
+  - {name: sewer2, pairs: 8}
+  - {name: sewer3, pairs: 6}
+  - {name: sewer4, pairs: 6}
+  - {name: sewer5, pairs: 12}
+  - {name: sewer6, pairs: 10}
+speeds_mps: [3]
+runs: 5
+sensing: [realistic]
+overrides: {forward_arc: {history: {no_return_policy: free_past_blind_band}}}
