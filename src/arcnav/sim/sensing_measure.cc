@@ -12,7 +12,9 @@
 //                                            then forest frames (invalid, and the share of
 //                                            pixels within 10 cm of the truth at depth edges
 //                                            and on thin structure: the fast model must not
-//                                            exceed SGM's by more than 0.05)
+//                                            exceed SGM's by more than 0.05), and what each
+//                                            makes of the far side of depth edges (fattened
+//                                            foreground, points floating behind the edge)
 // Options: --config FILE (a sensing: section for the model's parameters), --seed S,
 // --ranges a,b,c. Prints markdown tables; single-threaded.
 
@@ -20,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -340,6 +343,48 @@ struct ForestStats {
   ClassStats all, edge, thin;
 };
 
+// The far side of a depth edge: pixels whose ideal depth z0 (0: nothing in range, counted as
+// infinitely far) lies more than 1 m behind the nearest foreground z_fg within 3 px, with
+// z_fg up to kForestMaxDepth_m. What the sensed depth z makes of them: invalid; right (within
+// 0.1 m of z0, or no return where there is none); fattened (within 0.1 m of z_fg or nearer: the
+// foreground widened, as a window matcher does); floating (between: a point in the free space
+// behind the foreground's edge, where a flying pixel puts one).
+struct BackgroundEdgeStats {
+  long n = 0, invalid = 0, right = 0, fattened = 0, floating = 0;
+  double share(long x) const { return n > 0 ? static_cast<double>(x) / n : NAN; }
+};
+
+void AddBackgroundEdges(const DepthFrame& ideal, const DepthFrame& sensed, BackgroundEdgeStats* s) {
+  const int W = ideal.intrinsics.width_px, H = ideal.intrinsics.height_px;
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * W + u;
+      const float z0 = ideal.depth_m[i];
+      float fg = std::numeric_limits<float>::infinity();
+      for (int vv = std::max(0, v - 3); vv <= std::min(H - 1, v + 3); ++vv) {
+        for (int uu = std::max(0, u - 3); uu <= std::min(W - 1, u + 3); ++uu) {
+          const float z = ideal.Depth(uu, vv);
+          if (z > 0.0f) fg = std::min(fg, z);
+        }
+      }
+      if (!(fg <= kForestMaxDepth_m) || (z0 > 0.0f && z0 <= fg + 1.0f)) continue;
+      const float z = sensed.depth_m[i];
+      ++s->n;
+      if (z <= 0.0f) {
+        (z0 > 0.0f ? s->invalid : s->right) += 1;
+      } else if (z0 > 0.0f && std::abs(z - z0) <= 0.1f) {
+        ++s->right;
+      } else if (z <= fg + 0.1f) {
+        ++s->fattened;
+      } else if (z0 <= 0.0f || z < z0 - 0.1f) {
+        ++s->floating;
+      } else {
+        ++s->right;  // beyond z0 + 0.1: noise on the background, not in free space
+      }
+    }
+  }
+}
+
 void AddForest(const DepthFrame& ideal, const PixelClasses& c, const DepthFrame& sensed,
                ForestStats* s) {
   for (std::size_t i = 0; i < ideal.depth_m.size(); ++i) {
@@ -402,6 +447,7 @@ void Sgm(const Args& a) {
   SgmDepthModel sgm(sensing.sgm, camera, B, a.seed);
   SgmDepthModel sgm_tex(textured, camera, B, a.seed);
   ForestStats fs, ss, ts;
+  BackgroundEdgeStats fb, sb, tb;
   int frames = 0;
   for (const StartGoalPair& p : forest.pairs) {
     const Eigen::Vector3d to_goal = p.goal_W - p.start_W;
@@ -416,9 +462,14 @@ void Sgm(const Args& a) {
       const PixelClasses c = Classify(ideal);
       DepthFrame sensed = ideal;
       fast.Apply(frames, &sensed);
+      const DepthFrame sensed_sgm = sgm.Sense(forest.scene, X_WB, 0, frames);
+      const DepthFrame sensed_tex = sgm_tex.Sense(forest.scene, X_WB, 0, frames);
       AddForest(ideal, c, sensed, &fs);
-      AddForest(ideal, c, sgm.Sense(forest.scene, X_WB, 0, frames), &ss);
-      AddForest(ideal, c, sgm_tex.Sense(forest.scene, X_WB, 0, frames), &ts);
+      AddForest(ideal, c, sensed_sgm, &ss);
+      AddForest(ideal, c, sensed_tex, &ts);
+      AddBackgroundEdges(ideal, sensed, &fb);
+      AddBackgroundEdges(ideal, sensed_sgm, &sb);
+      AddBackgroundEdges(ideal, sensed_tex, &tb);
       ++frames;
     }
   }
@@ -457,6 +508,23 @@ void Sgm(const Args& a) {
         if (cls == 2) kinder = kinder || f.share(f.good) > g.share(g.good) + 0.05;
       }
     }
+  }
+  std::printf(
+      "\nThe far side of depth edges in the same frames: pixels whose ideal depth lies more "
+      "than 1 m behind the nearest foreground within 3 px (that foreground up to %.0f m; no "
+      "return counts as infinitely far). right = within 0.1 m of the truth (or no return where "
+      "there is none); fattened = at the foreground's depth or nearer (within 0.1 m); floating "
+      "= between the two, a point in the free space behind the edge (a flying pixel).\n\n"
+      "| model | pixels | invalid | right | fattened | floating |\n|---|---|---|---|---|---|\n",
+      kForestMaxDepth_m);
+  for (int m = 0; m < 3; ++m) {
+    const BackgroundEdgeStats& b = m == 0 ? fb : m == 1 ? sb : tb;
+    std::printf("| %s | %ld | %.3f | %.3f | %.3f | %.3f |\n",
+                m == 0   ? "fast"
+                : m == 1 ? "SGM plain"
+                         : "SGM textured",
+                b.n, b.share(b.invalid), b.share(b.right), b.share(b.fattened),
+                b.share(b.floating));
   }
   std::printf(
       "\nCriterion (docs/sensing.md): on thin pixels the fast model's good share exceeds SGM's "
