@@ -20,6 +20,11 @@ forward_arc:
     # min_range_m. free_to_range would call such a ray free up to max_range_m, i.e. call the
     # obstacle on it free space; unknown counts the ray's points as not seen (occluded), so
     # only space in front of a measured surface is free (docs/perception.md, docs/sensing.md).
+    # The price: with nothing behind it to return (open sky at the horizon, a clearing wider
+    # than the far returns) the space at the camera's own height is never seen free, and the
+    # vehicle comes to rest there. free_past_blind_band flies such places and keeps out of the
+    # blind band, but calls free whatever returns nothing past min_range_m (a textureless,
+    # sunlit or black surface): choose it only where the scene cannot hold such a surface.
     no_return_policy: unknown
   narrow:                            # the slow pass for narrow passages (docs/ros.md)
     speed_mps: 0.5
