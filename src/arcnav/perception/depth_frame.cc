@@ -44,18 +44,15 @@ DepthFrame DepthFrame::FromMillimetres(const std::vector<std::uint16_t>& depth_m
   f.depth_m.resize(n);
   const float lo = static_cast<float>(intrinsics.min_range_m);
   const float hi = static_cast<float>(intrinsics.max_range_m);
-  bool any_beyond = false;
+  f.beyond_range.resize(n);
+  std::size_t beyond = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const float d = static_cast<float>(depth_mm[i]) * 1e-3f;
     f.depth_m[i] = (d >= lo && d <= hi) ? d : 0.0f;
-    any_beyond |= d > hi;
+    f.beyond_range[i] = d > hi ? 1 : 0;
+    beyond += f.beyond_range[i];
   }
-  if (any_beyond) {
-    f.beyond_range.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      f.beyond_range[i] = static_cast<float>(depth_mm[i]) * 1e-3f > hi ? 1 : 0;
-    }
-  }
+  if (beyond == 0) f.beyond_range.clear();
   f.Validate();
   return f;
 }
@@ -75,16 +72,15 @@ DepthFrame DepthFrame::FromMetres(const std::vector<float>& depth_m,
   f.depth_m.resize(n);
   const float lo = static_cast<float>(intrinsics.min_range_m);
   const float hi = static_cast<float>(intrinsics.max_range_m);
-  bool any_beyond = false;
+  f.beyond_range.resize(n);
+  std::size_t beyond = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const float d = depth_m[i];
     f.depth_m[i] = (std::isfinite(d) && d >= lo && d <= hi) ? d : 0.0f;
-    any_beyond |= d > hi;  // +inf too: a return beyond any range
+    f.beyond_range[i] = d > hi ? 1 : 0;  // +inf too: a return beyond any range
+    beyond += f.beyond_range[i];
   }
-  if (any_beyond) {
-    f.beyond_range.resize(n);
-    for (std::size_t i = 0; i < n; ++i) f.beyond_range[i] = depth_m[i] > hi ? 1 : 0;
-  }
+  if (beyond == 0) f.beyond_range.clear();
   f.Validate();
   return f;
 }
@@ -113,11 +109,16 @@ void DepthFrame::Validate() const {
     ARCNAV_THROW_UNLESS(beyond_range.size() == n,
                         "depth frame at t=" << stamp_ns << " ns: " << beyond_range.size()
                                             << " beyond-range flags for " << n << " pixels");
+    // A flag is 0, or 1 on a pixel without a return: counted branch-free as the depths are.
+    const std::uint8_t* flag = beyond_range.data();
+    std::size_t bad_flags = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      ARCNAV_THROW_UNLESS(beyond_range[i] == 0 || (beyond_range[i] == 1 && depth[i] == 0.0f),
+      bad_flags += !((flag[i] == 0) | ((flag[i] == 1) & (depth[i] == 0.0f)));
+    }
+    for (std::size_t i = 0; bad_flags > 0 && i < n; ++i) {
+      ARCNAV_THROW_UNLESS(flag[i] == 0 || (flag[i] == 1 && depth[i] == 0.0f),
                           "depth frame: pixel " << i << " is flagged beyond range but has depth "
-                                                << depth[i] << " m (flag " << int{beyond_range[i]}
-                                                << ")");
+                                                << depth[i] << " m (flag " << int{flag[i]} << ")");
     }
   }
   if (bad == 0) return;
