@@ -24,7 +24,9 @@ forward_arc:
     # than the far returns) the space at the camera's own height is never seen free, and the
     # vehicle comes to rest there. free_past_blind_band flies such places and keeps out of the
     # blind band, but calls free whatever returns nothing past min_range_m (a textureless,
-    # sunlit or black surface): choose it only where the scene cannot hold such a surface.
+    # sunlit or black surface, the invalid pixels about a thin branch: in the simulator's
+    # branch forests it collides more often than unknown): choose it only where the scene
+    # cannot hold such things.
     no_return_policy: unknown
   narrow:                            # the slow pass for narrow passages (docs/ros.md)
     speed_mps: 0.5
