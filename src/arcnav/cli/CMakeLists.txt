@@ -27,6 +27,18 @@ target_compile_definitions(arcnav PRIVATE
   ${ARCNAV_REPLAY_BUNDLE_DEFINITIONS})
 install(TARGETS arcnav RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# The revision the binary is built from (the campaign records' git_rev), refreshed on every
+# build: read at run time it named whatever the source tree held then.
+set(ARCNAV_GIT_REVISION_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_custom_target(arcnav_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+          -DOUT=${ARCNAV_GIT_REVISION_DIR}/arcnav_git_revision.h
+          -P ${PROJECT_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${ARCNAV_GIT_REVISION_DIR}/arcnav_git_revision.h
+  VERBATIM)
+add_dependencies(arcnav arcnav_git_revision)
+target_include_directories(arcnav PRIVATE ${ARCNAV_GIT_REVISION_DIR})
+
 # The report end to end: a tiny campaign, then `arcnav report` on it (needs the arcnav binary).
 arcnav_add_test(report_test
   SOURCES test/report_test.cc

@@ -19,6 +19,7 @@
 #include "arcnav/experiments/merge.h"
 #include "arcnav/scene/scene_registry.h"
 #include "arcnav/sim/flight.h"
+#include "arcnav_git_revision.h"
 
 namespace arcnav::cli {
 namespace {
@@ -35,21 +36,9 @@ struct CampaignArgs {
   bool replays = false;
 };
 
-// The revision of the source tree this binary runs from, or "unknown".
-std::string GitRevision() {
-  std::string rev = "unknown";
-  const std::string cmd =
-      std::string("git -C '") + ARCNAV_SOURCE_DIR + "' rev-parse --short=12 HEAD 2>/dev/null";
-  if (std::FILE* p = popen(cmd.c_str(), "r")) {
-    char buf[64] = {0};
-    if (std::fgets(buf, sizeof(buf), p) != nullptr) {
-      rev = buf;
-      while (!rev.empty() && (rev.back() == '\n' || rev.back() == '\r')) rev.pop_back();
-    }
-    pclose(p);
-  }
-  return rev;
-}
+// The revision this binary was built from (cmake/git_revision.cmake): 12 hex digits, with
+// "-dirty" if tracked files differed from it, or "unknown".
+std::string GitRevision() { return ARCNAV_GIT_REVISION; }
 
 std::string FormatDuration(double s) {
   char buf[32];

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -56,6 +57,14 @@ TEST(CampaignCommand, SetAddsToTheSpecsOverridesAndAChangedSetIsRefused) {
   auto lines = Lines(dir + "/c");
   ASSERT_EQ(lines.size(), 6u);
   for (const auto& l : lines) EXPECT_DOUBLE_EQ(l["time_limit_s"].get<double>(), 1.0) << l.dump();
+  // Every record names the revision the binary was built from, the one `arcnav version` prints.
+  const Command v = Arcnav("version", dir);
+  ASSERT_EQ(v.exit_code, 0) << v.err;
+  const std::size_t open = v.out.find('('), close = v.out.find(')');
+  ASSERT_TRUE(open != std::string::npos && close != std::string::npos && open < close) << v.out;
+  const std::string rev = v.out.substr(open + 1, close - open - 1);
+  EXPECT_TRUE(std::regex_match(rev, std::regex("[0-9a-f]{12}(-dirty)?|unknown"))) << rev;
+  for (const auto& l : lines) EXPECT_EQ(l["git_rev"].get<std::string>(), rev) << l.dump();
 
   c = Arcnav(base + " --set trial.timeout_factor=0", dir);
   EXPECT_EQ(c.exit_code, 0) << c.err;
