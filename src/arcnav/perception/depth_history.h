@@ -21,9 +21,9 @@
 //   about p in its view and range (with kUnknown and kFreePastBlindBand also beyond its
 //   min_range_m: the blind band leaves no return), and a point that no frame holds is answered
 //   only in the near field of the newest frame that sees it free, or with those two policies in
-//   the take-off zone (within
-//   min_range_m + r of the first camera since construction or Clear: its blind band, which no
-//   frame can see and the take-off assumes clear), against every kept frame's points.
+//   the take-off zone (within min_range_m + r of the first camera since construction or Clear:
+//   its blind band, which no frame can see and the take-off assumes clear), against every kept
+//   frame's points.
 //   max_keyframes keeps frames that left the window, queried after it.
 //
 // Structure per frame: a min/max-depth pyramid over 4x4-pixel tiles. Every node bounds the
