@@ -52,12 +52,17 @@ struct DepthHistory::Frame {
   Eigen::Matrix3d R_CW = Eigen::Matrix3d::Identity();
   Eigen::Vector3d p_CW = Eigen::Vector3d::Zero();  // translation of X_CW
   int W = 0, H = 0;
-  std::vector<float> depth;                // row-major, 0 = no return
+  // Row-major, 0 = no return; a return the multi-view check refuted is stored negated (it
+  // bounds what the frame sees free, at |depth|, and is no obstacle point).
+  std::vector<float> depth;
   std::vector<std::uint8_t> beyond_range;  // DepthFrame::beyond_range (empty: none flagged)
   std::vector<double> ax, by;              // (u - cx) / fx per column, (v - cy) / fy per row
   std::vector<Level> levels;               // levels[0] = leaves, back() = the 1x1 root
 
+  /// Copies the frame (depth, pose, rays, the pyramid's geometry); BuildPyramid then fills
+  /// the pyramid's depth bounds from the returns not refuted.
   void Build(const DepthFrame& f);
+  void BuildPyramid();
   QueryStatus See(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
   /// True when the ball of radius m about p_C lies inside each side plane of the frustum and
   /// within range (m = 0: always).
@@ -130,8 +135,11 @@ void DepthHistory::Frame::Build(const DepthFrame& f) {
       l.b_hi[t] = by[std::min((t + 1) * s, H) - 1];
     }
   }
+}
 
-  // Leaves: min over returns (no return -> +inf), max over all (no return -> 0).
+void DepthHistory::Frame::BuildPyramid() {
+  const int nlevels = static_cast<int>(levels.size());
+  // Leaves: min over returns (no return or refuted -> +inf), max over all (none -> 0).
   Level& leaf = levels[0];
   std::fill(leaf.nodes.begin(), leaf.nodes.end(), Node{kInfF, 0.0f});
   for (int v = 0; v < H; ++v) {
@@ -188,7 +196,7 @@ QueryStatus DepthHistory::Frame::See(const Eigen::Vector3d& p_C,
   const int u = static_cast<int>(std::floor(uf + 0.5));
   const int v = static_cast<int>(std::floor(vf + 0.5));
   const std::size_t i = static_cast<std::size_t>(v) * W + u;
-  const double d = depth[i];
+  const double d = std::abs(depth[i]);  // a refuted return still bounds the free space
   if (d > 0.0) return z < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
   // A return beyond the range: the ray is free up to it (z <= max_range_m here).
   if (!beyond_range.empty() && beyond_range[i] != 0) return QueryStatus::kFree;
@@ -405,6 +413,12 @@ void DepthHistoryOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".keyframe_spacing_m", keyframe_spacing_m, 0.0, 1000.0);
   CheckInRange(path + ".keyframe_angle_rad", keyframe_angle_rad, 0.0, 4.0);
   CheckInRange(path + ".keyframe_max_age_s", keyframe_max_age_s, 0.0, 3600.0);
+  ARCNAV_THROW_UNLESS(confirm_frames >= 0 && confirm_frames <= 10,
+                      path << ".confirm_frames (" << confirm_frames << ") must be in [0, 10]");
+  ARCNAV_THROW_UNLESS(confirm_window_px >= 0 && confirm_window_px <= 8,
+                      path << ".confirm_window_px (" << confirm_window_px << ") must be in [0, 8]");
+  CheckInRange(path + ".confirm_tolerance_m", confirm_tolerance_m, 0.0, 100.0);
+  CheckInRange(path + ".confirm_tolerance_per_m2", confirm_tolerance_per_m2, 0.0, 100.0);
   ARCNAV_THROW_UNLESS(no_return_policy == NoReturnPolicy::kFreeToRange ||
                           no_return_policy == NoReturnPolicy::kUnknown ||
                           no_return_policy == NoReturnPolicy::kFreePastBlindBand,
@@ -458,6 +472,8 @@ void DepthHistory::Insert(const DepthFrame& frame) {
     f = std::make_unique<Frame>();
   }
   f->Build(frame);
+  if (options_.confirm_frames > 0) ConfirmReturns(f.get());
+  f->BuildPyramid();
   if (!have_takeoff_) {
     have_takeoff_ = true;
     takeoff_c_W_ = frame.X_WC.translation();
@@ -498,6 +514,78 @@ void DepthHistory::Insert(const DepthFrame& frame) {
     pool_.push_back(std::move(frames_.back()));
     frames_.pop_back();
     --keyframes_;
+  }
+}
+
+void DepthHistory::ConfirmReturns(Frame* f) {
+  const DepthHistoryOptions& o = options_;
+  const auto tolerance = [&o](double z) {
+    return o.confirm_tolerance_m + o.confirm_tolerance_per_m2 * z * z;
+  };
+  const int W = f->W, H = f->H;
+  // The frame's returns at a depth edge: a 4-neighbour's return differs by more than the
+  // tolerance (flying pixels lie between a foreground and its background).
+  edge_pixels_.clear();
+  for (int v = 0; v < H; ++v) {
+    const float* row = f->depth.data() + static_cast<std::size_t>(v) * W;
+    const float* up = v > 0 ? row - W : nullptr;
+    const float* down = v + 1 < H ? row + W : nullptr;
+    for (int u = 0; u < W; ++u) {
+      const double d = row[u];
+      if (!(d > 0.0)) continue;
+      const double tol = tolerance(d);
+      const auto differs = [&](double n) { return n > 0.0 && std::abs(n - d) > tol; };
+      if ((u > 0 && differs(row[u - 1])) || (u + 1 < W && differs(row[u + 1])) ||
+          (up != nullptr && differs(up[u])) || (down != nullptr && differs(down[u]))) {
+        edge_pixels_.push_back(v * W + u);
+      }
+    }
+  }
+  compared_returns_ += static_cast<std::int64_t>(edge_pixels_.size());
+  if (edge_pixels_.empty()) return;
+  // The frames inserted just before f that are still in the window (newest first).
+  const int n_window = static_cast<int>(frames_.size()) - keyframes_;
+  const int before = std::min(o.confirm_frames, n_window);
+  const int w = o.confirm_window_px;
+  for (int k = 0; k < before; ++k) {
+    const Frame& g = *frames_[static_cast<std::size_t>(k)];
+    // X_GF: f's camera in g's.
+    const Eigen::Matrix3d R = g.R_CW * f->X_WC.linear();
+    const Eigen::Vector3d t = g.R_CW * f->X_WC.translation() + g.p_CW;
+    for (const int i : edge_pixels_) {
+      const double d = f->depth[static_cast<std::size_t>(i)];
+      if (!(d > 0.0)) continue;  // refuted by a frame before
+      const int u = i % W, v = i / W;
+      const Eigen::Vector3d p = R * Eigen::Vector3d(f->ax[u] * d, f->by[v] * d, d) + t;
+      const double z = p.z();
+      if (!(z >= g.K.min_range_m && z <= g.K.max_range_m && z > 0.0)) continue;
+      const double ug = g.K.fx_px * p.x() / z + g.K.cx_px;
+      const double vg = g.K.fy_px * p.y() / z + g.K.cy_px;
+      if (!(ug >= -0.5 && ug < g.W - 0.5 && vg >= -0.5 && vg < g.H - 0.5)) continue;
+      const int uc = static_cast<int>(std::floor(ug + 0.5));
+      const int vc = static_cast<int>(std::floor(vg + 0.5));
+      const std::size_t c = static_cast<std::size_t>(vc) * g.W + uc;
+      const double tol = tolerance(z);
+      const double dc = std::abs(g.depth[c]);
+      const bool saw_through =
+          dc > 0.0 ? dc > z + tol : (!g.beyond_range.empty() && g.beyond_range[c] != 0);
+      if (!saw_through) continue;
+      bool supported = false;
+      for (int vv = std::max(0, vc - w); vv <= std::min(g.H - 1, vc + w) && !supported; ++vv) {
+        const float* row = g.depth.data() + static_cast<std::size_t>(vv) * g.W;
+        for (int uu = std::max(0, uc - w); uu <= std::min(g.W - 1, uc + w); ++uu) {
+          const double dq = std::abs(row[uu]);
+          if (dq > 0.0 && std::abs(dq - z) <= tol) {
+            supported = true;
+            break;
+          }
+        }
+      }
+      if (!supported) {
+        f->depth[static_cast<std::size_t>(i)] = static_cast<float>(-d);
+        ++refuted_returns_;
+      }
+    }
   }
 }
 

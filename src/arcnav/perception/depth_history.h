@@ -13,7 +13,8 @@
 //      is flagged beyond_range (a return beyond the range: free to it) or the policy calls
 //      no return free (kFreeToRange, kFreePastBlindBand; with kUnknown: kOccluded).
 //   2. The first frame that sees p free answers: its obstacle points are the back-projections
-//      of its pixels with a return (CameraIntrinsics::BackProject). The nearest one (k = 1)
+//      of its pixels with a return (CameraIntrinsics::BackProject) that the multi-view check
+//      did not refute (confirm_frames; off by default: every return). The nearest one (k = 1)
 //      gives nearest_distance_m; p is in collision (kNearObstacle) if that distance < r_coll.
 //   3. If no frame sees p free, the status is the newest frame's reason; kNoData when empty.
 //   The answer rule refines step 2 (answer_rule; NanoMap's by default, the Forward-Arc planner
@@ -132,6 +133,25 @@ struct DepthHistoryOptions {
   double keyframe_spacing_m = 0.75;
   double keyframe_angle_rad = 0.5;
   double keyframe_max_age_s = 10.0;
+  /// Multi-view check of returns (arcnav's; flying pixels, docs/perception.md "Returns the
+  /// frames before saw through"). When a frame is inserted, each of its returns at a depth
+  /// edge (a 4-neighbour's return differs from it by more than the tolerance) is compared with
+  /// the confirm_frames frames inserted just before it that are still in the window: a frame
+  /// that saw through it (its pixel there reads farther by more than the tolerance, or beyond
+  /// the range) and has no return within confirm_window_px pixels of it at its depth (within
+  /// the tolerance) refutes it. A refuted return is no obstacle point of its frame; it still
+  /// bounds what the frame sees free (points behind it stay occluded). A return where a frame
+  /// before could not look (outside its view, nearer than its min_range_m, beyond its range,
+  /// behind a nearer surface, or at a pixel without a return) is never refuted. Tolerance at
+  /// depth z: confirm_tolerance_m + confirm_tolerance_per_m2 · z² (stereo error grows as z²).
+  /// 0 = off (the default, NanoMap's: every return counts). The price: where a frame shows a
+  /// structure first (a branch coming into the matcher's reach), its returns at depth edges
+  /// count one frame later per refuting frame; its interior counts at once, so only a
+  /// structure one or two pixels across is delayed whole.
+  int confirm_frames = 0;
+  int confirm_window_px = 2;
+  double confirm_tolerance_m = 0.1;
+  double confirm_tolerance_per_m2 = 0.02;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -150,9 +170,14 @@ struct DepthHistoryOptions {
     a->Visit("keyframe_spacing_m", &keyframe_spacing_m);
     a->Visit("keyframe_angle_rad", &keyframe_angle_rad);
     a->Visit("keyframe_max_age_s", &keyframe_max_age_s);
+    a->Visit("confirm_frames", &confirm_frames);
+    a->Visit("confirm_window_px", &confirm_window_px);
+    a->Visit("confirm_tolerance_m", &confirm_tolerance_m);
+    a->Visit("confirm_tolerance_per_m2", &confirm_tolerance_per_m2);
   }
   /// Throws InputError naming the key: history_s in (0, 60], max_frames in [1, 1000],
-  /// occlusion_margin_m and self_radius_m finite and >= 0.
+  /// occlusion_margin_m and self_radius_m finite and >= 0, confirm_frames in [0, 10],
+  /// confirm_window_px in [0, 8], the confirm tolerances finite and >= 0.
   void Validate(const std::string& path = "depth_history") const;
 };
 
@@ -255,6 +280,10 @@ class DepthHistory {
   void ResetQueryCount() { query_count_ = 0; }
   /// IsFree answers given by its memo (no search), since construction.
   std::int64_t memo_answers() const { return memo_answers_; }
+  /// Returns refuted by the multi-view check (confirm_frames) and returns it compared, since
+  /// construction.
+  std::int64_t refuted_returns() const { return refuted_returns_; }
+  std::int64_t compared_returns() const { return compared_returns_; }
 
   /// Heap bytes held for frame i (depth copy, pyramid, tables).
   std::size_t FrameMemoryBytes(int i) const;
@@ -291,6 +320,9 @@ class DepthHistory {
   bool Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r, const Frame* only,
               Obstacle* hit) const;
   void ForgetMemo() const;
+  /// The multi-view check of a new frame's returns against the frames before it
+  /// (confirm_frames): marks the refuted ones.
+  void ConfirmReturns(Frame* f);
   QueryResult QueryWithCutoff(
       const Eigen::Vector3d& p_W, double r,
       const std::function<double(int, const Eigen::Vector3d&)>& cutoff_m) const;
@@ -310,6 +342,9 @@ class DepthHistory {
   mutable std::vector<FreeBall> free_balls_;
   mutable std::vector<Obstacle> obstacles_;
   mutable std::int64_t memo_answers_ = 0;
+  std::int64_t refuted_returns_ = 0;
+  std::int64_t compared_returns_ = 0;
+  std::vector<int> edge_pixels_;  // ConfirmReturns' scratch
 };
 
 }  // namespace arcnav

@@ -44,6 +44,7 @@ QueryStatus RefSee(const DepthFrame& f, const DepthHistoryOptions& o, const Eige
   const double u = std::round(uv.x()), v = std::round(uv.y());
   if (!(u >= 0 && u < K.width_px && v >= 0 && v < K.height_px)) return QueryStatus::kOutsideView;
   if (p_C.z() > K.max_range_m) return QueryStatus::kBeyondRange;
+  // A refuted return (confirm_frames) still bounds what its frame sees free.
   const double d = f.Depth(static_cast<int>(u), static_cast<int>(v));
   if (d == 0.0) {
     const std::size_t i = static_cast<std::size_t>(v) * K.width_px + static_cast<std::size_t>(u);
@@ -54,16 +55,76 @@ QueryStatus RefSee(const DepthFrame& f, const DepthHistoryOptions& o, const Eige
   return p_C.z() < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
 }
 
-double RefNearest(const DepthFrame& f, const Eigen::Vector3d& p_W) {
+// A reference frame: the inserted frame and which of its returns the multi-view check refuted.
+struct RefFrame {
+  DepthFrame f;
+  std::vector<bool> refuted;  // per pixel; empty: none
+};
+
+double RefNearest(const RefFrame& rf, const Eigen::Vector3d& p_W) {
+  const DepthFrame& f = rf.f;
   const Eigen::Vector3d p_C = f.X_WC.inverse() * p_W;
   double best = kInf;
   for (int v = 0; v < f.intrinsics.height_px; ++v) {
     for (int u = 0; u < f.intrinsics.width_px; ++u) {
       const double d = f.Depth(u, v);
-      if (d > 0.0) best = std::min(best, (f.intrinsics.BackProject(u, v, d) - p_C).norm());
+      const std::size_t i = static_cast<std::size_t>(v) * f.intrinsics.width_px + u;
+      if (d > 0.0 && (rf.refuted.empty() || !rf.refuted[i])) {
+        best = std::min(best, (f.intrinsics.BackProject(u, v, d) - p_C).norm());
+      }
     }
   }
   return best;
+}
+
+// The multi-view check of depth_history.h (confirm_frames), coded independently: which returns
+// of `f` one of the frames `before` refutes.
+std::vector<bool> RefRefuted(const DepthFrame& f, const std::vector<const DepthFrame*>& before,
+                             const DepthHistoryOptions& o) {
+  const CameraIntrinsics& K = f.intrinsics;
+  std::vector<bool> out(f.depth_m.size(), false);
+  const auto tol = [&o](double z) {
+    return o.confirm_tolerance_m + o.confirm_tolerance_per_m2 * z * z;
+  };
+  for (int v = 0; v < K.height_px; ++v) {
+    for (int u = 0; u < K.width_px; ++u) {
+      const double d = f.Depth(u, v);
+      if (d <= 0.0) continue;
+      bool edge = false;
+      const int nb[4][2] = {{u - 1, v}, {u + 1, v}, {u, v - 1}, {u, v + 1}};
+      for (const auto& n : nb) {
+        if (n[0] < 0 || n[0] >= K.width_px || n[1] < 0 || n[1] >= K.height_px) continue;
+        const double dn = f.Depth(n[0], n[1]);
+        edge = edge || (dn > 0.0 && std::abs(dn - d) > tol(d));
+      }
+      if (!edge) continue;
+      const Eigen::Vector3d p_W = f.X_WC * K.BackProject(u, v, d);
+      for (const DepthFrame* g : before) {
+        const CameraIntrinsics& G = g->intrinsics;
+        const Eigen::Vector3d p = g->X_WC.inverse() * p_W;
+        if (p.z() <= 0.0 || p.z() < G.min_range_m || p.z() > G.max_range_m) continue;
+        const Eigen::Vector2d uv = G.Project(p);
+        const int uc = static_cast<int>(std::round(uv.x())),
+                  vc = static_cast<int>(std::round(uv.y()));
+        if (uc < 0 || uc >= G.width_px || vc < 0 || vc >= G.height_px) continue;
+        const double dc = g->Depth(uc, vc);
+        const std::size_t c = static_cast<std::size_t>(vc) * G.width_px + uc;
+        const bool through = dc > 0.0 ? dc > p.z() + tol(p.z()) : g->BeyondRange(c);
+        if (!through) continue;
+        bool support = false;
+        const int w = o.confirm_window_px;
+        for (int vv = vc - w; vv <= vc + w; ++vv) {
+          for (int uu = uc - w; uu <= uc + w; ++uu) {
+            if (uu < 0 || uu >= G.width_px || vv < 0 || vv >= G.height_px) continue;
+            const double dq = g->Depth(uu, vv);
+            support = support || (dq > 0.0 && std::abs(dq - p.z()) <= tol(p.z()));
+          }
+        }
+        if (!support) out[static_cast<std::size_t>(v) * K.width_px + u] = true;
+      }
+    }
+  }
+  return out;
 }
 
 // The frustum's four side planes as inward unit normals, from the rays through the outer
@@ -117,17 +178,17 @@ struct RefResult {
 
 // frames: newest first; takeoff: the first frame inserted. The answer rules of
 // depth_history.h, coded independently.
-RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthFrame& takeoff,
+RefResult RefQuery(const std::vector<RefFrame>& frames, const DepthFrame& takeoff,
                    const DepthHistoryOptions& o, const Eigen::Vector3d& p_W, double r) {
   RefResult out;
   const bool held_view = o.answer_rule == AnswerRule::kHeldView && r > 0.0;
   int first_free = -1;
   for (std::size_t i = 0; i < frames.size(); ++i) {
-    const QueryStatus s = RefSee(frames[i], o, p_W);
+    const QueryStatus s = RefSee(frames[i].f, o, p_W);
     if (i == 0) out.status = s;
     if (s != QueryStatus::kFree) continue;
     if (first_free < 0) first_free = static_cast<int>(i);
-    if (held_view && !RefHolds(frames[i], o, p_W, r)) continue;
+    if (held_view && !RefHolds(frames[i].f, o, p_W, r)) continue;
     out.index = static_cast<int>(i);
     out.distance = RefNearest(frames[i], p_W);
     out.status = out.distance < r ? QueryStatus::kNearObstacle : QueryStatus::kFree;
@@ -136,7 +197,7 @@ RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthFrame& take
   if (first_free < 0) return out;
   // held_view, and no frame holds the ball: the near field of the newest frame seeing p free,
   // or with the blind band unseen the take-off camera's, against every frame's points.
-  const DepthFrame& f = frames[first_free];
+  const DepthFrame& f = frames[first_free].f;
   const bool takeoff_zone =
       o.no_return_policy != NoReturnPolicy::kFreeToRange &&
       (p_W - takeoff.X_WC.translation()).norm() <= takeoff.intrinsics.min_range_m + r;
@@ -146,7 +207,7 @@ RefResult RefQuery(const std::vector<DepthFrame>& frames, const DepthFrame& take
   }
   out.index = first_free;
   out.distance = kInf;
-  for (const DepthFrame& g : frames) out.distance = std::min(out.distance, RefNearest(g, p_W));
+  for (const RefFrame& g : frames) out.distance = std::min(out.distance, RefNearest(g, p_W));
   out.status = out.distance < r ? QueryStatus::kNearObstacle : QueryStatus::kFree;
   return out;
 }
@@ -213,7 +274,7 @@ std::vector<Eigen::Vector3d> QueryPoints(const std::vector<DepthFrame>& frames, 
 // Runs history vs brute force on one random scene; returns the status histogram of Query.
 void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int frames_count,
                           int queries, std::map<QueryStatus, int>* histogram,
-                          std::map<int, int>* answering, int* memo_answers) {
+                          std::map<int, int>* answering, int* memo_answers, int* refuted_total) {
   std::mt19937_64 rng(seed);
   DepthHistoryOptions o;
   o.occlusion_margin_m = std::uniform_real_distribution<double>(0.0, 0.3)(rng);
@@ -223,6 +284,15 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
   o.no_return_policy = kPolicies[rng() % 3];
   o.max_frames = 1 + static_cast<int>(rng() % 8);
   o.answer_rule = rng() % 2 ? AnswerRule::kHeldView : AnswerRule::kNanoMap;
+  // The multi-view check in half the scenes, with spurious returns (flying pixels in front of
+  // the surfaces, returns where there was none) for it to refute.
+  const bool confirm = rng() % 2 == 0;
+  if (confirm) {
+    o.confirm_frames = 1 + static_cast<int>(rng() % 3);
+    o.confirm_window_px = static_cast<int>(rng() % 4);
+    o.confirm_tolerance_m = std::uniform_real_distribution<double>(0.02, 0.3)(rng);
+    o.confirm_tolerance_per_m2 = std::uniform_real_distribution<double>(0.0, 0.05)(rng);
+  }
   const AnalyticScene scene = RandomScene(rng);
   std::vector<DepthFrame> all = RandomFrames(scene, K, frames_count, rng);
   // Half the scenes flag some pixels without a return as returns beyond the range.
@@ -234,17 +304,53 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
       }
     }
   }
-  DepthHistory history(o);
-  for (const DepthFrame& f : all) history.Insert(f);
-  std::vector<DepthFrame> ref;  // newest first, window applied independently
-  for (int i = static_cast<int>(all.size()) - 1; i >= 0; --i) {
-    if (static_cast<int>(ref.size()) < o.max_frames &&
-        all.back().stamp_ns - all[i].stamp_ns < FromSeconds(o.history_s)) {
-      ref.push_back(all[i]);
+  if (confirm) {
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    for (DepthFrame& f : all) {
+      for (std::size_t i = 0; i < f.depth_m.size(); ++i) {
+        float& d = f.depth_m[i];
+        if (unit(rng) >= 0.05 || f.BeyondRange(i)) continue;
+        // Within [min_range_m, max_range_m], as DepthFrame::Validate requires.
+        const double lo = f.intrinsics.min_range_m, hi = f.intrinsics.max_range_m;
+        const double spurious =
+            d > 0.0f ? d * (0.2 + 0.75 * unit(rng)) : lo + (hi - lo) * unit(rng);
+        d = static_cast<float>(std::clamp(spurious, lo, hi));
+      }
     }
   }
+  DepthHistory history(o);
+  for (const DepthFrame& f : all) history.Insert(f);
+  // The window after inserting frames [0, n), newest first, applied independently.
+  const auto window = [&](int n) {
+    std::vector<int> held;
+    for (int i = n - 1; i >= 0; --i) {
+      if (static_cast<int>(held.size()) < o.max_frames &&
+          all[n - 1].stamp_ns - all[i].stamp_ns < FromSeconds(o.history_s)) {
+        held.push_back(i);
+      }
+    }
+    return held;
+  };
+  std::vector<RefFrame> ref;  // newest first
+  int refuted = 0;
+  for (const int i : window(static_cast<int>(all.size()))) {
+    RefFrame rf{all[i], {}};
+    if (o.confirm_frames > 0) {
+      std::vector<const DepthFrame*> before;  // held when frame i was inserted, newest first
+      for (const int j : window(i)) {
+        if (static_cast<int>(before.size()) < o.confirm_frames) before.push_back(&all[j]);
+      }
+      rf.refuted = RefRefuted(all[i], before, o);
+      refuted += static_cast<int>(std::count(rf.refuted.begin(), rf.refuted.end(), true));
+    }
+    ref.push_back(std::move(rf));
+  }
+  *refuted_total += refuted;
+  if (o.confirm_frames == 0) {
+    ASSERT_EQ(history.refuted_returns(), 0);
+  }
   ASSERT_EQ(history.size(), static_cast<int>(ref.size()));
-  for (int i = 0; i < history.size(); ++i) ASSERT_EQ(history.stamp_ns(i), ref[i].stamp_ns);
+  for (int i = 0; i < history.size(); ++i) ASSERT_EQ(history.stamp_ns(i), ref[i].f.stamp_ns);
 
   std::uniform_real_distribution<double> radius(0.05, 1.5);
   for (const Eigen::Vector3d& p : QueryPoints(all, queries, rng)) {
@@ -254,7 +360,7 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
     SCOPED_TRACE(::testing::Message() << "seed " << seed << " p " << p.transpose() << " r " << r);
     ASSERT_EQ(got.frame_index, want.index);
     if (want.index >= 0) {
-      ASSERT_EQ(got.frame_stamp_ns, ref[want.index].stamp_ns);
+      ASSERT_EQ(got.frame_stamp_ns, ref[want.index].f.stamp_ns);
       if (std::isinf(want.distance)) {
         ASSERT_TRUE(std::isinf(got.nearest_distance_m));
       } else {
@@ -322,14 +428,15 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
 TEST(DepthHistory, MatchesBruteForceOnSmallRandomScenes) {
   std::map<QueryStatus, int> histogram;
   std::map<int, int> answering;
-  int memo_answers = 0;
+  int memo_answers = 0, refuted = 0;
   // Sizes that are and are not multiples of the 4x4 leaf tiles, down to a single pixel.
   const int sizes[4][2] = {{48, 28}, {37, 23}, {13, 6}, {1, 1}};
   for (std::uint64_t seed = 1; seed <= 80; ++seed) {
     const int* wh = sizes[seed % 4];
     CompareOnRandomScene(seed, SmallCamera(wh[0], wh[1]), 10, 300, &histogram, &answering,
-                         &memo_answers);
+                         &memo_answers, &refuted);
   }
+  EXPECT_GE(refuted, 200);  // returns the multi-view check refuted in the held frames
   // The scenes must exercise every status and older answering frames, or the test is weak.
   for (QueryStatus s :
        {QueryStatus::kFree, QueryStatus::kNearObstacle, QueryStatus::kOccluded,
@@ -346,9 +453,10 @@ TEST(DepthHistory, MatchesBruteForceOnSmallRandomScenes) {
 TEST(DepthHistory, MatchesBruteForceOnFullSizeFrames) {
   std::map<QueryStatus, int> histogram;
   std::map<int, int> answering;
-  int memo_answers = 0;
-  for (std::uint64_t seed = 100; seed < 103; ++seed) {
-    CompareOnRandomScene(seed, CameraIntrinsics{}, 3, 150, &histogram, &answering, &memo_answers);
+  int memo_answers = 0, refuted = 0;
+  for (std::uint64_t seed = 100; seed < 104; ++seed) {
+    CompareOnRandomScene(seed, CameraIntrinsics{}, 3, 150, &histogram, &answering, &memo_answers,
+                         &refuted);
   }
   EXPECT_GE(histogram[QueryStatus::kNearObstacle], 20);
   EXPECT_GE(histogram[QueryStatus::kFree], 20);
@@ -861,6 +969,114 @@ TEST(DepthHistory, HeldViewAnswersOnlyForBallsInsideAViewBeyondTheNearField) {
 
 // Keyframes: frames leaving the window stay when their camera moved or turned enough since the
 // newest keyframe, within max_keyframes and keyframe_max_age_s; the window is unchanged.
+// The multi-view check (confirm_frames): a cluster of flying pixels beside a pillar's edge,
+// floating between the pillar (3 m) and the wall behind it (8 m), which the frame before saw
+// through, is no obstacle point; the frame still sees nothing free behind it.
+TEST(DepthHistory, ConfirmRefutesFlyingPixelsTheFrameBeforeSawThrough) {
+  AnalyticScene scene;
+  scene.boxes.push_back({Eigen::Vector3d(3.0, -0.2, -3.0), Eigen::Vector3d(3.3, 0.2, 3.0)});
+  scene.boxes.push_back({Eigen::Vector3d(8.0, -30.0, -30.0), Eigen::Vector3d(9.0, 30.0, 30.0)});
+  const CameraIntrinsics K;
+  const DepthFrame before =
+      scene.Render(K, CameraPose(Eigen::Vector3d(-0.1, 0, 0), 0, 0), kNsPerSecond);
+  DepthFrame now =
+      scene.Render(K, CameraPose(Eigen::Vector3d::Zero(), 0, 0), kNsPerSecond + 33'333'333);
+  // The pillar's right edge (x_C = right = -y_W) on the middle row: the first wall pixel.
+  const int v = K.height_px / 2;
+  int u = 0;
+  while (u + 1 < K.width_px && !(now.Depth(u, v) < 4.0f && now.Depth(u + 1, v) > 7.0f)) ++u;
+  ASSERT_LT(u + 1, K.width_px);
+  ++u;
+  for (int dv = -1; dv <= 1; ++dv) {
+    for (int du = 0; du <= 1; ++du) {
+      now.depth_m[static_cast<std::size_t>(v + dv) * K.width_px + u + du] = 5.0f;
+    }
+  }
+  const Eigen::Vector3d in_front = now.X_WC * K.BackProject(u, v, 4.8);
+  const Eigen::Vector3d behind = now.X_WC * K.BackProject(u, v, 6.0);
+  for (const int frames : {0, 1, 2}) {
+    SCOPED_TRACE(frames);
+    DepthHistoryOptions o;
+    o.answer_rule = AnswerRule::kHeldView;
+    o.confirm_frames = frames;
+    DepthHistory h(o);
+    h.Insert(before);
+    h.Insert(now);
+    ASSERT_EQ(h.Visibility(in_front, 0), QueryStatus::kFree);
+    EXPECT_EQ(h.Visibility(behind, 0), QueryStatus::kOccluded);  // refuted or not
+    const QueryResult q = h.Query(in_front, 0.3);
+    EXPECT_EQ(q.frame_index, 0);
+    if (frames == 0) {
+      EXPECT_EQ(q.status, QueryStatus::kNearObstacle);
+      EXPECT_NEAR(q.nearest_distance_m, 0.2, 1e-3);
+      EXPECT_EQ(h.refuted_returns(), 0);
+    } else {
+      EXPECT_EQ(q.status, QueryStatus::kFree);
+      EXPECT_GT(q.nearest_distance_m, 1.0);  // the pillar and the wall are far
+      EXPECT_EQ(h.IsFree(in_front, 0.3), QueryStatus::kFree);
+      EXPECT_EQ(h.refuted_returns(), 6);   // the six flying pixels, and only them
+      EXPECT_GT(h.compared_returns(), 6);  // the pillar's edges were compared and kept
+    }
+  }
+}
+
+// What the multi-view check keeps: a 4 cm bar 3 m ahead (3 px tall) that the frames before saw
+// a pixel lower or higher (the estimate's jitter) is supported and stays an obstacle. A bar the
+// frames before did not show (a branch coming into the matcher's reach) keeps its interior
+// (only returns at a depth edge are compared); a bar one pixel tall is all edge and counts one
+// frame later per refuting frame: the price of the check.
+TEST(DepthHistory, ConfirmKeepsAThinBarTheFrameBeforeSawAndDelaysANewOne) {
+  AnalyticScene wall;
+  wall.boxes.push_back({Eigen::Vector3d(8.0, -30.0, -30.0), Eigen::Vector3d(9.0, 30.0, 30.0)});
+  const auto with_bar = [&wall](double half_height_m) {
+    AnalyticScene s = wall;
+    s.boxes.push_back(
+        {Eigen::Vector3d(3.0, -1.0, -half_height_m), Eigen::Vector3d(3.05, 1.0, half_height_m)});
+    return s;
+  };
+  const AnalyticScene bar = with_bar(0.02);    // rows cy - 1 .. cy + 1 at 3 m
+  const AnalyticScene slat = with_bar(0.007);  // row cy alone
+  const CameraIntrinsics K;
+  const auto pose = [](double x, double dz, double yaw) {
+    return CameraPose(Eigen::Vector3d(x, 0.0, dz), yaw, 0.0);
+  };
+  const TimeNs t0 = kNsPerSecond, dt = 33'333'333;
+  const Eigen::Vector3d near_bar(2.8, 0.0, 0.0);  // 0.2 m in front of the bar
+  DepthHistoryOptions o;
+  o.answer_rule = AnswerRule::kHeldView;
+  o.confirm_frames = 2;
+  {
+    DepthHistory h(o);
+    h.Insert(bar.Render(K, pose(-0.2, 0.014, 0.001), t0));
+    h.Insert(bar.Render(K, pose(-0.1, -0.01, -0.001), t0 + dt));
+    h.Insert(bar.Render(K, pose(0.0, 0.0, 0.0), t0 + 2 * dt));
+    EXPECT_EQ(h.refuted_returns(), 0);
+    EXPECT_EQ(h.IsFree(near_bar, 0.3), QueryStatus::kNearObstacle);
+  }
+  {
+    DepthHistory h(o);
+    h.Insert(wall.Render(K, pose(-0.1, 0.0, 0.0), t0));
+    h.Insert(bar.Render(K, pose(0.0, 0.0, 0.0), t0 + dt));
+    EXPECT_GT(h.refuted_returns(), 0);                               // its top and bottom rows
+    EXPECT_EQ(h.IsFree(near_bar, 0.3), QueryStatus::kNearObstacle);  // its middle row
+  }
+  {
+    DepthHistory h(o);
+    h.Insert(wall.Render(K, pose(-0.3, 0.0, 0.0), t0));
+    h.Insert(slat.Render(K, pose(-0.2, 0.0, 0.0), t0 + dt));  // refuted by the first
+    EXPECT_GT(h.refuted_returns(), 0);
+    EXPECT_EQ(h.IsFree(near_bar, 0.3), QueryStatus::kFree);
+    const std::int64_t first = h.refuted_returns();
+    h.Insert(slat.Render(K, pose(-0.1, 0.0, 0.0), t0 + 2 * dt));  // by the first, again
+    EXPECT_GT(h.refuted_returns(), first);
+    EXPECT_EQ(h.IsFree(near_bar, 0.3), QueryStatus::kFree);
+    const std::int64_t second = h.refuted_returns();
+    h.Insert(slat.Render(K, pose(0.0, 0.0, 0.0), t0 + 3 * dt));  // both before show it
+    EXPECT_EQ(h.refuted_returns(), second);
+    EXPECT_EQ(h.IsFree(near_bar, 0.3), QueryStatus::kNearObstacle);
+  }
+}
+
 TEST(DepthHistory, KeyframesKeepFramesThatMovedOrTurned) {
   test::AnalyticScene scene;
   scene.spheres.push_back({Eigen::Vector3d(20.0, 0.0, 1.5), 1.0});
@@ -927,7 +1143,9 @@ TEST(DepthHistoryOptions, DefaultsYamlAndValidation) {
   EXPECT_EQ(round.history_s, 0.5);
   for (const char* bad :
        {"history_s: 0", "history_s: -1", "max_frames: 0", "occlusion_margin_m: -0.1",
-        "self_radius_m: .nan", "no_return_policy: maybe", "colour: red"}) {
+        "self_radius_m: .nan", "no_return_policy: maybe", "colour: red", "confirm_frames: -1",
+        "confirm_frames: 11", "confirm_window_px: 9", "confirm_tolerance_m: -0.1",
+        "confirm_tolerance_per_m2: .nan"}) {
     try {
       load(bad);
       ADD_FAILURE() << bad;
