@@ -31,6 +31,10 @@ forward_arc:
     keyframe_spacing_m: 0.75
     keyframe_angle_rad: 0.5
     keyframe_max_age_s: 10.0
+    confirm_frames: 0            # > 0: a return at a depth edge the frames before saw through is no obstacle
+    confirm_window_px: 2
+    confirm_tolerance_m: 0.1     # + confirm_tolerance_per_m2 * z^2
+    confirm_tolerance_per_m2: 0.02
   goal_tolerance_m: 1.0
   check_all_primitives: false    # true: check the whole library (the same choice; kept details always do)
   recovery_yaw_rate_radps: 0.8   # arcnav extension: turn in place when stuck; 0 = paper
@@ -42,6 +46,8 @@ forward_arc:
     band_m: 0.4                  # returns within this of the flight altitude block their cell
     z_extent_m: 8.0              # altitude span kept per cell (32 slices)
     pixel_stride: 2
+    edge_window_px: 0            # > 0: leave out returns with a nearer one this many pixels beside them
+    edge_jump_fraction: 0.1      # ... nearer by this fraction of their depth (flying pixels; vehicle.yaml: 2)
     replan_period_s: 0.5
     switch_margin_m: 2.0         # a new path must be this much shorter to replace an open one
     leave_distance_m: 2.0

@@ -28,6 +28,12 @@ forward_arc:
     # branch forests it collides more often than unknown): choose it only where the scene
     # cannot hold such things.
     no_return_policy: unknown
+  guidance:
+    # Leave returns behind a depth edge out of the guidance map: stereo mixes every edge with
+    # its background (flying pixels), and the map keeps what it is given for the whole flight,
+    # so those points would close the gaps between trunks and send the vehicle wandering. The
+    # depth history, which decides what is safe, still sees every return (docs/forward_arc.md).
+    edge_window_px: 2
   narrow:                            # the slow pass for narrow passages (docs/ros.md)
     speed_mps: 0.5
     collision_radius_m: 0.6

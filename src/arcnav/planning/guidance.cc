@@ -25,6 +25,8 @@ void GuidanceOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".band_m", band_m, 0.0, 0.5 * z_extent_m);
   CheckInRange(path + ".blocked_radius_m", blocked_radius_m, 0.0, 50.0 * cell_m);
   CheckAtLeast(path + ".pixel_stride", pixel_stride, 1);
+  CheckInRange(path + ".edge_window_px", edge_window_px, 0, 16);
+  CheckInRange(path + ".edge_jump_fraction", edge_jump_fraction, 0.0, 1.0);
   CheckInRange(path + ".replan_period_s", replan_period_s, 0.0, 60.0);
   CheckNonNegative(path + ".switch_margin_m", switch_margin_m);
   CheckPositive(path + ".leave_distance_m", leave_distance_m);
@@ -163,6 +165,10 @@ void Guidance::Insert(const DepthFrame& frame) {
       if (cell < 0) continue;
       const int s = static_cast<int>(std::floor((p.z() - z_lo) / h));
       if (s < 0 || s >= kSlices) continue;
+      if (BehindAnEdge(frame, u, v, d)) {
+        ++stats_.behind_edges;
+        continue;
+      }
       ++stats_.points_inserted;
       const std::uint32_t bit = 1u << s;
       if (slices_[cell] & bit) continue;
@@ -173,6 +179,24 @@ void Guidance::Insert(const DepthFrame& frame) {
       }
     }
   }
+}
+
+bool Guidance::BehindAnEdge(const DepthFrame& frame, int u, int v, float d) const {
+  const int w = options_.edge_window_px;
+  if (w == 0) return false;
+  const CameraIntrinsics& K = frame.intrinsics;
+  const float nearer = static_cast<float>(d * (1.0 - options_.edge_jump_fraction));
+  const auto in_front = [&](int uu, int vv) {
+    const float n = frame.Depth(uu, vv);
+    return n > 0.0f && n < nearer;
+  };
+  for (int k = 1; k <= w; ++k) {
+    if ((u - k >= 0 && in_front(u - k, v)) || (u + k < K.width_px && in_front(u + k, v)) ||
+        (v - k >= 0 && in_front(u, v - k)) || (v + k < K.height_px && in_front(u, v + k))) {
+      return true;
+    }
+  }
+  return false;
 }
 
 void Guidance::MarkBlocked(int cell) {

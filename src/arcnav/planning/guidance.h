@@ -48,6 +48,15 @@ struct GuidanceOptions {
   double blocked_radius_m = 0.3;
   /// Every pixel_stride-th pixel of every pixel_stride-th row is inserted.
   int pixel_stride = 2;
+  /// Returns behind a depth edge are not inserted: a return with a nearer one (by more than
+  /// edge_jump_fraction of its depth) within edge_window_px pixels along its row or column.
+  /// Stereo mixes foreground and background there (flying pixels, docs/sensing.md), and the
+  /// map keeps every return it is given for the whole flight, so the points floating beside
+  /// every trunk would close the gaps between them one frame at a time. What is lost is the
+  /// background's rim beside each foreground, which its other pixels block anyway; the depth
+  /// history, which decides what is feasible, still sees every return. 0 = insert all.
+  int edge_window_px = 0;
+  double edge_jump_fraction = 0.1;
   /// The path is searched again at most this often while the map changes [s], and at once
   /// when the map blocks it or the vehicle has left it.
   double replan_period_s = 0.5;
@@ -80,6 +89,8 @@ struct GuidanceOptions {
     a->Visit("band_m", &band_m);
     a->Visit("z_extent_m", &z_extent_m);
     a->Visit("pixel_stride", &pixel_stride);
+    a->Visit("edge_window_px", &edge_window_px);
+    a->Visit("edge_jump_fraction", &edge_jump_fraction);
     a->Visit("replan_period_s", &replan_period_s);
     a->Visit("switch_margin_m", &switch_margin_m);
     a->Visit("leave_distance_m", &leave_distance_m);
@@ -99,6 +110,7 @@ struct GuidanceStats {
   int path_switches = 0;             ///< an open path replaced by a shorter one
   int last_expansions = 0;           ///< cells expanded by the last search
   int stalls = 0;                    ///< times the path ahead was closed by the stall escape
+  std::int64_t behind_edges = 0;     ///< returns not inserted: behind a depth edge
 };
 
 class Guidance {
@@ -157,6 +169,8 @@ class Guidance {
   std::uint32_t SliceMask(double z) const;
   void LayOut(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi);
   void RebuildBlocked();
+  /// Whether the return at (u, v), depth d, lies behind a depth edge (edge_window_px).
+  bool BehindAnEdge(const DepthFrame& frame, int u, int v, float d) const;
   void MarkBlocked(int cell);
   bool PathOpen() const;
   double DistanceToPath(const Eigen::Vector2d& p, int* nearest) const;

@@ -181,6 +181,45 @@ TEST(Guidance, AGoalTooFarForAMapFallsBackToTheStraightLine) {
   EXPECT_FALSE(near.BlockedCells(kStart.head<2>(), 10.0).empty());
 }
 
+// Stereo mixes a foreground edge with its background (flying pixels): with edge_window_px the
+// map leaves out every return that has a nearer one beside it, so those points do not block
+// their cells, while the foreground, the background away from the edge and a thin foreground
+// (in front of everything beside it) still do.
+TEST(Guidance, ReturnsBehindADepthEdgeAreLeftOutOfTheMap) {
+  DepthFrame f;
+  f.X_WC = LookAlongX(kStart);
+  const CameraIntrinsics& k = f.intrinsics;
+  const int edge_u = 150, thin_u = 300;
+  f.depth_m.assign(static_cast<std::size_t>(k.width_px) * k.height_px, 0.0f);
+  for (int v = 0; v < k.height_px; ++v) {
+    for (int u = 0; u < k.width_px; ++u) {
+      float d = u <= edge_u ? 3.0f : 8.0f;           // a pillar, and a wall behind it
+      if (u == edge_u + 1 || u == edge_u) d = 5.5f;  // flying pixels on both sides
+      if (u == thin_u) d = 2.0f;                     // a one-pixel pole
+      f.depth_m[static_cast<std::size_t>(v) * k.width_px + u] = d;
+    }
+  }
+  f.Validate();
+  const int v = static_cast<int>(k.cy_px);
+  const auto at = [&](int u, double d) { return f.X_WC * k.BackProject(u, v, d); };
+  for (const int window : {0, 2}) {
+    SCOPED_TRACE(window);
+    GuidanceOptions options;
+    options.edge_window_px = window;
+    options.pixel_stride = 1;
+    Guidance guidance(options);
+    guidance.SetGoal(kGoal, kStart);
+    guidance.Insert(f);
+    guidance.Update(kStart, 0.0);
+    EXPECT_EQ(guidance.Blocked(at(edge_u + 1, 5.5)), window == 0);
+    EXPECT_EQ(guidance.Blocked(at(edge_u, 5.5)), window == 0);
+    EXPECT_EQ(guidance.stats().behind_edges > 0, window > 0);
+    EXPECT_TRUE(guidance.Blocked(at(edge_u - 1, 3.0)));  // the pillar's last pixel
+    EXPECT_TRUE(guidance.Blocked(at(200, 8.0)));         // the wall, away from the edge
+    EXPECT_TRUE(guidance.Blocked(at(thin_u, 2.0)));      // the pole
+  }
+}
+
 TEST(Guidance, BadInputIsNamed) {
   Guidance guidance;
   const double nan = std::nan("");
@@ -198,6 +237,12 @@ TEST(Guidance, BadInputIsNamed) {
   }
   bad = GuidanceOptions();
   bad.pixel_stride = 0;
+  EXPECT_THROW(Guidance{bad}, InputError);
+  bad = GuidanceOptions();
+  bad.edge_window_px = -1;
+  EXPECT_THROW(Guidance{bad}, InputError);
+  bad = GuidanceOptions();
+  bad.edge_jump_fraction = std::nan("");
   EXPECT_THROW(Guidance{bad}, InputError);
 }
 
