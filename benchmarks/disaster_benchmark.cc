@@ -96,9 +96,13 @@ const GuidanceSetup& GetGuidance(const std::string& name) {
   return *slot;
 }
 
+// Arg: guidance.edge_window_px (0: every return; 2: vehicle.yaml's, returns behind a depth
+// edge left out).
 void BM_GuidanceInsert(benchmark::State& state, std::string name) {
   const GuidanceSetup& s = GetGuidance(name);
-  Guidance g;
+  GuidanceOptions options;
+  options.edge_window_px = static_cast<int>(state.range(0));
+  Guidance g(options);
   g.SetGoal(s.goal, s.start);
   std::size_t k = 0;
   for (auto _ : state) g.Insert(s.frames[k++ % s.frames.size()]);
@@ -184,6 +188,8 @@ const bool registered = [] {
   }
   for (const std::string name : {"cave2", "sewer5"}) {
     benchmark::RegisterBenchmark(("BM_GuidanceInsert/" + name).c_str(), BM_GuidanceInsert, name)
+        ->Arg(0)
+        ->Arg(2)
         ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark(("BM_GuidanceFirstUpdate/" + name).c_str(), BM_GuidanceFirstUpdate,
                                  name)

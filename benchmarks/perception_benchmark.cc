@@ -78,9 +78,13 @@ const Fixture& F() {
   return f;
 }
 
+// Arg: confirm_frames (0: off, the default; 2: each frame's edge returns checked against the
+// two frames before it).
 void BM_Insert(benchmark::State& state) {
   std::vector<DepthFrame> frames = F().frames;
-  DepthHistory h;
+  DepthHistoryOptions options;
+  options.confirm_frames = static_cast<int>(state.range(0));
+  DepthHistory h(options);
   TimeNs t = 0;
   std::size_t k = 0;
   for (int i = 0; i < 30; ++i, ++k) {
@@ -94,8 +98,10 @@ void BM_Insert(benchmark::State& state) {
   }
   state.counters["frames"] = h.size();
   state.counters["bytes_per_frame"] = static_cast<double>(h.FrameMemoryBytes(0));
+  state.counters["compared_per_frame"] =
+      static_cast<double>(h.compared_returns()) / static_cast<double>(state.iterations() + 30);
 }
-BENCHMARK(BM_Insert)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Insert)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond);
 
 void BM_IsFree(benchmark::State& state) {
   const DepthHistory h = F().FullHistory();

@@ -8,4 +8,4 @@ scenes:
 speeds_mps: [3]
 runs: 1
 sensing: [realistic]
-overrides: {forward_arc: {history: {no_return_policy: unknown}, guidance: {edge_window_px: 2}}}
+overrides: {forward_arc: {history: {no_return_policy: unknown}, guidance: {edge_window_px: 2, max_depth_m: 6}}}

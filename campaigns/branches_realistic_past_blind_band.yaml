@@ -9,4 +9,4 @@ scenes:
 speeds_mps: [3]
 runs: 1
 sensing: [realistic]
-overrides: {forward_arc: {history: {no_return_policy: free_past_blind_band}, guidance: {edge_window_px: 2}}}
+overrides: {forward_arc: {history: {no_return_policy: free_past_blind_band}, guidance: {edge_window_px: 2, max_depth_m: 6}}}

@@ -48,6 +48,7 @@ forward_arc:
     pixel_stride: 2
     edge_window_px: 0            # > 0: leave out returns with a nearer one this many pixels beside them
     edge_jump_fraction: 0.1      # ... nearer by this fraction of their depth (flying pixels; vehicle.yaml: 2)
+    max_depth_m: 0.0             # > 0: leave out returns farther than this (stereo noise; vehicle.yaml: 6)
     replan_period_s: 0.5
     switch_margin_m: 2.0         # a new path must be this much shorter to replace an open one
     leave_distance_m: 2.0

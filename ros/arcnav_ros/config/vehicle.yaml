@@ -34,6 +34,9 @@ forward_arc:
     # so those points would close the gaps between trunks and send the vehicle wandering. The
     # depth history, which decides what is safe, still sees every return (docs/forward_arc.md).
     edge_window_px: 2
+    # And returns beyond 6 m: stereo error grows as z² (0.27 m RMS at 8 m), and far returns of a
+    # floor or ceiling scatter into the flight altitude and close a tunnel that is open.
+    max_depth_m: 6.0
   narrow:                            # the slow pass for narrow passages (docs/ros.md)
     speed_mps: 0.5
     collision_radius_m: 0.6

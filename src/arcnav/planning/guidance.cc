@@ -27,6 +27,7 @@ void GuidanceOptions::Validate(const std::string& path) const {
   CheckAtLeast(path + ".pixel_stride", pixel_stride, 1);
   CheckInRange(path + ".edge_window_px", edge_window_px, 0, 16);
   CheckInRange(path + ".edge_jump_fraction", edge_jump_fraction, 0.0, 1.0);
+  CheckInRange(path + ".max_depth_m", max_depth_m, 0.0, 1000.0);
   CheckInRange(path + ".replan_period_s", replan_period_s, 0.0, 60.0);
   CheckNonNegative(path + ".switch_margin_m", switch_margin_m);
   CheckPositive(path + ".leave_distance_m", leave_distance_m);
@@ -156,10 +157,15 @@ void Guidance::Insert(const DepthFrame& frame) {
   const Eigen::Matrix3d R = frame.X_WC.linear();
   const Eigen::Vector3d t = frame.X_WC.translation();
   const int stride = options_.pixel_stride;
+  const float max_depth = static_cast<float>(options_.max_depth_m);
   for (int v = 0; v < K.height_px; v += stride) {
     for (int u = 0; u < K.width_px; u += stride) {
       const float d = frame.Depth(u, v);
       if (d <= 0.0f) continue;
+      if (max_depth > 0.0f && d > max_depth) {
+        ++stats_.beyond_depth;
+        continue;
+      }
       const Eigen::Vector3d p = R * K.BackProject(u, v, d) + t;
       const int cell = CellOf(p.x(), p.y());
       if (cell < 0) continue;

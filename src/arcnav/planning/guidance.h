@@ -57,6 +57,10 @@ struct GuidanceOptions {
   /// history, which decides what is feasible, still sees every return. 0 = insert all.
   int edge_window_px = 0;
   double edge_jump_fraction = 0.1;
+  /// Returns farther than this [m] are not inserted (0 = all, to the camera's range). Stereo
+  /// depth error grows as z² (a D455: 0.27 m RMS at 8 m), so far returns of a floor or a
+  /// ceiling scatter into the altitude band and close a tunnel in the map that is open.
+  double max_depth_m = 0.0;
   /// The path is searched again at most this often while the map changes [s], and at once
   /// when the map blocks it or the vehicle has left it.
   double replan_period_s = 0.5;
@@ -91,6 +95,7 @@ struct GuidanceOptions {
     a->Visit("pixel_stride", &pixel_stride);
     a->Visit("edge_window_px", &edge_window_px);
     a->Visit("edge_jump_fraction", &edge_jump_fraction);
+    a->Visit("max_depth_m", &max_depth_m);
     a->Visit("replan_period_s", &replan_period_s);
     a->Visit("switch_margin_m", &switch_margin_m);
     a->Visit("leave_distance_m", &leave_distance_m);
@@ -111,6 +116,7 @@ struct GuidanceStats {
   int last_expansions = 0;           ///< cells expanded by the last search
   int stalls = 0;                    ///< times the path ahead was closed by the stall escape
   std::int64_t behind_edges = 0;     ///< returns not inserted: behind a depth edge
+  std::int64_t beyond_depth = 0;     ///< returns not inserted: farther than max_depth_m
 };
 
 class Guidance {

@@ -220,6 +220,26 @@ TEST(Guidance, ReturnsBehindADepthEdgeAreLeftOutOfTheMap) {
   }
 }
 
+// max_depth_m: returns farther than it stay out of the map (stereo error grows as z²).
+TEST(Guidance, ReturnsBeyondMaxDepthAreLeftOutOfTheMap) {
+  for (const double max_depth : {0.0, 6.0}) {
+    SCOPED_TRACE(max_depth);
+    GuidanceOptions options;
+    options.max_depth_m = max_depth;
+    Guidance near_wall(options), far_wall(options);
+    near_wall.SetGoal(kGoal, kStart);
+    far_wall.SetGoal(kGoal, kStart);
+    near_wall.Insert(WallFrame(kStart, 5.0, 3.0));
+    far_wall.Insert(WallFrame(kStart, 7.0, 3.0));
+    near_wall.Update(kStart, 0.0);
+    far_wall.Update(kStart, 0.0);
+    EXPECT_TRUE(near_wall.Blocked(kStart + Eigen::Vector3d(5.0, 0.0, 0.0)));
+    EXPECT_EQ(far_wall.Blocked(kStart + Eigen::Vector3d(7.0, 0.0, 0.0)), max_depth == 0.0);
+    EXPECT_EQ(far_wall.stats().beyond_depth > 0, max_depth > 0.0);
+    EXPECT_EQ(near_wall.stats().beyond_depth, 0);
+  }
+}
+
 TEST(Guidance, BadInputIsNamed) {
   Guidance guidance;
   const double nan = std::nan("");
@@ -243,6 +263,9 @@ TEST(Guidance, BadInputIsNamed) {
   EXPECT_THROW(Guidance{bad}, InputError);
   bad = GuidanceOptions();
   bad.edge_jump_fraction = std::nan("");
+  EXPECT_THROW(Guidance{bad}, InputError);
+  bad = GuidanceOptions();
+  bad.max_depth_m = -1.0;
   EXPECT_THROW(Guidance{bad}, InputError);
 }
 

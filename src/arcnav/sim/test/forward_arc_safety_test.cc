@@ -295,6 +295,8 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
     config["trial"]["timeout_base_s"] = time_cap_s;
     config["trial"]["timeout_factor"] = 0.0;
     config["forward_arc"]["history"]["no_return_policy"] = c.no_return_policy;
+    config["forward_arc"]["guidance"]["edge_window_px"] = 2;  // as vehicle.yaml and the specs
+    config["forward_arc"]["guidance"]["max_depth_m"] = 6.0;
     if (c.scene == "forest") {
       request.density_per_m2 = 0.1;
       YAML::Node f = config["scene"]["forest"];
@@ -341,6 +343,19 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
 // The policy of the i-th case: unknown and free_past_blind_band in turn.
 std::string AlternatePolicy(int i) { return i % 2 == 0 ? "unknown" : "free_past_blind_band"; }
 
+// Under AddressSanitizer (CI's second pass, about 10x slower) every third case is flown: the
+// same code paths for memory and undefined-behaviour errors, and the Release pass flies all of
+// them for the safety claim.
+std::vector<RealisticCase> UnderSanitizers(std::vector<RealisticCase> cases) {
+#if defined(__SANITIZE_ADDRESS__)
+  std::vector<RealisticCase> kept;
+  for (std::size_t i = 0; i < cases.size(); i += 3) kept.push_back(cases[i]);
+  return kept;
+#else
+  return cases;
+#endif
+}
+
 // 30 forest flights drawn at random (seeded): forest layout seed and pair.
 TEST(ForwardArcSafety, RealisticSensingForestKeepsClearOfTheTrueScene) {
   std::mt19937_64 rng(2026);
@@ -349,7 +364,7 @@ TEST(ForwardArcSafety, RealisticSensingForestKeepsClearOfTheTrueScene) {
     cases.push_back(
         {"forest", 1 + rng() % 1000, static_cast<int>(rng() % 10), 0, AlternatePolicy(i)});
   }
-  FlyRealisticChecked(cases, 12.0, "forest");
+  FlyRealisticChecked(UnderSanitizers(cases), 12.0, "forest");
 }
 
 // 20 disaster flights drawn at random (seeded): scene, pair and start perturbation.
@@ -364,7 +379,7 @@ TEST(ForwardArcSafety, RealisticSensingDisasterKeepsClearOfTheTrueScene) {
     cases.push_back({name, 1, static_cast<int>(rng() % pairs), static_cast<int>(rng() % 3),
                      AlternatePolicy(i)});
   }
-  FlyRealisticChecked(cases, 10.0, "disaster");
+  FlyRealisticChecked(UnderSanitizers(cases), 10.0, "disaster");
 }
 
 }  // namespace
