@@ -1,6 +1,8 @@
 # Forward-Arc in branch forests (thin obstacles, 1-5 cm) under realistic sensing with the
 # vehicle's no_return_policy unknown, 3 m/s: 2 and 4 branches per trunk at rho = 0.075.
 #   arcnav campaign campaigns/branches_realistic.yaml --out results/branches_realistic --jobs 2
+# The guidance map leaves out returns behind a depth edge and beyond 6 m, as vehicle.yaml does
+# (guidance.edge_window_px, max_depth_m; docs/forward_arc.md).
 name: branches_realistic_unknown
 planners: [forward_arc]
 scenes:

@@ -2,6 +2,8 @@
 # no_return_policy free_past_blind_band (docs/perception.md), 3 m/s: 2 and 4 branches per
 # trunk at rho = 0.075.
 #   arcnav campaign campaigns/branches_realistic_past_blind_band.yaml --out results/branches_realistic_past_blind_band --jobs 2
+# The guidance map leaves out returns behind a depth edge and beyond 6 m, as vehicle.yaml does
+# (guidance.edge_window_px, max_depth_m; docs/forward_arc.md).
 name: branches_realistic_past_blind_band
 planners: [forward_arc]
 scenes:

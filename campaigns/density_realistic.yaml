@@ -1,5 +1,7 @@
 # Forward-Arc under realistic sensing with the vehicle's no_return_policy unknown, 3 m/s.
 #   arcnav campaign campaigns/density_realistic.yaml --out results/density_realistic --jobs 2
+# The guidance map leaves out returns behind a depth edge and beyond 6 m, as vehicle.yaml does
+# (guidance.edge_window_px, max_depth_m; docs/forward_arc.md).
 name: density_realistic_unknown
 planners: [forward_arc]
 scenes:

@@ -1,6 +1,8 @@
 # Forward-Arc under realistic sensing with no_return_policy free_past_blind_band
 # (docs/perception.md), 3 m/s.
 #   arcnav campaign campaigns/density_realistic_past_blind_band.yaml --out results/density_realistic_past_blind_band --jobs 2
+# The guidance map leaves out returns behind a depth edge and beyond 6 m, as vehicle.yaml does
+# (guidance.edge_window_px, max_depth_m; docs/forward_arc.md).
 name: density_realistic_past_blind_band
 planners: [forward_arc]
 scenes:

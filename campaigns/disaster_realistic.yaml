@@ -1,6 +1,8 @@
 # The disaster suite for Forward-Arc under realistic sensing with the vehicle's no_return_policy unknown.
 #   arcnav campaign campaigns/disaster_realistic.yaml --out results/disaster_realistic --jobs 2
 # 450 trials; run r > 0 perturbs the start (0.5 m, 0.2 rad) by the seed.
+# The guidance map leaves out returns behind a depth edge and beyond 6 m, as vehicle.yaml does
+# (guidance.edge_window_px, max_depth_m; docs/forward_arc.md).
 name: disaster_realistic_unknown
 planners: [forward_arc]
 scenes:

@@ -2,6 +2,8 @@
 # free_past_blind_band (docs/perception.md).
 #   arcnav campaign campaigns/disaster_realistic_past_blind_band.yaml --out results/disaster_realistic_past_blind_band --jobs 2
 # 450 trials; run r > 0 perturbs the start (0.5 m, 0.2 rad) by the seed.
+# The guidance map leaves out returns behind a depth edge and beyond 6 m, as vehicle.yaml does
+# (guidance.edge_window_px, max_depth_m; docs/forward_arc.md).
 name: disaster_realistic_past_blind_band
 planners: [forward_arc]
 scenes:

@@ -1,9 +1,9 @@
 # The integration tests' forest of sim_test.yaml (the same scene section; a test checks they
 # agree, and sim_test.yaml says why the forest goes on past the goal) flown the way a D455
 # vehicle flies it: the simulator's realistic sensing (the D455 stereo model and the drifting,
-# delayed VIO estimate, docs/sensing.md) and the vehicle's history.no_return_policy unknown
-# (config/vehicle.yaml says why). The planner otherwise at its defaults, the camera the
-# simulator's.
+# delayed VIO estimate, docs/sensing.md), the vehicle's history.no_return_policy unknown and
+# its guidance filters (config/vehicle.yaml says why). The planner otherwise at its defaults,
+# the camera the simulator's.
 scene:
   forest:
     goal_distance_m: 25.0
@@ -16,6 +16,9 @@ sensing:
 forward_arc:
   history:
     no_return_policy: unknown
+  guidance:
+    edge_window_px: 2
+    max_depth_m: 6.0
 ros:
   watchdog:
     odometry_timeout_s: 0.1

@@ -707,6 +707,9 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   EXPECT_DOUBLE_EQ(v.min_range_m, 0.4);
   const YAML::Node resolved = ResolvedPlannerSection(v, NodeSpeed(v, 2.0), 1);
   EXPECT_EQ(resolved["history"]["no_return_policy"].as<std::string>(), "unknown");
+  // The guidance map leaves out what stereo makes up: returns behind depth edges, far returns.
+  EXPECT_EQ(resolved["guidance"]["edge_window_px"].as<int>(), 2);
+  EXPECT_DOUBLE_EQ(resolved["guidance"]["max_depth_m"].as<double>(), 6.0);
   // The simulator's flight keeps the paper's default: the difference is the vehicle file's.
   const NodeConfig sim = LoadNodeConfig(dir + "sim_test.yaml", "forward_arc");
   EXPECT_EQ(ResolvedPlannerSection(sim, 3.0, 1)["history"]["no_return_policy"].as<std::string>(),
@@ -714,8 +717,9 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   // The integration test's D455 flight: the vehicle's policy over sim_test.yaml's forest, with
   // realistic sensing (the node ignores the simulator's `sensing` section).
   const NodeConfig d455 = LoadNodeConfig(dir + "sim_d455.yaml", "forward_arc");
-  EXPECT_EQ(ResolvedPlannerSection(d455, 3.0, 1)["history"]["no_return_policy"].as<std::string>(),
-            "unknown");
+  const YAML::Node d455_resolved = ResolvedPlannerSection(d455, 3.0, 1);
+  EXPECT_EQ(d455_resolved["history"]["no_return_policy"].as<std::string>(), "unknown");
+  EXPECT_EQ(YAML::Dump(d455_resolved["guidance"]), YAML::Dump(resolved["guidance"]));
   const YAML::Node d455_doc = YAML::LoadFile(dir + "sim_d455.yaml");
   EXPECT_EQ(YAML::Dump(d455_doc["scene"]),
             YAML::Dump(YAML::LoadFile(dir + "sim_test.yaml")["scene"]));
