@@ -64,6 +64,9 @@ struct DepthHistory::Frame {
   void Build(const DepthFrame& f);
   void BuildPyramid();
   QueryStatus See(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
+  /// The pixel p_C (z > 0) projects onto, pixel = round(coordinate), as a row-major index in
+  /// *i; false when it falls outside the image.
+  bool PixelOf(const Eigen::Vector3d& p_C, std::size_t* i) const;
   /// True when the ball of radius m about p_C lies inside each side plane of the frustum and
   /// within range (m = 0: always).
   bool HoldsBall(const Eigen::Vector3d& p_C, double m, const DepthHistoryOptions& o) const;
@@ -185,22 +188,26 @@ QueryStatus DepthHistory::Frame::See(const Eigen::Vector3d& p_C,
   if (p_C.squaredNorm() <= o.self_radius_m * o.self_radius_m) return QueryStatus::kFree;
   const double z = p_C.z();
   if (!(z > 0.0)) return QueryStatus::kBehind;
-  const double inv_z = 1.0 / z;
-  const double uf = K.fx_px * p_C.x() * inv_z + K.cx_px;
-  const double vf = K.fy_px * p_C.y() * inv_z + K.cy_px;
-  // Pixel = round(coordinate): inside iff coordinate in [-0.5, size - 0.5).
-  if (!(uf >= -0.5 && uf < W - 0.5 && vf >= -0.5 && vf < H - 0.5)) {
-    return QueryStatus::kOutsideView;
-  }
+  std::size_t i;
+  if (!PixelOf(p_C, &i)) return QueryStatus::kOutsideView;
   if (z > K.max_range_m) return QueryStatus::kBeyondRange;
-  const int u = static_cast<int>(std::floor(uf + 0.5));
-  const int v = static_cast<int>(std::floor(vf + 0.5));
-  const std::size_t i = static_cast<std::size_t>(v) * W + u;
   const double d = std::abs(depth[i]);  // a refuted return still bounds the free space
   if (d > 0.0) return z < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
   // A return beyond the range: the ray is free up to it (z <= max_range_m here).
   if (!beyond_range.empty() && beyond_range[i] != 0) return QueryStatus::kFree;
   return NoReturnIsFree(o.no_return_policy) ? QueryStatus::kFree : QueryStatus::kOccluded;
+}
+
+bool DepthHistory::Frame::PixelOf(const Eigen::Vector3d& p_C, std::size_t* i) const {
+  const double inv_z = 1.0 / p_C.z();
+  const double uf = K.fx_px * p_C.x() * inv_z + K.cx_px;
+  const double vf = K.fy_px * p_C.y() * inv_z + K.cy_px;
+  // Pixel = round(coordinate): inside iff coordinate in [-0.5, size - 0.5).
+  if (!(uf >= -0.5 && uf < W - 0.5 && vf >= -0.5 && vf < H - 0.5)) return false;
+  const int u = static_cast<int>(std::floor(uf + 0.5));
+  const int v = static_cast<int>(std::floor(vf + 0.5));
+  *i = static_cast<std::size_t>(v) * W + u;
+  return true;
 }
 
 bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m,
@@ -559,12 +566,9 @@ void DepthHistory::ConfirmReturns(Frame* f) {
       const Eigen::Vector3d p = R * Eigen::Vector3d(f->ax[u] * d, f->by[v] * d, d) + t;
       const double z = p.z();
       if (!(z >= g.K.min_range_m && z <= g.K.max_range_m && z > 0.0)) continue;
-      const double ug = g.K.fx_px * p.x() / z + g.K.cx_px;
-      const double vg = g.K.fy_px * p.y() / z + g.K.cy_px;
-      if (!(ug >= -0.5 && ug < g.W - 0.5 && vg >= -0.5 && vg < g.H - 0.5)) continue;
-      const int uc = static_cast<int>(std::floor(ug + 0.5));
-      const int vc = static_cast<int>(std::floor(vg + 0.5));
-      const std::size_t c = static_cast<std::size_t>(vc) * g.W + uc;
+      std::size_t c;
+      if (!g.PixelOf(p, &c)) continue;
+      const int uc = static_cast<int>(c % g.W), vc = static_cast<int>(c / g.W);
       const double tol = tolerance(z);
       const double dc = std::abs(g.depth[c]);
       const bool saw_through =
