@@ -36,10 +36,6 @@ struct CampaignArgs {
   bool replays = false;
 };
 
-// The revision this binary was built from (cmake/git_revision.cmake): 12 hex digits, with
-// "-dirty" if tracked files differed from it, or "unknown".
-std::string GitRevision() { return ARCNAV_GIT_REVISION; }
-
 std::string FormatDuration(double s) {
   char buf[32];
   const int total = static_cast<int>(s + 0.5);
@@ -97,7 +93,9 @@ void Run(const CampaignArgs& args) {
       documents[t.request.planner] = PlannerDocument(file, spec, t.request.planner, args.sets);
     }
   }
-  const std::string git_rev = GitRevision();
+  // The revision this binary was built from (cmake/git_revision.cmake): 12 hex digits, with
+  // "-dirty" if tracked files differed from it, or "unknown".
+  const std::string git_rev = ARCNAV_GIT_REVISION;
   const CampaignReplays replays(args.replays && !args.check, args.out);
   CampaignRunOptions options;
   options.jobs = args.jobs;
