@@ -236,10 +236,13 @@ namespace {
 // target has no FMA, so both variants compute the same bits on any machine
 // (StereoDepthModel.Avx2VariantGivesTheSameBitsAsTheDefault). The body and the helpers it calls
 // are always inlined so that each variant vectorises its own copy of every loop.
-ARCNAV_ALWAYS_INLINE void ApplyStereoModelBody(
-    const StereoDepthOptions& depth, const ThinStructureOptions& thin, std::uint64_t seed,
-    long long frame_index, DepthFrame* frame, std::vector<float>* disparity,
-    std::vector<float>* opened, std::vector<float>* scratch, std::vector<float>* invalid_mask) {
+ARCNAV_ALWAYS_INLINE void ApplyStereoModelBody(const StereoDepthOptions& depth,
+                                               const ThinStructureOptions& thin, std::uint64_t seed,
+                                               long long frame_index, const std::uint8_t* beyond,
+                                               DepthFrame* frame, std::vector<float>* disparity,
+                                               std::vector<float>* opened,
+                                               std::vector<float>* scratch,
+                                               std::vector<float>* invalid_mask) {
   const CameraIntrinsics& k = frame->intrinsics;
   const int width = k.width_px, height = k.height_px;
   const std::size_t n = static_cast<std::size_t>(width) * height;
@@ -263,11 +266,18 @@ ARCNAV_ALWAYS_INLINE void ApplyStereoModelBody(
   const float fB = static_cast<float>(k.fx_px * depth.baseline_m);
   const float min_z = static_cast<float>(k.min_range_m), max_z = static_cast<float>(k.max_range_m);
 
-  // Disparity of the rendered (true) surface; 0 where nothing was rendered (no return).
-  for (std::size_t i = 0; i < n; ++i) {
-    const float zi = z[i];
+  // Disparity of the rendered (true) surface; 0 where nothing was rendered (no return). A
+  // pixel flagged beyond the range (`beyond`, when the frame has flags) is matched as a surface
+  // at 1.5 × the range. Every z[i] is written below, so z is only read here.
+  const auto disparity_of = [fB](float zi) {
     const float q = fB / (zi > 0.0f ? zi : 1.0f);
-    d[i] = zi > 0.0f ? q : 0.0f;
+    return zi > 0.0f ? q : 0.0f;
+  };
+  if (beyond != nullptr) {
+    const float far_z = static_cast<float>(1.5 * k.max_range_m);
+    for (std::size_t i = 0; i < n; ++i) d[i] = disparity_of(beyond[i] != 0 ? far_z : z[i]);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) d[i] = disparity_of(z[i]);
   }
 
   if (depth.enabled && depth.occlusion) {
@@ -405,18 +415,20 @@ ARCNAV_ALWAYS_INLINE void ApplyStereoModelBody(
 }
 
 void ApplyStereoModelDefault(const StereoDepthOptions& depth, const ThinStructureOptions& thin,
-                             std::uint64_t seed, long long frame_index, DepthFrame* frame,
-                             std::vector<float>* disparity, std::vector<float>* opened,
-                             std::vector<float>* scratch, std::vector<float>* invalid_mask) {
-  ApplyStereoModelBody(depth, thin, seed, frame_index, frame, disparity, opened, scratch,
+                             std::uint64_t seed, long long frame_index, const std::uint8_t* beyond,
+                             DepthFrame* frame, std::vector<float>* disparity,
+                             std::vector<float>* opened, std::vector<float>* scratch,
+                             std::vector<float>* invalid_mask) {
+  ApplyStereoModelBody(depth, thin, seed, frame_index, beyond, frame, disparity, opened, scratch,
                        invalid_mask);
 }
 
 __attribute__((target("avx2"))) void ApplyStereoModelAvx2(
     const StereoDepthOptions& depth, const ThinStructureOptions& thin, std::uint64_t seed,
-    long long frame_index, DepthFrame* frame, std::vector<float>* disparity,
-    std::vector<float>* opened, std::vector<float>* scratch, std::vector<float>* invalid_mask) {
-  ApplyStereoModelBody(depth, thin, seed, frame_index, frame, disparity, opened, scratch,
+    long long frame_index, const std::uint8_t* beyond, DepthFrame* frame,
+    std::vector<float>* disparity, std::vector<float>* opened, std::vector<float>* scratch,
+    std::vector<float>* invalid_mask) {
+  ApplyStereoModelBody(depth, thin, seed, frame_index, beyond, frame, disparity, opened, scratch,
                        invalid_mask);
 }
 
@@ -449,30 +461,33 @@ void StereoDepthModel::ApplyWith(Isa isa, long long frame_index, DepthFrame* fra
   ARCNAV_THROW_UNLESS(
       !far || beyond_in_.size() == n,
       "StereoDepthModel: " << beyond_in_.size() << " beyond-range flags for " << n << " pixels");
-  const float far_z = static_cast<float>(1.5 * frame->intrinsics.max_range_m);
-  if (far) {
-    for (std::size_t i = 0; i < n; ++i) {
-      if (beyond_in_[i] != 0) frame->depth_m[i] = far_z;
-    }
-  }
   const auto apply = isa == Isa::kAvx2 ? ApplyStereoModelAvx2 : ApplyStereoModelDefault;
-  apply(depth_, thin_, seed_, frame_index, frame, &disparity_, &opened_, &scratch_, &invalid_);
+  apply(depth_, thin_, seed_, frame_index, far ? beyond_in_.data() : nullptr, frame, &disparity_,
+        &opened_, &scratch_, &invalid_);
   if (!far) return;
   // The flags that survive: valid in the matcher's passes, no return within range, and not
   // dropped (a draw of its own, at the far range's dropout probability when depth is enabled).
+  // First the candidates, in a loop that vectorises (through local pointers: a byte store may
+  // alias anything, so member reads would be reloaded per pixel); then the draw, a 64-bit hash
+  // that does not vectorise, only for the candidates (UnitUniform >= 0: with p_drop = 0 nothing
+  // is dropped).
   const std::uint64_t key =
       SplitMix64(seed_ ^ 0xBE70ADULL ^ SplitMix64(static_cast<std::uint64_t>(frame_index)));
   const double p_drop = depth_.enabled ? depth_.dropout_probability_at_max_range : 0.0;
   frame->beyond_range.resize(n);
-  std::size_t kept = 0;
+  const std::uint8_t* in = beyond_in_.data();
+  const float* invalid = invalid_.data();
+  const float* z = frame->depth_m.data();
+  std::uint8_t* out = frame->beyond_range.data();
   for (std::size_t i = 0; i < n; ++i) {
-    const bool dropped = UnitUniform(SplitMix64(key ^ i)) < p_drop;
-    const bool keep =
-        beyond_in_[i] != 0 && invalid_[i] == 0.0f && frame->depth_m[i] == 0.0f && !dropped;
-    frame->beyond_range[i] = keep ? 1 : 0;
-    kept += keep;
+    out[i] = static_cast<std::uint8_t>((in[i] != 0) & (invalid[i] == 0.0f) & (z[i] == 0.0f));
   }
-  if (kept == 0) frame->beyond_range.clear();
+  if (p_drop > 0.0) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (out[i] != 0) out[i] = UnitUniform(SplitMix64(key ^ i)) >= p_drop ? 1 : 0;
+    }
+  }
+  if (std::find(out, out + n, std::uint8_t{1}) == out + n) frame->beyond_range.clear();
 }
 
 // ---- The odometry error model -------------------------------------------------------------

@@ -367,7 +367,7 @@ struct SensingOptions {
 std::uint64_t SensingSeed(std::uint64_t seed, int pair, int run);
 
 /// The fast stereo model (StereoDepthOptions, ThinStructureOptions) applied to rendered frames.
-/// Costs ≈ 0.4 ms per 424×240 frame on one core (benchmarks/sensing_benchmark.cc; the passes
+/// Costs ≈ 0.4–0.6 ms per 424×240 frame on one core (docs/sensing.md, "Cost"; the passes
 /// stream row by row and vectorise, with an AVX2 variant). Not thread-safe (scratch buffers);
 /// one per simulator.
 class StereoDepthModel {

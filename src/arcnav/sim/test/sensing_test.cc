@@ -417,9 +417,15 @@ TEST(StereoDepthModel, SeededAndDeterministicPerFrame) {
 
 // A straightforward, pixel-by-pixel statement of the fast model (the optimised passes stream
 // rows, fuse loops and vectorise; this is what they compute), with the model's own hash keys.
-std::vector<float> ReferenceStereoModel(const StereoDepthOptions& o, const ThinStructureOptions& t,
-                                        std::uint64_t trial_seed, long long frame_index,
-                                        const DepthFrame& frame) {
+// What the model reports: the depth and the beyond-range flags that survive (1 = flagged).
+struct ReferenceFrame {
+  std::vector<float> z;
+  std::vector<std::uint8_t> beyond;
+};
+
+ReferenceFrame ReferenceStereoModel(const StereoDepthOptions& o, const ThinStructureOptions& t,
+                                    std::uint64_t trial_seed, long long frame_index,
+                                    const DepthFrame& frame) {
   using sensing_hash::Hash32;
   using sensing_hash::SplitMix64;
   const CameraIntrinsics& k = frame.intrinsics;
@@ -428,6 +434,20 @@ std::vector<float> ReferenceStereoModel(const StereoDepthOptions& o, const ThinS
   const float fB = static_cast<float>(k.fx_px * o.baseline_m);
   const float min_z = static_cast<float>(k.min_range_m), max_z = static_cast<float>(k.max_range_m);
   std::vector<float> d(frame.depth_m.size()), invalid(d.size(), 0.0f), z(d.size());
+  const std::uint64_t seed = SplitMix64(trial_seed ^ 0xD3E97F1A2B3C4D5EULL);
+  // A flag survives where its pixel is valid, reports no return and passes a dropout draw of
+  // its own (at the far range's probability when depth is enabled).
+  const auto with_flags = [&]() {
+    ReferenceFrame out{z, std::vector<std::uint8_t>(z.size(), 0)};
+    const std::uint64_t key =
+        SplitMix64(seed ^ 0xBE70ADULL ^ SplitMix64(static_cast<std::uint64_t>(frame_index)));
+    const double p_drop = o.enabled ? o.dropout_probability_at_max_range : 0.0;
+    for (std::size_t i = 0; i < z.size(); ++i) {
+      const bool dropped = sensing_hash::UnitUniform(SplitMix64(key ^ i)) < p_drop;
+      out.beyond[i] = frame.BeyondRange(i) && invalid[i] == 0.0f && z[i] == 0.0f && !dropped;
+    }
+    return out;
+  };
   for (std::size_t i = 0; i < d.size(); ++i) {
     // A pixel flagged beyond the range is matched as a surface at 1.5 × the range.
     const float zi =
@@ -484,9 +504,8 @@ std::vector<float> ReferenceStereoModel(const StereoDepthOptions& o, const ThinS
       const float zi = fB / (d[i] > 0.0f ? d[i] : 1.0f);
       z[i] = invalid[i] == 0.0f && d[i] > 0.0f && zi >= min_z && zi <= max_z ? zi : 0.0f;
     }
-    return z;
+    return with_flags();
   }
-  const std::uint64_t seed = SplitMix64(trial_seed ^ 0xD3E97F1A2B3C4D5EULL);
   const std::uint64_t key = SplitMix64(seed ^ SplitMix64(static_cast<std::uint64_t>(frame_index)));
   const auto key_noise = static_cast<std::uint32_t>(key);
   const auto key_dropout = static_cast<std::uint32_t>(SplitMix64(key));
@@ -536,7 +555,7 @@ std::vector<float> ReferenceStereoModel(const StereoDepthOptions& o, const ThinS
       z[i] = ok ? zi : 0.0f;
     }
   }
-  return z;
+  return with_flags();
 }
 
 TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
@@ -569,7 +588,8 @@ TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
       if (forest.scene.DistanceToSurface(X_WB.translation()) < 0.5) continue;
       const DepthFrame ideal = camera.Render(forest.scene, X_WB, 0);
       ++frames;
-      const std::vector<float> expected = ReferenceStereoModel(o, t, 17, k, ideal);
+      const ReferenceFrame reference = ReferenceStereoModel(o, t, 17, k, ideal);
+      const std::vector<float>& expected = reference.z;
       for (const auto isa : {StereoDepthModel::Isa::kDefault, StereoDepthModel::Isa::kAvx2}) {
         if (!StereoDepthModel::Supports(isa)) continue;
         StereoDepthModel model(o, t, 17);
@@ -581,16 +601,19 @@ TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
           differ += std::memcmp(&f.depth_m[i], &expected[i], sizeof(float)) != 0;
         }
         EXPECT_EQ(differ, 0) << "variant " << vi << " frame " << k;
-        // Beyond-range flags survive only where the input had one and no return is reported.
-        long flagged_in = 0, flagged_out = 0;
+        // Beyond-range flags survive only where the input had one and no return is reported,
+        // and exactly where the reference keeps them.
+        long flagged_in = 0, flagged_out = 0, flags_differ = 0;
         for (std::size_t i = 0; i < expected.size(); ++i) {
           flagged_in += ideal.BeyondRange(i);
           flagged_out += f.BeyondRange(i);
+          flags_differ += f.BeyondRange(i) != (reference.beyond[i] != 0);
           if (f.BeyondRange(i)) {
             ASSERT_TRUE(ideal.BeyondRange(i)) << i;
             ASSERT_EQ(f.depth_m[i], 0.0f) << i;
           }
         }
+        EXPECT_EQ(flags_differ, 0) << "variant " << vi << " frame " << k;
         EXPECT_GT(flagged_in, 1000) << "the forest beyond the range";
         EXPECT_GT(flagged_out, 0.6 * flagged_in);  // most: dropouts, bands and mixes take some
         ++compared;
