@@ -68,3 +68,4 @@ forward_arc:
     slower_margin_m: 1.0         # a slower level wins only if its cost is lower by more than this
     lookahead_m: 6.0             # a level checks min(duration_s, lookahead_m / v) ahead
     min_blend_s: 0.8             # starts from below min_speed_mps blend as fast as the stop's limits allow
+  odometry_jump_m: 0.0           # arcnav: an estimate that jumps by more than this [m] moves the history's older frames and the reference with it (0 = off)

@@ -484,6 +484,7 @@ void DepthHistory::Insert(const DepthFrame& frame) {
   if (!have_takeoff_) {
     have_takeoff_ = true;
     takeoff_c_W_ = frame.X_WC.translation();
+    takeoff_stamp_ns_ = frame.stamp_ns;
     takeoff_min_range_m_ = frame.intrinsics.min_range_m;
   }
   frames_.push_front(std::move(f));
@@ -591,6 +592,19 @@ void DepthHistory::ConfirmReturns(Frame* f) {
       }
     }
   }
+}
+
+void DepthHistory::Reregister(const Eigen::Vector3d& delta_W, TimeNs through_ns) {
+  ARCNAV_THROW_UNLESS(delta_W.allFinite(), "depth history: the re-registration offset "
+                                               << delta_W.transpose() << " is not finite");
+  // X_WC' = T(delta) X_WC, so p_C = R_CW (p_W − delta) + p_CW.
+  for (const auto& f : frames_) {
+    if (f->stamp_ns > through_ns) continue;
+    f->X_WC.translation() += delta_W;
+    f->p_CW -= f->R_CW * delta_W;
+  }
+  if (have_takeoff_ && takeoff_stamp_ns_ <= through_ns) takeoff_c_W_ += delta_W;
+  ForgetMemo();
 }
 
 void DepthHistory::Clear() {

@@ -231,6 +231,12 @@ class DepthHistory {
   /// the newest frame's (an equal stamp is accepted). Cost: O(pixels), ~0.2 ms at 424x240.
   void Insert(const DepthFrame& frame);
 
+  /// Moves the frames stamped at or before through_ns by delta_W in W (their camera poses; the
+  /// take-off zone with them when its frame is among them): they were registered with an
+  /// odometry estimate that has since jumped by delta_W (a VIO correction), and the frames after
+  /// it see the scene moved by that much. Throws InputError on a non-finite offset.
+  void Reregister(const Eigen::Vector3d& delta_W, TimeNs through_ns);
+
   /// Drops every frame (queries then return kNoData). Keeps the query count.
   void Clear();
 
@@ -334,6 +340,7 @@ class DepthHistory {
   // The first frame since construction or Clear: the take-off camera and its blind band.
   bool have_takeoff_ = false;
   Eigen::Vector3d takeoff_c_W_ = Eigen::Vector3d::Zero();
+  TimeNs takeoff_stamp_ns_ = 0;
   double takeoff_min_range_m_ = 0.0;
   std::vector<std::unique_ptr<Frame>> pool_;  // dropped frames, reused to avoid allocation
   mutable std::int64_t query_count_ = 0;

@@ -44,6 +44,7 @@ void ForwardArcOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".goal_approach_min_speed_mps", goal_approach_min_speed_mps, 0.0, 100.0);
   guidance.Validate(path + ".guidance");
   CheckNonNegative(path + ".max_backward_speed_mps", max_backward_speed_mps);
+  CheckInRange(path + ".odometry_jump_m", odometry_jump_m, 0.0, 10.0);
   narrow.Validate(path + ".narrow");
   adaptive_speed.Validate(path + ".adaptive_speed");
   ARCNAV_THROW_UNLESS(adaptive_speed.min_blend_s > period_s,
@@ -104,6 +105,8 @@ void ForwardArcPlanner::DoReset(const FlatState& start, TimeNs t_ns) {
   recovery_sense_ = 0.0;
   verified_radius_m_ = options_.collision_radius_m;
   start_blend_end_s_ = -std::numeric_limits<double>::infinity();
+  last_odometry_.reset();
+  odometry_jumps_ = 0;
 }
 
 void ForwardArcPlanner::DoSetGoal(const Eigen::Vector3d& p_WG) {
@@ -114,6 +117,27 @@ void ForwardArcPlanner::DoSetGoal(const Eigen::Vector3d& p_WG) {
 void ForwardArcPlanner::DoAddDepthFrame(const DepthFrame& frame) {
   history_.Insert(frame);
   guidance_.Insert(frame);
+}
+
+void ForwardArcPlanner::DoAddOdometry(const Odometry& odometry) {
+  if (options_.odometry_jump_m <= 0.0) return;
+  if (last_odometry_) {
+    const Odometry& before = *last_odometry_;
+    const double dt_s = ToSeconds(odometry.stamp_ns - before.stamp_ns);
+    if (dt_s > 0.0 && dt_s <= kOdometryJumpMaxGapS) {
+      const Eigen::Vector3d jump =
+          odometry.p_WB - (before.p_WB + 0.5 * dt_s * (before.v_WB + odometry.v_WB));
+      if (jump.norm() > options_.odometry_jump_m) {
+        // Frames stamped up to the estimate before the jump were registered with the old
+        // frame; the reference and the takeover move with them.
+        history_.Reregister(jump, before.stamp_ns);
+        schedule_.Translate(jump);
+        p_last_ += jump;
+        ++odometry_jumps_;
+      }
+    }
+  }
+  last_odometry_ = odometry;
 }
 
 FlatState ForwardArcPlanner::DoReference(TimeNs t_ns) const {

@@ -103,6 +103,10 @@ struct AdaptiveSpeedOptions {
   void Validate(const std::string& path) const;
 };
 
+/// Two odometry estimates further apart than this [s] are not compared for a jump
+/// (ForwardArcOptions::odometry_jump_m): over a gap the integrated velocity says too little.
+inline constexpr double kOdometryJumpMaxGapS = 0.1;
+
 struct ForwardArcOptions {
   /// The library Γ = V_z × Ω at v_x = library.speed_mps, its duration T, sample spacing and
   /// the stop limits (primitives/library.h).
@@ -161,6 +165,15 @@ struct ForwardArcOptions {
   NarrowPassageOptions narrow;
   /// Clutter-adaptive speed (above).
   AdaptiveSpeedOptions adaptive_speed;
+  /// Odometry jumps (arcnav's extension; 0 = off, the paper's planner): when the odometry's
+  /// position moves by more than this [m] beyond what its velocities integrate to between two
+  /// consecutive estimates (at most kOdometryJumpMaxGapS apart), the estimator has jumped (a
+  /// VIO correction or relocalization; an altitude step during a stop). The depth history's
+  /// frames taken before it, the committed reference and the last takeover are then moved by
+  /// the jump, so that they stay registered with the frames after it and the vehicle, which
+  /// tracks its estimate, stays where it physically was. The guidance map is left as it is (it
+  /// only ranks primitives).
+  double odometry_jump_m = 0.0;
   /// The vehicle's radius [m]. Not a key of this section: it is vehicle.radius_m, set by the
   /// planner factory (planners/planner_factory.h). The planner derives the depth history's
   /// own neighbourhood (history.self_radius_m) and the guidance map's clearance
@@ -181,6 +194,7 @@ struct ForwardArcOptions {
     a->Visit("max_backward_speed_mps", &max_backward_speed_mps);
     a->Visit("narrow", &narrow);
     a->Visit("adaptive_speed", &adaptive_speed);
+    a->Visit("odometry_jump_m", &odometry_jump_m);
   }
   void Validate(const std::string& path = "forward_arc") const;
 };
@@ -199,6 +213,8 @@ class ForwardArcPlanner final : public Planner {
   const Schedule& schedule() const { return schedule_; }
   const DepthHistory& history() const { return history_; }
   const Guidance& guidance() const { return guidance_; }
+  /// Odometry jumps found since the last Reset (odometry_jump_m).
+  int odometry_jumps() const { return odometry_jumps_; }
 
  private:
   /// One check of the library: built at `library` (its speed; its duration is the blend) from
@@ -237,6 +253,7 @@ class ForwardArcPlanner final : public Planner {
   void DoReset(const FlatState& start, TimeNs t_ns) override;
   void DoSetGoal(const Eigen::Vector3d& p_WG) override;
   void DoAddDepthFrame(const DepthFrame& frame) override;
+  void DoAddOdometry(const Odometry& odometry) override;
   PlanDiagnostics DoPlan(TimeNs t_ns, RoundView* round) override;
   FlatState DoReference(TimeNs t_ns) const override;
 
@@ -283,6 +300,9 @@ class ForwardArcPlanner final : public Planner {
   /// exactly instead of re-blending from the middle of the acceleration (which overshoots).
   double start_blend_end_s_ = -std::numeric_limits<double>::infinity();
   double start_blend_speed_mps_ = 0.0;
+  /// The last odometry (odometry_jump_m), if any since the last Reset.
+  std::optional<Odometry> last_odometry_;
+  int odometry_jumps_ = 0;
   std::vector<LibraryPrimitive> library_;  ///< scratch of Select (rebuilt every pass)
   std::vector<Eigen::Vector3d> samples_;   ///< scratch of Check
 };

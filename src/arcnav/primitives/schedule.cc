@@ -133,6 +133,13 @@ bool Schedule::EndsAtRest(double tolerance) const {
          std::abs(end.yaw_rate) <= tolerance && std::abs(end.yaw_acc) <= tolerance;
 }
 
+void Schedule::Translate(const Eigen::Vector3d& delta_W) {
+  ARCNAV_THROW_UNLESS(delta_W.allFinite(), "Schedule::Translate: the offset must be finite");
+  for (ScheduleSegment& s : segments_) {
+    s.trajectory = std::make_shared<TranslatedTrajectory>(std::move(s.trajectory), delta_W);
+  }
+}
+
 void Schedule::PruneBefore(double t_s) {
   while (segments_.size() > 1 && segments_[1].t_start_s <= t_s) segments_.pop_front();
 }

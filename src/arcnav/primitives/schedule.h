@@ -77,6 +77,11 @@ class Schedule {
   /// |snap|, |yaw rate|, |yaw acc| all <= tolerance.
   bool EndsAtRest(double tolerance = 1e-6) const;
 
+  /// Moves every segment by delta_W (position only; times and derivatives unchanged): the
+  /// whole reference re-expressed in an odometry frame that jumped by delta_W, so that a vehicle
+  /// tracking its estimate stays where it physically was. Throws InputError on non-finite input.
+  void Translate(const Eigen::Vector3d& delta_W);
+
   /// Drops segments that end at or before t_s (the one covering t_s stays).
   void PruneBefore(double t_s);
 

@@ -1,6 +1,9 @@
 #pragma once
 // A reference trajectory evaluable at any time for the whole flat state (DESIGN §2).
 
+#include <memory>
+#include <utility>
+
 #include "arcnav/common/flat_state.h"
 
 namespace arcnav {
@@ -29,6 +32,24 @@ class HoverTrajectory final : public Trajectory {
 
  private:
   FlatState state_;
+};
+
+/// Another trajectory moved by a constant offset in W (every derivative unchanged): a committed
+/// schedule re-expressed after the odometry's frame jumped (Schedule::Translate).
+class TranslatedTrajectory final : public Trajectory {
+ public:
+  TranslatedTrajectory(std::shared_ptr<const Trajectory> inner, const Eigen::Vector3d& delta_W)
+      : inner_(std::move(inner)), delta_W_(delta_W) {}
+  double duration_s() const override { return inner_->duration_s(); }
+  FlatState Evaluate(double t_s) const override {
+    FlatState s = inner_->Evaluate(t_s);
+    s.p_W += delta_W_;
+    return s;
+  }
+
+ private:
+  std::shared_ptr<const Trajectory> inner_;
+  Eigen::Vector3d delta_W_;
 };
 
 }  // namespace arcnav

@@ -728,6 +728,42 @@ TEST(DepthHistory, SelfNeighbourhoodRule) {
   EXPECT_EQ(strict.IsFree(under, 0.5), QueryStatus::kOutsideView);
 }
 
+// An odometry jump re-registers the frames taken before it: their poses (and so their answers
+// and distances) move by the offset, the later frames' stay, and the memo of the old answers
+// is forgotten.
+TEST(DepthHistory, ReregisterMovesTheFramesTakenBeforeAJump) {
+  const CameraIntrinsics K = SmallCamera(40, 24);
+  const Eigen::Isometry3d X_WC = CameraPose(Eigen::Vector3d(0, 0, 1), 0.0, 0.0);
+  DepthHistory h;
+  h.Insert(FlatFrame(K, 5.0f, 1'000'000, X_WC));  // a wall at x = 5 m
+  const Eigen::Vector3d p(4.8, 0, 1), beyond(5.3, 0, 1);
+  EXPECT_EQ(h.IsFree(p, 0.5), QueryStatus::kNearObstacle);
+  EXPECT_NEAR(h.Query(p).nearest_distance_m, 0.2, 0.01);
+  EXPECT_EQ(h.Visibility(beyond, 0), QueryStatus::kOccluded);
+
+  // The estimate jumps 0.5 m along x while the camera stays: the next frame is registered
+  // 0.5 m further on and sees the same wall 5 m ahead.
+  const Eigen::Vector3d jump(0.5, 0.0, 0.0);
+  const Eigen::Isometry3d X_WC_after = Eigen::Translation3d(jump) * X_WC;
+  h.Insert(FlatFrame(K, 5.0f, 2'000'000, X_WC_after));
+  h.Reregister(jump, 1'000'000);
+  ASSERT_EQ(h.size(), 2);
+  EXPECT_LT((h.X_WC(1).translation() - X_WC_after.translation()).norm(), 1e-12);
+  EXPECT_LT((h.X_WC(0).translation() - X_WC_after.translation()).norm(), 1e-12);
+  EXPECT_TRUE(h.X_WC(1).linear().isApprox(X_WC.linear(), 1e-12));
+  // Both frames now put the wall at x = 5.5 m, and the old answer is not reused.
+  EXPECT_EQ(h.IsFree(p, 0.5), QueryStatus::kFree);
+  for (int i : {0, 1}) EXPECT_EQ(h.Visibility(beyond, i), QueryStatus::kFree) << i;
+  EXPECT_NEAR(h.Query(p).nearest_distance_m, 0.7, 0.01);
+  EXPECT_TRUE(h.X_CiCj(0, 1).isApprox(Eigen::Isometry3d::Identity(), 1e-12));
+  // Through a time before every frame: nothing moves.
+  h.Reregister(Eigen::Vector3d(0, 0, 3.0), 999'999);
+  for (int i : {0, 1}) {
+    EXPECT_LT((h.X_WC(i).translation() - X_WC_after.translation()).norm(), 1e-12) << i;
+  }
+  EXPECT_THROW(h.Reregister(Eigen::Vector3d(0, NAN, 0), 2'000'000), InputError);
+}
+
 TEST(DepthHistory, OcclusionMarginAndRelativeTransforms) {
   const CameraIntrinsics K = SmallCamera(16, 10);
   const Eigen::Isometry3d X_WC0 = CameraPose(Eigen::Vector3d(0, 0, 1), 0.0, 0.0);

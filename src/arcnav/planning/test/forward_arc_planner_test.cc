@@ -417,6 +417,69 @@ TEST(ForwardArcPlanner, AdaptiveSpeedCommitsASlowerLevelWhereTheFastArcsAreBlock
   EXPECT_TRUE(planner->schedule().EndsAtRest());
 }
 
+// The odometry along the committed reference at t (the estimate of a vehicle that tracks it
+// exactly), moved by `offset`.
+Odometry OdometryOnTheReference(const ForwardArcPlanner& planner, TimeNs t,
+                                const Eigen::Vector3d& offset = Eigen::Vector3d::Zero()) {
+  const FlatState s = planner.Reference(t);
+  Odometry o;
+  o.stamp_ns = t;
+  o.p_WB = s.p_W + offset;
+  o.v_WB = s.v_W;
+  return o;
+}
+
+// odometry_jump_m: a step in the estimate that its velocities do not explain moves the frames
+// taken before it and the committed reference by the step; smooth flight, a gap in the
+// odometry and the default (off) move nothing.
+TEST(ForwardArcPlanner, AnOdometryJumpMovesTheOlderFramesAndTheReference) {
+  for (const double threshold_m : {0.0, 0.05}) {
+    ForwardArcOptions options;
+    options.odometry_jump_m = threshold_m;
+    ForwardArcPlanner planner(options);
+    planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+    planner.SetGoal({30, 0, 1.5});
+    planner.AddDepthFrame(Frame(Ground(), 0));
+    ASSERT_EQ(planner.Plan(0).status, PlanStatus::kCommitted);
+    // Smooth flight along the reference at 100 Hz: no jump.
+    TimeNs t = 0;
+    for (; t <= FromSeconds(0.3); t += FromSeconds(0.01)) {
+      planner.AddOdometry(OdometryOnTheReference(planner, t));
+    }
+    EXPECT_EQ(planner.odometry_jumps(), 0);
+    const Schedule before = planner.schedule();
+    const Eigen::Isometry3d X_WC_before = planner.history().X_WC(0);
+    // The estimate steps 0.3 m up (an altitude step) between two estimates 10 ms apart.
+    const Eigen::Vector3d step(0.0, 0.02, 0.3);
+    planner.AddOdometry(OdometryOnTheReference(planner, t, step));
+    const bool on = threshold_m > 0.0;
+    EXPECT_EQ(planner.odometry_jumps(), on ? 1 : 0) << threshold_m;
+    const Eigen::Vector3d moved = on ? step : Eigen::Vector3d::Zero();
+    // The step less what the 10 ms of velocity explain: within a millimetre of it.
+    for (double s = 0.0; s < before.end_time_s() + 1.0; s += 0.05) {
+      const TimeNs t_ns = FromSeconds(s);
+      const FlatState now = planner.Reference(t_ns), then = before.Evaluate(ToSeconds(t_ns));
+      EXPECT_LT((now.p_W - then.p_W - moved).norm(), 1e-3) << s;
+      EXPECT_EQ(now.v_W, then.v_W) << s;
+    }
+    EXPECT_LT((planner.history().X_WC(0).translation() - X_WC_before.translation() - moved).norm(),
+              1e-3);
+    // A frame after the jump stays where it was registered; the next rounds plan from the
+    // moved reference.
+    const TimeNs t_frame = t + FromSeconds(0.01);
+    planner.AddDepthFrame(Frame(Ground(), t_frame, kStart + step));
+    planner.AddOdometry(OdometryOnTheReference(planner, t_frame));
+    EXPECT_EQ(planner.odometry_jumps(), on ? 1 : 0);
+    EXPECT_LT((planner.history().X_WC(0).translation() - (kStart + step)).norm(), 1e-12);
+    EXPECT_NE(planner.Plan(FromSeconds(1.0 / 3.0)).status, PlanStatus::kWaitingForData);
+    EXPECT_TRUE(planner.schedule().EndsAtRest());
+    // Estimates 0.5 s apart are not compared, whatever they say.
+    const int jumps = planner.odometry_jumps();
+    planner.AddOdometry(OdometryOnTheReference(planner, FromSeconds(1.0), step));
+    EXPECT_EQ(planner.odometry_jumps(), jumps);
+  }
+}
+
 TEST(ForwardArcOptions, ValidationNamesTheKey) {
   auto error = [](const std::string& text) -> std::string {
     try {
@@ -448,6 +511,7 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
   EXPECT_THAT(error("adaptive_speed: {min_blend_s: 0.05}"),
               HasSubstr("forward_arc.adaptive_speed.min_blend_s (0.05) must be longer than "
                         "forward_arc.period_s"));
+  EXPECT_THAT(error("odometry_jump_m: -0.1"), HasSubstr("forward_arc.odometry_jump_m"));
   EXPECT_THAT(error("adaptive_speed: {lookahead: 3}"),
               HasSubstr("forward_arc.adaptive_speed.lookahead: unknown key"));
   EXPECT_EQ(error(""), "");

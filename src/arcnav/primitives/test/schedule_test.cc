@@ -210,5 +210,34 @@ TEST(Schedule, MisuseThrows) {
   EXPECT_THROW(schedule.Reset(FlatState::Hover({NAN, 0, 0}, 0), 0.0), InputError);
 }
 
+// Translate moves the position of every state by the offset and leaves the times, the
+// derivatives and yaw alone; further commits continue from the moved reference with their seams
+// checked; a non-finite offset is refused.
+TEST(Schedule, TranslateMovesThePositionsAndNothingElse) {
+  std::mt19937_64 rng(47);
+  Schedule schedule;
+  schedule.Reset(FlatState::Hover(test::UniformVector(&rng, 10), 0.3), 2.0);
+  double t_k = RunRounds(&rng, &schedule, 2.0, 12, 0.2);
+  const Schedule before = schedule;
+  const Eigen::Vector3d delta(0.04, -0.11, 0.31);
+  schedule.Translate(delta);
+  ASSERT_EQ(schedule.segments().size(), before.segments().size());
+  EXPECT_DOUBLE_EQ(schedule.end_time_s(), before.end_time_s());
+  for (double t = 1.5; t < before.end_time_s() + 1.0; t += 0.037) {
+    const FlatState a = before.Evaluate(t), b = schedule.Evaluate(t);
+    EXPECT_LT((b.p_W - a.p_W - delta).norm(), 1e-12) << t;
+    EXPECT_EQ(b.v_W, a.v_W) << t;
+    EXPECT_EQ(b.a_W, a.a_W) << t;
+    EXPECT_EQ(b.j_W, a.j_W) << t;
+    EXPECT_EQ(b.s_W, a.s_W) << t;
+    EXPECT_EQ(b.yaw, a.yaw) << t;
+    EXPECT_EQ(b.yaw_rate, a.yaw_rate) << t;
+  }
+  EXPECT_TRUE(schedule.EndsAtRest(1e-9));
+  t_k = RunRounds(&rng, &schedule, t_k, 6, 0.0);  // seams checked against the moved reference
+  EXPECT_TRUE(schedule.EndsAtRest(1e-9));
+  EXPECT_THROW(schedule.Translate({0.0, NAN, 0.0}), InputError);
+}
+
 }  // namespace
 }  // namespace arcnav
