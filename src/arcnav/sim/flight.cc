@@ -219,6 +219,7 @@ nlohmann::json ResultJson(const FlightRequest& request, const FlightOutput& outp
     j["collision_reference_clearance_m"] = output.trial.collision_reference_clearance_m;
     j["collision_tracking_error_m"] = output.trial.collision_tracking_error_m;
     j["collision_odometry_error_m"] = output.trial.collision_odometry_error_m;
+    j["collision_branch_diameter_m"] = output.trial.collision_branch_diameter_m;
   }
   // The sensor stage (sim/sensing.h): which, and the odometry's error ‖p̂ − p‖ (0: ideal).
   j["sensing"] = ToString(output.resolved.sensing.mode);

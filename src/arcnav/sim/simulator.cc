@@ -172,6 +172,13 @@ void Simulator::Judge() {
     outcome_ = TrialOutcome::kCollision;
     collision_reference_clearance_m_ = setup_.scene->DistanceToSurface(reference_.p_W) - radius;
     collision_tracking_error_m_ = (after.p_WB - reference_.p_W).norm();
+    // What was hit: a capsule (a branch) when one is as near as the nearest surface.
+    for (const Capsule& capsule : setup_.scene->capsules()) {
+      if (DistanceToCapsule(capsule, after.p_WB) <= distance + 1e-6) {
+        collision_branch_diameter_m_ = 2.0 * capsule.radius_m;
+        break;
+      }
+    }
     double estimate_tracking_error_m = -1.0;  // ideal odometry: the estimate is the truth
     if (odometry_model_) {
       const Eigen::Vector3d p_est_W = odometry_model_->Estimate(after).p_WB;
@@ -200,6 +207,7 @@ SimulatorResult Simulator::Result() const {
   r.collision_tracking_error_m = collision_tracking_error_m_;
   if (odometry_model_) r.odometry_error = odometry_model_->stats();
   r.collision_odometry_error_m = collision_odometry_error_m_;
+  r.collision_branch_diameter_m = collision_branch_diameter_m_;
   return r;
 }
 

@@ -115,6 +115,9 @@ struct SimulatorResult {
   /// ‖p̂ − p‖ over the flight (all 0 with ideal odometry) and at the collision.
   OdometryErrorStats odometry_error;
   double collision_odometry_error_m = 0.0;
+  /// On a collision with a capsule (a forest's branch, a thin obstacle): its diameter [m];
+  /// 0 when what was hit is anything else (a trunk, a wall, the ground).
+  double collision_branch_diameter_m = 0.0;
 };
 
 class Simulator {
@@ -188,6 +191,7 @@ class Simulator {
   double collision_reference_clearance_m_ = 0.0;
   double collision_tracking_error_m_ = 0.0;
   double collision_odometry_error_m_ = 0.0;
+  double collision_branch_diameter_m_ = 0.0;
 };
 
 }  // namespace arcnav

@@ -107,6 +107,27 @@ TEST(Trial, CollisionIsDetectedWhenTheSphereTouches) {
   EXPECT_NEAR(planner.rounds_ / r.sim_time_s, 12.0, 12.0 / r.sim_time_s + 0.01);
 }
 
+// A collision says what was hit: a capsule (a branch) gives its diameter, a wall 0.
+TEST(Trial, ACollisionWithABranchRecordsItsDiameter) {
+  const Scene wall = WallScene(6.0);
+  StraightLinePlanner wall_planner(2.0);
+  EXPECT_EQ(RunTrial(MakeSetup(&wall, {20, 0, 1.5}), &wall_planner).collision_branch_diameter_m,
+            0.0);
+  Scene branch;
+  branch.SetGroundPlane(true);
+  Capsule rod;  // a 3 cm rod across the path at x = 4, flight altitude
+  rod.a_W = Eigen::Vector3d(4.0, -2.0, 1.5);
+  rod.b_W = Eigen::Vector3d(4.0, 2.0, 1.5);
+  rod.radius_m = 0.015;
+  branch.AddCapsule(rod);
+  branch.Commit();
+  StraightLinePlanner planner(2.0);
+  const TrialResult r = RunTrial(MakeSetup(&branch, {20, 0, 1.5}), &planner);
+  ASSERT_EQ(r.metrics.outcome, TrialOutcome::kCollision);
+  EXPECT_DOUBLE_EQ(r.collision_branch_diameter_m, 0.03);
+  EXPECT_LT(r.trajectory.back().p_WB.x(), 4.0 - 0.015 - 0.3 + 1e-3);
+}
+
 TEST(Trial, SuccessWithinToleranceAndTimeoutAtTheLimit) {
   Scene open;
   open.SetGroundPlane(true);
