@@ -57,6 +57,7 @@ forward_arc:
     stall_s: 10.0                # no 1 m of progress for this long: close the path ahead
     stall_block_m: 3.0
   max_backward_speed_mps: 0.1    # arcnav: reject primitives that swing backwards faster than this
+  max_sideways_speed_mps: 0.0    # arcnav: reject primitives moving more than 45° off their heading faster than this (0 = off; vehicle.yaml: 0.5)
   narrow:                        # arcnav: nothing feasible makes progress -> check the library again, slower and closer
     enabled: true
     speed_mps: 1.0
@@ -68,4 +69,8 @@ forward_arc:
     slower_margin_m: 1.0         # a slower level wins only if its cost is lower by more than this
     lookahead_m: 6.0             # a level checks min(duration_s, lookahead_m / v) ahead
     min_blend_s: 0.8             # starts from below min_speed_mps blend as fast as the stop's limits allow
+  thin_obstacle:                 # arcnav: cap the speed so that the thinnest obstacle is stopped for once seen
+    diameter_m: 0.0              # its diameter [m]; 0 = off (docs/forward_arc.md, "Thin obstacles")
+    window_px: 4.0               # the matcher loses what is narrower than this (sensing.thin_structure.min_width_px)
+    latency_s: 0.05              # a frame's interval and latency
   odometry_jump_m: 0.0           # arcnav: an estimate that jumps by more than this [m] moves the history's older frames and the reference with it (0 = off)

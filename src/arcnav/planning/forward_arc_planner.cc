@@ -16,6 +16,12 @@ void NarrowPassageOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".collision_radius_m", collision_radius_m, 0.05, 5.0);
 }
 
+void ThinObstacleOptions::Validate(const std::string& path) const {
+  CheckInRange(path + ".diameter_m", diameter_m, 0.0, 1.0);
+  CheckInRange(path + ".window_px", window_px, 1.0, 100.0);
+  CheckInRange(path + ".latency_s", latency_s, 0.0, 1.0);
+}
+
 void AdaptiveSpeedOptions::Validate(const std::string& path) const {
   ARCNAV_THROW_UNLESS(!speed_fractions.empty(), path << ".speed_fractions: must not be empty");
   for (std::size_t i = 0; i < speed_fractions.size(); ++i) {
@@ -44,6 +50,8 @@ void ForwardArcOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".goal_approach_min_speed_mps", goal_approach_min_speed_mps, 0.0, 100.0);
   guidance.Validate(path + ".guidance");
   CheckNonNegative(path + ".max_backward_speed_mps", max_backward_speed_mps);
+  CheckNonNegative(path + ".max_sideways_speed_mps", max_sideways_speed_mps);
+  thin_obstacle.Validate(path + ".thin_obstacle");
   CheckInRange(path + ".odometry_jump_m", odometry_jump_m, 0.0, 10.0);
   narrow.Validate(path + ".narrow");
   adaptive_speed.Validate(path + ".adaptive_speed");
@@ -117,6 +125,33 @@ void ForwardArcPlanner::DoSetGoal(const Eigen::Vector3d& p_WG) {
 void ForwardArcPlanner::DoAddDepthFrame(const DepthFrame& frame) {
   history_.Insert(frame);
   guidance_.Insert(frame);
+  const double focal_px = std::min(frame.intrinsics.fx_px, frame.intrinsics.fy_px);
+  if (options_.thin_obstacle.diameter_m > 0.0 && focal_px != sight_focal_px_) {
+    sight_focal_px_ = focal_px;
+    sight_speed_mps_ = SightSpeed(options_, focal_px);
+  }
+}
+
+double SightSpeed(const ForwardArcOptions& options, double focal_px) {
+  const ThinObstacleOptions& thin = options.thin_obstacle;
+  const double seen_m = focal_px * thin.diameter_m / thin.window_px;
+  const double reaction_s = 2.0 * options.period_s + thin.latency_s;
+  // Reaction, stop and r_coll for a cruise at v along x: monotone in v.
+  const auto needed_m = [&](double v) {
+    FlatState cruise = FlatState::Hover(Eigen::Vector3d::Zero(), 0.0);
+    cruise.v_W.x() = v;
+    const ForwardArcPrimitive stop = MakeStopPrimitive(cruise, options.library.stop);
+    return v * reaction_s + stop.Position(stop.duration_s()).x() + options.collision_radius_m;
+  };
+  const double v_max = options.library.speed_mps;
+  if (needed_m(v_max) <= seen_m) return v_max;
+  if (needed_m(kMinSightSpeedMps) > seen_m) return kMinSightSpeedMps;
+  double lo = kMinSightSpeedMps, hi = v_max;  // needed(lo) <= seen < needed(hi)
+  while (hi - lo > 1e-3) {
+    const double mid = 0.5 * (lo + hi);
+    (needed_m(mid) <= seen_m ? lo : hi) = mid;
+  }
+  return lo;
 }
 
 void ForwardArcPlanner::DoAddOdometry(const Odometry& odometry) {
@@ -304,7 +339,7 @@ std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& 
   // Arcs of radius R = v² / a_lat <= d / 4 can still turn there: the cap, the fastest level.
   // (With adaptive speed, a rule by the goal's bearing, R <= d / (2 |sin β|), overshot goals
   // among trunks more often on the 28 flights of docs/results.md, "Where the time goes".)
-  double cap = base.speed_mps;
+  double cap = std::min(base.speed_mps, sight_speed_mps_);
   if (options_.goal_approach_min_speed_mps > 0.0 && approach_m < reach) {
     cap = std::clamp(std::sqrt(base.max_lateral_accel_mps2 * approach_m / 4.0),
                      std::min(options_.goal_approach_min_speed_mps, cap), cap);
@@ -390,6 +425,18 @@ bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive) cons
     const FlatState s = primitive.Evaluate(T * k / kSamples);
     const double forward = s.v_W.x() * std::cos(s.yaw) + s.v_W.y() * std::sin(s.yaw);
     if (forward < -options_.max_backward_speed_mps || s.v_W.norm() > max_speed) return true;
+  }
+  if (options_.max_sideways_speed_mps <= 0.0) return false;
+  // More than 45° off the heading (|lateral| > forward) faster than the limit, sampled every
+  // 20 ms: a blend's sideways slide lasts a few tenths of a second.
+  constexpr double kSidewaysStepS = 0.02;
+  const double limit = options_.max_sideways_speed_mps;
+  for (double t = kSidewaysStepS; t <= T; t += kSidewaysStepS) {
+    const FlatState s = primitive.Evaluate(t);
+    const double c = std::cos(s.yaw), sn = std::sin(s.yaw);
+    const double forward = s.v_W.x() * c + s.v_W.y() * sn;
+    const double lateral = -s.v_W.x() * sn + s.v_W.y() * c;
+    if (std::abs(lateral) > forward && s.v_W.norm() > limit) return true;
   }
   return false;
 }

@@ -61,6 +61,38 @@ struct NarrowPassageOptions {
   void Validate(const std::string& path) const;
 };
 
+/// Thin obstacles (arcnav's extension, docs/forward_arc.md, "Thin obstacles"): a stereo
+/// matcher loses a structure narrower than its window, so an obstacle of diameter w is seen
+/// only within z_w = f · w / window_px of the camera (f the frames' focal length, the smaller
+/// of fx and fy). A branch first seen there must still be stopped for: the round that sees it
+/// runs the stop the round before committed, which starts one period later. With diameter_m > 0
+/// every round's speed (the nominal pass, every adaptive level, the narrow pass) is capped at
+/// the largest v with
+///   v · (2 t_p + latency_s) + d_stop(v) + r_coll <= z_w,
+/// d_stop(v) the length of the stopping primitive from v (library.stop's limits). An obstacle
+/// that shows only inside r_coll gets the floor, kMinSightSpeedMps: nothing stops for it.
+struct ThinObstacleOptions {
+  /// The thinnest obstacle to stop for [m]; 0 = off (the paper's planner).
+  double diameter_m = 0.0;
+  /// The matcher's window [px]: narrower is lost (sensing.thin_structure.min_width_px, 4 px,
+  /// the simulator's stereo model).
+  double window_px = 4.0;
+  /// From a frame's exposure to the planner holding it [s] (a frame interval and the
+  /// driver's latency).
+  double latency_s = 0.05;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("diameter_m", &diameter_m);
+    a->Visit("window_px", &window_px);
+    a->Visit("latency_s", &latency_s);
+  }
+  void Validate(const std::string& path) const;
+};
+
+/// The floor of the thin-obstacle cap [m/s].
+inline constexpr double kMinSightSpeedMps = 0.25;
+
 /// Clutter-adaptive speed (arcnav's extension; the paper's future work, docs/forward_arc.md,
 /// "Adaptive speed"): each round checks the library at several forward speeds, from the cap
 /// (library.speed_mps, the flight's --speed: the commanded maximum) down, at the nominal
@@ -161,10 +193,19 @@ struct ForwardArcOptions {
   /// can swing backwards by metres before it goes forward (arcnav's rule; large = off). A fast
   /// start's blend (adaptive speed) that overshoots the cap by more than 5 % is rejected too.
   double max_backward_speed_mps = 0.1;
+  /// A primitive whose velocity points more than 45° off its heading (outside about the
+  /// camera's horizontal view: a D455's half-angle is 43.5°) at a speed above this [m/s]
+  /// anywhere is rejected (`limits`): a blend from rest into a sharp arc can slide the
+  /// vehicle half a metre sideways, into space no frame in view holds, where only the near
+  /// field answers (docs/forward_arc.md, "Sideways swings"). 0 = off (the simulator's
+  /// default, the paper's library); vehicle.yaml and the realistic campaigns use 0.5.
+  double max_sideways_speed_mps = 0.0;
   /// The slow, close pass for narrow passages (above).
   NarrowPassageOptions narrow;
   /// Clutter-adaptive speed (above).
   AdaptiveSpeedOptions adaptive_speed;
+  /// The speed cap that stops for the thinnest obstacle in time (above).
+  ThinObstacleOptions thin_obstacle;
   /// Odometry jumps (arcnav's extension; 0 = off, the paper's planner): when the odometry's
   /// position moves by more than this [m] beyond what its velocities integrate to between two
   /// consecutive estimates (at most kOdometryJumpMaxGapS apart), the estimator has jumped (a
@@ -192,12 +233,19 @@ struct ForwardArcOptions {
     a->Visit("goal_approach_min_speed_mps", &goal_approach_min_speed_mps);
     a->Visit("guidance", &guidance);
     a->Visit("max_backward_speed_mps", &max_backward_speed_mps);
+    a->Visit("max_sideways_speed_mps", &max_sideways_speed_mps);
     a->Visit("narrow", &narrow);
     a->Visit("adaptive_speed", &adaptive_speed);
+    a->Visit("thin_obstacle", &thin_obstacle);
     a->Visit("odometry_jump_m", &odometry_jump_m);
   }
   void Validate(const std::string& path = "forward_arc") const;
 };
+
+/// The thin-obstacle speed cap (ThinObstacleOptions) for a focal length [px]: the largest speed
+/// up to library.speed_mps that stops for thin_obstacle.diameter_m in time, to 1 mm/s; at
+/// least kMinSightSpeedMps.
+double SightSpeed(const ForwardArcOptions& options, double focal_px);
 
 class ForwardArcPlanner final : public Planner {
  public:
@@ -215,6 +263,9 @@ class ForwardArcPlanner final : public Planner {
   const Guidance& guidance() const { return guidance_; }
   /// Odometry jumps found since the last Reset (odometry_jump_m).
   int odometry_jumps() const { return odometry_jumps_; }
+  /// The thin-obstacle speed cap for the frames' focal length [m/s] (thin_obstacle); +infinity
+  /// while it is off or before the first frame.
+  double sight_speed_mps() const { return sight_speed_mps_; }
 
  private:
   /// One check of the library: built at `library` (its speed; its duration is the blend) from
@@ -280,7 +331,8 @@ class ForwardArcPlanner final : public Planner {
   double Cost(const CostModel& model, const ForwardArcPrimitive& primitive, double horizon_s) const;
   CandidateVerdict Check(const Trajectory& trajectory, double horizon_s, double speed_bound_mps,
                          double r_coll);
-  /// The primitive swings backwards, or (adaptive speed) overshoots the cap.
+  /// The primitive swings backwards or sideways out of view, or (adaptive speed) overshoots
+  /// the cap.
   bool MovesBackward(const ForwardArcPrimitive& primitive) const;
   /// Fills the round's always-kept fields from the schedule (rest time) and the guidance map.
   void RecordSchedule(RoundView* round) const;
@@ -303,6 +355,8 @@ class ForwardArcPlanner final : public Planner {
   /// The last odometry (odometry_jump_m), if any since the last Reset.
   std::optional<Odometry> last_odometry_;
   int odometry_jumps_ = 0;
+  double sight_focal_px_ = 0.0;  ///< the focal length sight_speed_mps_ is for
+  double sight_speed_mps_ = std::numeric_limits<double>::infinity();
   std::vector<LibraryPrimitive> library_;  ///< scratch of Select (rebuilt every pass)
   std::vector<Eigen::Vector3d> samples_;   ///< scratch of Check
 };

@@ -1,5 +1,7 @@
 #include "arcnav/planning/forward_arc_planner.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <random>
@@ -10,6 +12,7 @@
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
 #include "arcnav/perception/test/analytic_scene.h"
+#include "arcnav/primitives/stop.h"
 
 namespace arcnav {
 namespace {
@@ -480,6 +483,117 @@ TEST(ForwardArcPlanner, AnOdometryJumpMovesTheOlderFramesAndTheReference) {
   }
 }
 
+// The largest speed at which a trajectory moves more than 45° off its heading (|lateral| >
+// forward), sampled every 10 ms.
+double SidewaysSpeed(const Trajectory& trajectory) {
+  double worst = 0.0;
+  for (double t = 0.0; t <= trajectory.duration_s(); t += 0.01) {
+    const FlatState s = trajectory.Evaluate(t);
+    const double c = std::cos(s.yaw), sn = std::sin(s.yaw);
+    const double forward = s.v_W.x() * c + s.v_W.y() * sn;
+    const double lateral = -s.v_W.x() * sn + s.v_W.y() * c;
+    if (std::abs(lateral) > forward) worst = std::max(worst, s.v_W.norm());
+  }
+  return worst;
+}
+
+// max_sideways_speed_mps: out of a turn in place (at rest, yawing), the blends into the sharp
+// arcs that turn the other way slide sideways, out of the camera's view. With the rule on,
+// every candidate that slides faster than the limit is rejected as out of limits and the
+// others are not; with it off (the default) such candidates are checked like any other.
+TEST(ForwardArcPlanner, SidewaysSwingsOutOfViewAreRejectedWhenAsked) {
+  // A wall 1.2 m ahead: the first round turns in place toward the goal side (left); the
+  // rounds after it see open ground and take over from the turning state.
+  AnalyticScene wall = Ground();
+  wall.boxes.push_back({Eigen::Vector3d(1.2, -50, -1), Eigen::Vector3d(3.0, 50, 20)});
+  constexpr double kLimit = 0.5;
+  constexpr double kSampling = 0.05;  // the rule samples every 20 ms, this test every 10 ms
+  for (const double limit : {0.0, kLimit}) {
+    ForwardArcOptions options;
+    options.max_sideways_speed_mps = limit;
+    ForwardArcPlanner planner(options);
+    planner.KeepRoundDetails(true);
+    planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+    planner.SetGoal({30, 10, 1.5});
+    planner.AddDepthFrame(Frame(wall, 0));
+    ASSERT_EQ(planner.Plan(0).status, PlanStatus::kRecoveryTurn);
+    int swinging = 0, rejected = 0;
+    for (int k = 1; k <= 3; ++k) {
+      const TimeNs t = FromSeconds(0.1 * k);
+      const FlatState now = planner.Reference(t);
+      planner.AddDepthFrame(Frame(Ground(), t, now.p_W, now.yaw));
+      planner.Plan(t);
+      for (const CandidateView& c : planner.last_round().candidates) {
+        const double sideways = SidewaysSpeed(*c.trajectory);
+        const bool limits = c.verdict == CandidateVerdict::kLimits;
+        if (sideways > kLimit + kSampling) {
+          ++swinging;
+          rejected += limits;
+          EXPECT_EQ(limits, limit > 0.0) << limit << " " << k << " " << sideways;
+        } else if (sideways < kLimit - kSampling) {
+          EXPECT_FALSE(limits) << limit << " " << k << " " << sideways;
+        }
+      }
+    }
+    EXPECT_GE(swinging, 2) << limit;  // the sharpest arcs out of the turn, at least
+    EXPECT_EQ(rejected, limit > 0.0 ? swinging : 0) << limit;
+  }
+}
+
+// thin_obstacle: the speed is capped so that the stop the round before committed ends r_coll
+// short of where an obstacle of the given diameter first shows (f · w / window_px).
+TEST(ForwardArcPlanner, ThinObstacleCapsTheSpeedSoThatTheStopFitsWhereItShows) {
+  const CameraIntrinsics camera;
+  const double f = std::min(camera.fx_px, camera.fy_px);
+  ForwardArcOptions options;
+  options.library.speed_mps = 3.0;
+  const auto needed_m = [&](double v) {
+    FlatState cruise = FlatState::Hover(Eigen::Vector3d::Zero(), 0.0);
+    cruise.v_W.x() = v;
+    const ForwardArcPrimitive stop = MakeStopPrimitive(cruise, options.library.stop);
+    double travelled = 0.0;  // the stop's length, summed along it
+    Eigen::Vector3d p = stop.Position(0.0);
+    for (double t = 0.001; t <= stop.duration_s() + 1e-9; t += 0.001) {
+      travelled += (stop.Position(t) - p).norm();
+      p = stop.Position(t);
+    }
+    const double reaction_s = 2.0 * options.period_s + options.thin_obstacle.latency_s;
+    return v * reaction_s + travelled + options.collision_radius_m;
+  };
+  double previous = 0.0;
+  for (const double w : {0.02, 0.03, 0.05}) {
+    options.thin_obstacle.diameter_m = w;
+    const double seen_m = f * w / options.thin_obstacle.window_px;
+    const double v = SightSpeed(options, f);
+    EXPECT_GT(v, previous) << w;  // thicker: seen farther, faster
+    EXPECT_LT(v, options.library.speed_mps) << w;
+    EXPECT_LE(needed_m(v), seen_m + 1e-6) << w;
+    EXPECT_GT(needed_m(v + 0.005), seen_m) << w;  // and the largest such speed
+    previous = v;
+  }
+  // 2 cm: seen within 1.06 m, stopped for at about 1 m/s.
+  options.thin_obstacle.diameter_m = 0.02;
+  EXPECT_NEAR(SightSpeed(options, f), 1.0, 0.1);
+  // Seen only inside r_coll: nothing stops in time, the floor.
+  options.thin_obstacle.diameter_m = 0.01;
+  EXPECT_DOUBLE_EQ(SightSpeed(options, f), kMinSightSpeedMps);
+  // In a planner: off, the library's speed; on, every round flies the cap.
+  for (const double w : {0.0, 0.03}) {
+    options.thin_obstacle.diameter_m = w;
+    ForwardArcPlanner planner(options);
+    EXPECT_TRUE(std::isinf(planner.sight_speed_mps()));  // no frame yet
+    planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+    planner.SetGoal({30, 0, 1.5});
+    planner.AddDepthFrame(Frame(Ground(), 0));
+    ASSERT_EQ(planner.Plan(0).status, PlanStatus::kCommitted);
+    const double expected = w > 0.0 ? SightSpeed(options, f) : 3.0;
+    if (w > 0.0) {
+      EXPECT_DOUBLE_EQ(planner.sight_speed_mps(), expected);
+    }
+    EXPECT_DOUBLE_EQ(planner.last_round().speed_mps, expected) << w;
+  }
+}
+
 TEST(ForwardArcOptions, ValidationNamesTheKey) {
   auto error = [](const std::string& text) -> std::string {
     try {
@@ -512,6 +626,11 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
               HasSubstr("forward_arc.adaptive_speed.min_blend_s (0.05) must be longer than "
                         "forward_arc.period_s"));
   EXPECT_THAT(error("odometry_jump_m: -0.1"), HasSubstr("forward_arc.odometry_jump_m"));
+  EXPECT_THAT(error("max_sideways_speed_mps: -1"), HasSubstr("forward_arc.max_sideways_speed_mps"));
+  EXPECT_THAT(error("thin_obstacle: {window_px: 0}"),
+              HasSubstr("forward_arc.thin_obstacle.window_px"));
+  EXPECT_THAT(error("thin_obstacle: {diameter: 0.02}"),
+              HasSubstr("forward_arc.thin_obstacle.diameter: unknown key"));
   EXPECT_THAT(error("adaptive_speed: {lookahead: 3}"),
               HasSubstr("forward_arc.adaptive_speed.lookahead: unknown key"));
   EXPECT_EQ(error(""), "");
