@@ -37,6 +37,15 @@ forward_arc:
     # And returns beyond 6 m: stereo error grows as z² (0.27 m RMS at 8 m), and far returns of a
     # floor or ceiling scatter into the flight altitude and close a tunnel that is open.
     max_depth_m: 6.0
+  # A VIO estimate can jump (a relocalisation, an altitude step during a stop): a position
+  # jump of more than 5 cm that the estimate's own velocities do not explain moves the depth
+  # history's older frames and the committed reference with it, so the vehicle stays where
+  # it physically is (docs/forward_arc.md, "Odometry jumps").
+  odometry_jump_m: 0.05
+  # Do not slide sideways out of the camera's view: a primitive whose velocity points more
+  # than 45 degrees off its heading faster than 0.5 m/s is rejected (docs/forward_arc.md,
+  # "Sideways swings").
+  max_sideways_speed_mps: 0.5
   narrow:                            # the slow pass for narrow passages (docs/ros.md)
     speed_mps: 0.5
     collision_radius_m: 0.6

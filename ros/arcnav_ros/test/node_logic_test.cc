@@ -710,6 +710,9 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   // The guidance map leaves out what stereo makes up: returns behind depth edges, far returns.
   EXPECT_EQ(resolved["guidance"]["edge_window_px"].as<int>(), 2);
   EXPECT_DOUBLE_EQ(resolved["guidance"]["max_depth_m"].as<double>(), 6.0);
+  // An estimator's jump moves the history and the reference; no sideways slide out of view.
+  EXPECT_DOUBLE_EQ(resolved["odometry_jump_m"].as<double>(), 0.05);
+  EXPECT_DOUBLE_EQ(resolved["max_sideways_speed_mps"].as<double>(), 0.5);
   // The simulator's flight keeps the paper's default: the difference is the vehicle file's.
   const NodeConfig sim = LoadNodeConfig(dir + "sim_test.yaml", "forward_arc");
   EXPECT_EQ(ResolvedPlannerSection(sim, 3.0, 1)["history"]["no_return_policy"].as<std::string>(),
@@ -720,6 +723,9 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   const YAML::Node d455_resolved = ResolvedPlannerSection(d455, 3.0, 1);
   EXPECT_EQ(d455_resolved["history"]["no_return_policy"].as<std::string>(), "unknown");
   EXPECT_EQ(YAML::Dump(d455_resolved["guidance"]), YAML::Dump(resolved["guidance"]));
+  for (const char* key : {"odometry_jump_m", "max_sideways_speed_mps"}) {
+    EXPECT_EQ(d455_resolved[key].as<double>(), resolved[key].as<double>()) << key;
+  }
   const YAML::Node d455_doc = YAML::LoadFile(dir + "sim_d455.yaml");
   EXPECT_EQ(YAML::Dump(d455_doc["scene"]),
             YAML::Dump(YAML::LoadFile(dir + "sim_test.yaml")["scene"]));
