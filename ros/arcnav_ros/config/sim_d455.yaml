@@ -2,7 +2,8 @@
 # agree, and sim_test.yaml says why the forest goes on past the goal) flown the way a D455
 # vehicle flies it: the simulator's realistic sensing (the D455 stereo model and the drifting,
 # delayed VIO estimate, docs/sensing.md), the vehicle's history.no_return_policy unknown and
-# its guidance filters, odometry-jump and sideways rules (config/vehicle.yaml says why). The planner otherwise at its defaults,
+# its guidance filters, odometry-jump, sideways and thin-obstacle rules (config/vehicle.yaml
+# says why). The planner otherwise at its defaults,
 # the camera the simulator's.
 scene:
   forest:
@@ -16,11 +17,14 @@ sensing:
 forward_arc:
   history:
     no_return_policy: unknown
+    newer_returns_count: true
   guidance:
     edge_window_px: 2
     max_depth_m: 6.0
   odometry_jump_m: 0.05
   max_sideways_speed_mps: 0.5
+  thin_obstacle:
+    diameter_m: 0.03
 ros:
   watchdog:
     odometry_timeout_s: 0.1

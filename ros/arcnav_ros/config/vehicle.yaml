@@ -28,6 +28,10 @@ forward_arc:
     # branch forests it collides more often than unknown): choose it only where the scene
     # cannot hold such things.
     no_return_policy: unknown
+    # A branch the D455 loses at a distance shows only as the vehicle comes near: where an older
+    # frame that saw through it answers, the newer frames' returns near the point count too
+    # (docs/perception.md, "A thin obstacle seen late").
+    newer_returns_count: true
   guidance:
     # Leave returns behind a depth edge out of the guidance map: stereo mixes every edge with
     # its background (flying pixels), and the map keeps what it is given for the whole flight,
@@ -46,6 +50,12 @@ forward_arc:
   # than 45 degrees off its heading faster than 0.5 m/s is rejected (docs/forward_arc.md,
   # "Sideways swings").
   max_sideways_speed_mps: 0.5
+  # Fly no faster than stops for a 3 cm branch once the camera shows it: the D455 at 424x240
+  # (f = 212.5 px) with a 4 px matching window sees 3 cm within 1.59 m, which caps the speed at
+  # 1.63 m/s (docs/forward_arc.md, "Thin obstacles"). Thinner branches can still be hit at that
+  # speed; 0.02 caps it at 0.91 m/s. Measure your matcher's window (window_px) on your sensor.
+  thin_obstacle:
+    diameter_m: 0.03
   narrow:                            # the slow pass for narrow passages (docs/ros.md)
     speed_mps: 0.5
     collision_radius_m: 0.6

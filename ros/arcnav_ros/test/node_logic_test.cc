@@ -713,6 +713,10 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   // An estimator's jump moves the history and the reference; no sideways slide out of view.
   EXPECT_DOUBLE_EQ(resolved["odometry_jump_m"].as<double>(), 0.05);
   EXPECT_DOUBLE_EQ(resolved["max_sideways_speed_mps"].as<double>(), 0.5);
+  // Branches the D455 loses at a distance: the newer frames' returns count, and the speed
+  // stops for a 3 cm one once seen.
+  EXPECT_TRUE(resolved["history"]["newer_returns_count"].as<bool>());
+  EXPECT_DOUBLE_EQ(resolved["thin_obstacle"]["diameter_m"].as<double>(), 0.03);
   // The simulator's flight keeps the paper's default: the difference is the vehicle file's.
   const NodeConfig sim = LoadNodeConfig(dir + "sim_test.yaml", "forward_arc");
   EXPECT_EQ(ResolvedPlannerSection(sim, 3.0, 1)["history"]["no_return_policy"].as<std::string>(),
@@ -726,6 +730,8 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   for (const char* key : {"odometry_jump_m", "max_sideways_speed_mps"}) {
     EXPECT_EQ(d455_resolved[key].as<double>(), resolved[key].as<double>()) << key;
   }
+  EXPECT_EQ(YAML::Dump(d455_resolved["thin_obstacle"]), YAML::Dump(resolved["thin_obstacle"]));
+  EXPECT_TRUE(d455_resolved["history"]["newer_returns_count"].as<bool>());
   const YAML::Node d455_doc = YAML::LoadFile(dir + "sim_d455.yaml");
   EXPECT_EQ(YAML::Dump(d455_doc["scene"]),
             YAML::Dump(YAML::LoadFile(dir + "sim_test.yaml")["scene"]));

@@ -31,6 +31,18 @@ std::vector<std::string> WriteSceneFiles(const SceneInstance& scene, const std::
     ARCNAV_THROW_UNLESS(out.good(), "cannot write " << path);
     args.insert(args.end(), {"--obstacles", path});
   }
+  if (!scene.scene.capsules().empty()) {
+    // Thin obstacles (a forest's branches): each capsule's axis and radius, for plots and for
+    // finding what a flight passed or hit.
+    const std::string path = dir + "/branches.csv";
+    std::ofstream out(path);
+    out << "ax_m,ay_m,az_m,bx_m,by_m,bz_m,radius_m\n" << std::setprecision(6);
+    for (const Capsule& c : scene.scene.capsules()) {
+      out << c.a_W.x() << ',' << c.a_W.y() << ',' << c.a_W.z() << ',' << c.b_W.x() << ','
+          << c.b_W.y() << ',' << c.b_W.z() << ',' << c.radius_m << '\n';
+    }
+    ARCNAV_THROW_UNLESS(out.good(), "cannot write " << path);
+  }
   if (scene.obstacles.empty() && !scene.region.isEmpty() && !scene.pairs.empty()) {
     // Mesh scenes: which cells of the flight altitude the vehicle's sphere cannot occupy
     // (within 0.3 m of a surface), on a 0.2 m grid, so the pictures show the walls: one layer

@@ -780,6 +780,14 @@ QueryResult DepthHistory::QueryWithCutoff(
   const double cutoff = std::max(cutoff_raw, 0.0);
   if (!near_field) {
     out.nearest_distance_m = f.NearestDistance(p_C, cutoff);
+    if (options_.newer_returns_count) {
+      for (int j = 0; j < out.frame_index; ++j) {  // as IsFree: the newer frames' returns too
+        const Frame& g = *frames_[static_cast<std::size_t>(j)];
+        out.nearest_distance_m = std::min(
+            out.nearest_distance_m,
+            g.NearestDistance(g.R_CW * p_W + g.p_CW, std::min(out.nearest_distance_m, cutoff)));
+      }
+    }
     return out;
   }
   // Every kept frame's points count (the answering frame's among them); the answering frame's
@@ -801,7 +809,16 @@ QueryStatus DepthHistory::IsFree(const Eigen::Vector3d& p_W, double r_coll_m) co
   const QueryStatus s = FirstFree(p_W, r_coll_m, &index, &p_C, &near_field);
   if (index < 0) return s;
   const Frame* only = near_field ? nullptr : frames_[static_cast<std::size_t>(index)].get();
-  return ObstacleWithin(p_W, p_C, r_coll_m, only) ? QueryStatus::kNearObstacle : QueryStatus::kFree;
+  if (ObstacleWithin(p_W, p_C, r_coll_m, only)) return QueryStatus::kNearObstacle;
+  if (options_.newer_returns_count && only != nullptr) {
+    // The frames newer than the answering one did not see p free with its ball: their
+    // returns near p still count.
+    for (int j = 0; j < index; ++j) {
+      const Frame& g = *frames_[static_cast<std::size_t>(j)];
+      if (g.AnyWithin(g.R_CW * p_W + g.p_CW, r_coll_m)) return QueryStatus::kNearObstacle;
+    }
+  }
+  return QueryStatus::kFree;
 }
 
 BatchResult DepthHistory::IsFreeBatch(std::span<const Eigen::Vector3d> p_W, double r_coll_m) const {

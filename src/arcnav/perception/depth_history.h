@@ -152,6 +152,14 @@ struct DepthHistoryOptions {
   int confirm_window_px = 2;
   double confirm_tolerance_m = 0.1;
   double confirm_tolerance_per_m2 = 0.02;
+  /// Returns seen later count (arcnav's; thin obstacles, docs/perception.md "A thin obstacle
+  /// seen late"). A frame older than the newest answers only where the newer frames do not
+  /// (they see p behind a surface, outside their view, or do not hold its ball); with this on,
+  /// the returns of those newer frames within r of p count too, so an obstacle that only the
+  /// newer frames show (a branch the matcher loses at a distance, found as the vehicle comes
+  /// nearer) is not overruled by the older frames that saw through it. Off by default
+  /// (NanoMap's: the answering frame's returns alone).
+  bool newer_returns_count = false;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -174,6 +182,7 @@ struct DepthHistoryOptions {
     a->Visit("confirm_window_px", &confirm_window_px);
     a->Visit("confirm_tolerance_m", &confirm_tolerance_m);
     a->Visit("confirm_tolerance_per_m2", &confirm_tolerance_per_m2);
+    a->Visit("newer_returns_count", &newer_returns_count);
   }
   /// Throws InputError naming the key: history_s in (0, 60], max_frames in [1, 1000],
   /// occlusion_margin_m and self_radius_m finite and >= 0, confirm_frames in [0, 10],

@@ -90,5 +90,33 @@ TEST(SceneFiles, ForestGetsTrunksAndNoSlice) {
   EXPECT_FALSE(fs::exists(dir + "/slice.csv"));
 }
 
+TEST(SceneFiles, BranchesAreWrittenWhenTheForestHasThem) {
+  SceneOptions options;
+  const std::string none = TempDir("no_branches");
+  WriteSceneFiles(MakeScene("forest", options, 1), none);
+  EXPECT_FALSE(fs::exists(none + "/branches.csv"));
+  options.forest.branches.per_trunk = 2.0;
+  const SceneInstance s = MakeScene("forest", options, 1);
+  const std::string dir = TempDir("branches");
+  WriteSceneFiles(s, dir);
+  std::ifstream in(dir + "/branches.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line, "ax_m,ay_m,az_m,bx_m,by_m,bz_m,radius_m");
+  std::size_t rows = 0;
+  for (; std::getline(in, line); ++rows) {
+    const Capsule& c = s.scene.capsules().at(rows);
+    std::stringstream row(line);
+    std::vector<double> v;
+    for (std::string cell; std::getline(row, cell, ',');) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 7u);
+    EXPECT_NEAR(v[0], c.a_W.x(), 1e-3);
+    EXPECT_NEAR(v[5], c.b_W.z(), 1e-3);
+    EXPECT_NEAR(v[6], c.radius_m, 1e-6);
+  }
+  EXPECT_EQ(rows, s.scene.capsules().size());
+  EXPECT_GT(rows, 100u);
+}
+
 }  // namespace
 }  // namespace arcnav::cli

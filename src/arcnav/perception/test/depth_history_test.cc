@@ -866,6 +866,39 @@ TEST(DepthHistory, HeldViewCatchesAnObstacleBesideTheNewestView) {
   EXPECT_EQ(strict.IsFree(p, r_coll), QueryStatus::kNearObstacle);
 }
 
+// newer_returns_count: a thin bar the older frame lost (rendered without it, as a matcher loses
+// a branch at a distance) and the newer frame shows. Just behind the bar the newer frame sees p
+// occluded and the older one answers: free by NanoMap's rule, near the bar with the option on.
+// Away from the bar both say free.
+TEST(DepthHistory, NewerReturnsCountWhereAnOlderFrameAnswers) {
+  test::AnalyticScene far;
+  far.boxes.push_back({Eigen::Vector3d(12, -20, 0), Eigen::Vector3d(13, 20, 5)});
+  test::AnalyticScene near = far;
+  near.boxes.push_back({Eigen::Vector3d(3.5, -2, 1.48), Eigen::Vector3d(3.54, 2, 1.52)});  // 4 cm
+  const CameraIntrinsics K;
+  const DepthFrame older = far.Render(K, test::CameraPose({0, 0, 1.5}, 0.0, 0.0), 0);
+  const DepthFrame newer = near.Render(K, test::CameraPose({2, 0, 1.5}, 0.0, 0.0), 100'000'000);
+  const Eigen::Vector3d behind(3.8, 0.0, 1.5), beside(6.0, 2.5, 1.5);
+  const double r_coll = 0.6;
+  for (const bool on : {false, true}) {
+    DepthHistoryOptions o;
+    o.answer_rule = AnswerRule::kHeldView;
+    o.newer_returns_count = on;
+    DepthHistory h(o);
+    h.Insert(older);
+    h.Insert(newer);
+    ASSERT_EQ(h.Visibility(behind, 0), QueryStatus::kOccluded);
+    const QueryResult q = h.Query(behind, r_coll);
+    EXPECT_EQ(q.frame_index, 1) << on;  // the older frame answers either way
+    EXPECT_EQ(h.IsFree(behind, r_coll), on ? QueryStatus::kNearObstacle : QueryStatus::kFree);
+    EXPECT_EQ(q.status, on ? QueryStatus::kNearObstacle : QueryStatus::kFree);
+    if (on) {
+      EXPECT_NEAR(q.nearest_distance_m, 0.3, 0.02);  // the face the newer frame sees
+    }
+    EXPECT_EQ(h.IsFree(beside, r_coll), QueryStatus::kFree) << on;
+  }
+}
+
 // The near field is r / sin θ, θ the narrowest half-angle of the answering frame's own
 // frustum: a point no frame holds is answered within it and not beyond, for every radius and
 // camera (424x240 at fx = 212.5: θ = 29.35°, 1.22 m at r = 0.6 m).

@@ -299,6 +299,7 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
     config["forward_arc"]["guidance"]["max_depth_m"] = 6.0;
     config["forward_arc"]["odometry_jump_m"] = 0.05;
     config["forward_arc"]["max_sideways_speed_mps"] = 0.5;
+    config["forward_arc"]["history"]["newer_returns_count"] = true;
     if (c.scene == "forest") {
       request.density_per_m2 = 0.1;
       YAML::Node f = config["scene"]["forest"];
