@@ -415,11 +415,16 @@ bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive) cons
   constexpr int kSamples = 16;
   // With adaptive speed, a blend that takes over in the middle of an acceleration (a fast
   // start's short one, or one to a faster level) can overshoot the cap, the commanded maximum:
-  // that is out of limits too. (The paper's fixed-speed library is left as it was.)
+  // that is out of limits too. So is one above the thin-obstacle cap, whose stop would no
+  // longer fit where the branch shows (a blend out of a turn or a slow pass can overshoot the
+  // library's speed by 60 % at 1.6 m/s). (The paper's fixed-speed library is left as it was.)
   constexpr double kSpeedTolerance = 1.05;
-  const double max_speed = options_.adaptive_speed.enabled
-                               ? kSpeedTolerance * options_.library.speed_mps
-                               : std::numeric_limits<double>::infinity();
+  double max_speed = std::numeric_limits<double>::infinity();
+  if (options_.adaptive_speed.enabled) max_speed = kSpeedTolerance * options_.library.speed_mps;
+  if (std::isfinite(sight_speed_mps_)) {
+    max_speed = std::min(max_speed,
+                         kSpeedTolerance * std::min(options_.library.speed_mps, sight_speed_mps_));
+  }
   const double T = primitive.duration_s();
   for (int k = 1; k <= kSamples; ++k) {
     const FlatState s = primitive.Evaluate(T * k / kSamples);

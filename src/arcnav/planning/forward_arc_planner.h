@@ -332,7 +332,7 @@ class ForwardArcPlanner final : public Planner {
   CandidateVerdict Check(const Trajectory& trajectory, double horizon_s, double speed_bound_mps,
                          double r_coll);
   /// The primitive swings backwards or sideways out of view, or (adaptive speed) overshoots
-  /// the cap.
+  /// the cap, or overshoots the thin-obstacle cap by more than 5 %.
   bool MovesBackward(const ForwardArcPrimitive& primitive) const;
   /// Fills the round's always-kept fields from the schedule (rest time) and the guidance map.
   void RecordSchedule(RoundView* round) const;

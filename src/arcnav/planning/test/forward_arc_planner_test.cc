@@ -581,6 +581,7 @@ TEST(ForwardArcPlanner, ThinObstacleCapsTheSpeedSoThatTheStopFitsWhereItShows) {
   for (const double w : {0.0, 0.03}) {
     options.thin_obstacle.diameter_m = w;
     ForwardArcPlanner planner(options);
+    planner.KeepRoundDetails(true);
     EXPECT_TRUE(std::isinf(planner.sight_speed_mps()));  // no frame yet
     planner.Reset(FlatState::Hover(kStart, 0.0), 0);
     planner.SetGoal({30, 0, 1.5});
@@ -591,7 +592,66 @@ TEST(ForwardArcPlanner, ThinObstacleCapsTheSpeedSoThatTheStopFitsWhereItShows) {
       EXPECT_DOUBLE_EQ(planner.sight_speed_mps(), expected);
     }
     EXPECT_DOUBLE_EQ(planner.last_round().speed_mps, expected) << w;
+    // No candidate that was not rejected as out of limits goes faster than 5 % over the cap.
+    for (const CandidateView& c : planner.last_round().candidates) {
+      if (c.verdict == CandidateVerdict::kLimits) continue;
+      for (double t = 0.0; t <= c.trajectory->duration_s(); t += 0.125) {
+        EXPECT_LE(c.trajectory->Evaluate(t).v_W.norm(), 1.05 * expected + 1e-9) << w << " " << t;
+      }
+    }
   }
+}
+
+// With thin_obstacle on, no candidate that is not out of limits goes faster than 5 % over the
+// cap, through a stop and the rounds that take over from it braking (blends out of such states
+// overshoot the library's speed: a branch-forest flight at 1.6 m/s reached 2.64 m/s without
+// the rule, docs/results.md).
+TEST(ForwardArcPlanner, ThinObstacleRejectsBlendsThatOvershootTheCap) {
+  const double f = std::min(CameraIntrinsics().fx_px, CameraIntrinsics().fy_px);
+  ForwardArcOptions options;
+  options.library.speed_mps = 3.0;
+  options.thin_obstacle.diameter_m = 0.03;
+  options.recovery_yaw_rate_radps = 0.0;
+  options.narrow.enabled = false;
+  const double cap = SightSpeed(options, f);
+  ForwardArcPlanner planner(options);
+  planner.KeepRoundDetails(true);
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal({30, 0, 1.5});
+  // Fly the open field for a second, then a wall shows 1 m ahead: the stop runs; in it the
+  // wall is gone (a spurious return) and the rounds take over braking.
+  TimeNs t = 0;
+  int checked = 0;
+  const auto check_candidates = [&] {
+    for (const CandidateView& c : planner.last_round().candidates) {
+      if (c.verdict == CandidateVerdict::kLimits) continue;
+      ++checked;
+      for (double s = 0.0; s <= c.trajectory->duration_s(); s += 0.01) {
+        EXPECT_LE(c.trajectory->Evaluate(s).v_W.norm(), 1.05 * cap + 1e-9) << s;
+      }
+    }
+  };
+  for (; t <= FromSeconds(1.0); t += FromSeconds(1.0 / 12.0)) {
+    const FlatState now = planner.Reference(t);
+    planner.AddDepthFrame(Frame(Ground(), t, now.p_W, now.yaw));
+    planner.Plan(t);
+    check_candidates();
+  }
+  const FlatState now = planner.Reference(t);
+  AnalyticScene wall = Ground();
+  wall.boxes.push_back(
+      {Eigen::Vector3d(now.p_W.x() + 1.0, -50, -1), Eigen::Vector3d(now.p_W.x() + 2.0, 50, 20)});
+  planner.AddDepthFrame(Frame(wall, t, now.p_W, now.yaw));
+  ASSERT_TRUE(FoundNothingFeasible(planner.Plan(t).status));
+  for (int k = 1; k <= 6; ++k) {
+    const TimeNs t_k = t + FromSeconds(k / 12.0);
+    const FlatState braking = planner.Reference(t_k);
+    planner.AddDepthFrame(Frame(Ground(), t_k, braking.p_W, braking.yaw));
+    planner.Plan(t_k);
+    check_candidates();
+  }
+  EXPECT_GT(checked, 100);
+  EXPECT_LE(planner.Reference(t + FromSeconds(3.0)).v_W.norm(), 1.05 * cap);
 }
 
 TEST(ForwardArcOptions, ValidationNamesTheKey) {
