@@ -411,13 +411,13 @@ CandidateVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double h
                                                 : CandidateVerdict::kUnknown;
 }
 
-bool ForwardArcPlanner::MovesBackward(const ForwardArcPrimitive& primitive) const {
+bool ForwardArcPlanner::OutOfLimits(const ForwardArcPrimitive& primitive) const {
   constexpr int kSamples = 16;
   // With adaptive speed, a blend that takes over in the middle of an acceleration (a fast
   // start's short one, or one to a faster level) can overshoot the cap, the commanded maximum:
   // that is out of limits too. So is one above the thin-obstacle cap, whose stop would no
-  // longer fit where the branch shows (a blend out of a turn or a slow pass can overshoot the
-  // library's speed by 60 % at 1.6 m/s). (The paper's fixed-speed library is left as it was.)
+  // longer fit where the branch shows (a blend out of a stop under way overshot 1.6 m/s by
+  // 65 %). (The paper's fixed-speed library is left as it was.)
   constexpr double kSpeedTolerance = 1.05;
   double max_speed = std::numeric_limits<double>::infinity();
   if (options_.adaptive_speed.enabled) max_speed = kSpeedTolerance * options_.library.speed_mps;
@@ -481,9 +481,9 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
     const ForwardArcPrimitive& prim = library_[i].trajectory;
     ++out.candidates;
     CandidateVerdict verdict =
-        MovesBackward(prim) ? CandidateVerdict::kLimits
-                            : Check(prim, pass.horizon_s, SpeedBoundOver(prim, pass.horizon_s),
-                                    pass.collision_radius_m);
+        OutOfLimits(prim) ? CandidateVerdict::kLimits
+                          : Check(prim, pass.horizon_s, SpeedBoundOver(prim, pass.horizon_s),
+                                  pass.collision_radius_m);
     bool stop_failed = false;
     std::shared_ptr<const ForwardArcPrimitive> stop;
     if (verdict == CandidateVerdict::kFeasible) {

@@ -333,7 +333,7 @@ class ForwardArcPlanner final : public Planner {
                          double r_coll);
   /// The primitive swings backwards or sideways out of view, or (adaptive speed) overshoots
   /// the cap, or overshoots the thin-obstacle cap by more than 5 %.
-  bool MovesBackward(const ForwardArcPrimitive& primitive) const;
+  bool OutOfLimits(const ForwardArcPrimitive& primitive) const;
   /// Fills the round's always-kept fields from the schedule (rest time) and the guidance map.
   void RecordSchedule(RoundView* round) const;
 
