@@ -78,12 +78,9 @@ const Fixture& F() {
   return f;
 }
 
-// Arg: confirm_frames (0: off, the default; 2: each frame's edge returns checked against the
-// two frames before it).
-void BM_Insert(benchmark::State& state) {
+// Inserting frames into a full window (30), one per iteration.
+void InsertFrames(benchmark::State& state, const DepthHistoryOptions& options) {
   std::vector<DepthFrame> frames = F().frames;
-  DepthHistoryOptions options;
-  options.confirm_frames = static_cast<int>(state.range(0));
   DepthHistory h(options);
   TimeNs t = 0;
   std::size_t k = 0;
@@ -101,7 +98,25 @@ void BM_Insert(benchmark::State& state) {
   state.counters["compared_per_frame"] =
       static_cast<double>(h.compared_returns()) / static_cast<double>(state.iterations() + 30);
 }
+
+// Arg: confirm_frames (0: off, the default; 2: each frame's edge returns checked against the
+// two frames before it).
+void BM_Insert(benchmark::State& state) {
+  DepthHistoryOptions options;
+  options.confirm_frames = static_cast<int>(state.range(0));
+  InsertFrames(state, options);
+}
 BENCHMARK(BM_Insert)->Arg(0)->Arg(2)->Unit(benchmark::kMicrosecond);
+
+// Arg: beyond_range_fill_px under the unknown policy (0: off; 24: the vehicle's). The forest's
+// ground beyond the range is flagged in these frames, so the fill runs on every one.
+void BM_InsertUnknownFill(benchmark::State& state) {
+  DepthHistoryOptions options;
+  options.no_return_policy = NoReturnPolicy::kUnknown;
+  options.beyond_range_fill_px = static_cast<int>(state.range(0));
+  InsertFrames(state, options);
+}
+BENCHMARK(BM_InsertUnknownFill)->Arg(0)->Arg(24)->Unit(benchmark::kMicrosecond);
 
 void BM_IsFree(benchmark::State& state) {
   const DepthHistory h = F().FullHistory();

@@ -4,7 +4,8 @@
 # The guidance map leaves out returns behind a depth edge and beyond 6 m, as vehicle.yaml does
 # (guidance.edge_window_px, max_depth_m), and takes its odometry-jump and sideways rules
 # (odometry_jump_m, max_sideways_speed_mps; docs/forward_arc.md), and the newer frames' returns
-# count where an older frame answers (history.newer_returns_count; docs/perception.md).
+# count where an older frame answers (history.newer_returns_count; docs/perception.md), and
+# a hole beside far returns only is beyond range too (history.beyond_range_fill_px).
 name: disaster_realistic_unknown
 planners: [forward_arc]
 scenes:
@@ -22,4 +23,4 @@ scenes:
 speeds_mps: [3]
 runs: 5
 sensing: [realistic]
-overrides: {forward_arc: {history: {no_return_policy: unknown, newer_returns_count: true}, guidance: {edge_window_px: 2, max_depth_m: 6}, odometry_jump_m: 0.05, max_sideways_speed_mps: 0.5}}
+overrides: {forward_arc: {history: {no_return_policy: unknown, newer_returns_count: true, beyond_range_fill_px: 24}, guidance: {edge_window_px: 2, max_depth_m: 6}, odometry_jump_m: 0.05, max_sideways_speed_mps: 0.5}}

@@ -18,6 +18,7 @@ forward_arc:
   history:
     no_return_policy: unknown
     newer_returns_count: true
+    beyond_range_fill_px: 24
   guidance:
     edge_window_px: 2
     max_depth_m: 6.0

@@ -32,6 +32,15 @@ forward_arc:
     # frame that saw through it answers, the newer frames' returns near the point count too
     # (docs/perception.md, "A thin obstacle seen late").
     newer_returns_count: true
+    # The horizon past a far floor: a pixel without a return that lies within 24 px of a
+    # beyond-range return (a reading above max_range_m) and has no reading within range that
+    # near counts as beyond range too, free to the range. Looking across an open hall or out of a
+    # forest, the floor returns beyond the range up to where the D455 stops (about 20 m: 17 px
+    # below the horizon at 1.6 m above it, fy 212.5) and nothing at the camera's own height,
+    # which unknown alone never sees free (docs/perception.md, "The horizon past a far floor").
+    # A hole beside a reading within range (a dropout on a wall, an occlusion band, a lost
+    # branch in front of a near background) stays unknown; so does a frame with no far reading.
+    beyond_range_fill_px: 24
   guidance:
     # Leave returns behind a depth edge out of the guidance map: stereo mixes every edge with
     # its background (flying pixels), and the map keeps what it is given for the whole flight,

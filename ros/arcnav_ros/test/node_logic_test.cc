@@ -716,6 +716,7 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   // Branches the D455 loses at a distance: the newer frames' returns count, and the speed
   // stops for a 3 cm one once seen.
   EXPECT_TRUE(resolved["history"]["newer_returns_count"].as<bool>());
+  EXPECT_EQ(resolved["history"]["beyond_range_fill_px"].as<int>(), 24);
   EXPECT_DOUBLE_EQ(resolved["thin_obstacle"]["diameter_m"].as<double>(), 0.03);
   // The simulator's flight keeps the paper's default: the difference is the vehicle file's.
   const NodeConfig sim = LoadNodeConfig(dir + "sim_test.yaml", "forward_arc");
@@ -732,6 +733,7 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   }
   EXPECT_EQ(YAML::Dump(d455_resolved["thin_obstacle"]), YAML::Dump(resolved["thin_obstacle"]));
   EXPECT_TRUE(d455_resolved["history"]["newer_returns_count"].as<bool>());
+  EXPECT_EQ(d455_resolved["history"]["beyond_range_fill_px"].as<int>(), 24);
   const YAML::Node d455_doc = YAML::LoadFile(dir + "sim_d455.yaml");
   EXPECT_EQ(YAML::Dump(d455_doc["scene"]),
             YAML::Dump(YAML::LoadFile(dir + "sim_test.yaml")["scene"]));

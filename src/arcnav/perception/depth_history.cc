@@ -62,6 +62,7 @@ struct DepthHistory::Frame {
   /// Copies the frame (depth, pose, rays, the pyramid's geometry); BuildPyramid then fills
   /// the pyramid's depth bounds from the returns not refuted.
   void Build(const DepthFrame& f);
+  void SpreadBeyondRange(int h, std::vector<std::uint32_t>* scratch);
   void BuildPyramid();
   QueryStatus See(const Eigen::Vector3d& p_C, const DepthHistoryOptions& o) const;
   /// The pixel p_C (z > 0) projects onto, pixel = round(coordinate), as a row-major index in
@@ -136,6 +137,60 @@ void DepthHistory::Frame::Build(const DepthFrame& f) {
     for (int t = 0; t < l.ny; ++t) {
       l.b_lo[t] = by[t * s];
       l.b_hi[t] = by[std::min((t + 1) * s, H) - 1];
+    }
+  }
+}
+
+// A pixel without a return, within h pixels (a (2h+1)-square) of a beyond-range return and
+// with no return within range that near, is flagged beyond range too. One summed-area table
+// counts both (flags in the high 16 bits, returns in the low: a square's counts are at most
+// 201^2 < 2^16 for h <= 100, and unsigned wrap-around leaves a square's differences exact),
+// so the cost is O(W H) whatever h, and the differences of a row vectorise.
+void DepthHistory::Frame::SpreadBeyondRange(int h, std::vector<std::uint32_t>* scratch) {
+  if (beyond_range.empty() || h <= 0) return;
+  // Locals, not members: a byte store may alias anything, so members would be reloaded per pixel.
+  const int w = W, rows = H, w1 = W + 1;
+  const std::size_t m = static_cast<std::size_t>(w1) * (rows + 1);
+  scratch->assign(m + static_cast<std::size_t>(w), 0u);
+  std::uint32_t* const sat = scratch->data();
+  std::uint32_t* const box = scratch->data() + m;  // one row: pixel counts, then square counts
+  const float* const depth_px = depth.data();
+  std::uint8_t* const flags = beyond_range.data();
+  for (int v = 0; v < rows; ++v) {
+    const float* d = depth_px + static_cast<std::size_t>(v) * w;
+    const std::uint8_t* b = flags + static_cast<std::size_t>(v) * w;
+    const std::uint32_t* above = sat + static_cast<std::size_t>(v) * w1 + 1;
+    std::uint32_t* here = sat + static_cast<std::size_t>(v + 1) * w1 + 1;
+    // The pixels' counts first, in a loop that vectorises (a refuted return, negated, is a
+    // return within range too); then the running sum, whose chain is one add per pixel.
+    for (int u = 0; u < w; ++u) {
+      box[u] = (b[u] != 0 ? 0x10000u : 0u) + (d[u] != 0.0f ? 1u : 0u);
+    }
+    std::uint32_t row = 0;
+    for (int u = 0; u < w; ++u) {
+      row += box[u];
+      here[u] = above[u] + row;
+    }
+  }
+  const int inner_lo = std::min(h, w), inner_hi = std::max(inner_lo, w - h - 1);
+  for (int v = 0; v < rows; ++v) {
+    const std::uint32_t* s0 = sat + static_cast<std::size_t>(std::max(v - h, 0)) * w1;
+    const std::uint32_t* s1 = sat + static_cast<std::size_t>(std::min(v + h + 1, rows)) * w1;
+    const auto clamped = [&](int u) {
+      const int u0 = std::max(u - h, 0), u1 = std::min(u + h + 1, w);
+      box[u] = s1[u1] - s0[u1] - s1[u0] + s0[u0];
+    };
+    for (int u = 0; u < inner_lo; ++u) clamped(u);
+    for (int u = inner_lo; u < inner_hi; ++u) {  // the square inside the row: vectorises
+      box[u] = s1[u + h + 1] - s0[u + h + 1] - s1[u - h] + s0[u - h];
+    }
+    for (int u = inner_hi; u < w; ++u) clamped(u);
+    const float* d = depth_px + static_cast<std::size_t>(v) * w;
+    std::uint8_t* b = flags + static_cast<std::size_t>(v) * w;
+    // The table was summed before any flag is added here: a new flag spreads no further.
+    for (int u = 0; u < w; ++u) {
+      const std::uint32_t c = box[u];
+      b[u] = static_cast<std::uint8_t>(b[u] | ((d[u] == 0.0f) & ((c & 0xFFFFu) == 0) & (c != 0)));
     }
   }
 }
@@ -426,6 +481,9 @@ void DepthHistoryOptions::Validate(const std::string& path) const {
                       path << ".confirm_window_px (" << confirm_window_px << ") must be in [0, 8]");
   CheckInRange(path + ".confirm_tolerance_m", confirm_tolerance_m, 0.0, 100.0);
   CheckInRange(path + ".confirm_tolerance_per_m2", confirm_tolerance_per_m2, 0.0, 100.0);
+  ARCNAV_THROW_UNLESS(
+      beyond_range_fill_px >= 0 && beyond_range_fill_px <= 100,
+      path << ".beyond_range_fill_px (" << beyond_range_fill_px << ") must be in [0, 100]");
   ARCNAV_THROW_UNLESS(no_return_policy == NoReturnPolicy::kFreeToRange ||
                           no_return_policy == NoReturnPolicy::kUnknown ||
                           no_return_policy == NoReturnPolicy::kFreePastBlindBand,
@@ -479,6 +537,9 @@ void DepthHistory::Insert(const DepthFrame& frame) {
     f = std::make_unique<Frame>();
   }
   f->Build(frame);
+  if (options_.no_return_policy == NoReturnPolicy::kUnknown && options_.beyond_range_fill_px > 0) {
+    f->SpreadBeyondRange(options_.beyond_range_fill_px, &spread_scratch_);
+  }
   if (options_.confirm_frames > 0) ConfirmReturns(f.get());
   f->BuildPyramid();
   if (!have_takeoff_) {

@@ -11,7 +11,10 @@
 //      p_C.z <= max_range_m (else kBeyondRange), and the pixel has a return with
 //      p_C.z < depth - occlusion_margin_m (else kOccluded), or no return and either the pixel
 //      is flagged beyond_range (a return beyond the range: free to it) or the policy calls
-//      no return free (kFreeToRange, kFreePastBlindBand; with kUnknown: kOccluded).
+//      no return free (kFreeToRange, kFreePastBlindBand; with kUnknown: kOccluded). With
+//      kUnknown and beyond_range_fill_px = h, a pixel without a return is flagged beyond_range
+//      at insertion when a flagged pixel and no return lie within h pixels of it (in the
+//      frame's own flags: a spread flag spreads no further).
 //   2. The first frame that sees p free answers: its obstacle points are the back-projections
 //      of its pixels with a return (CameraIntrinsics::BackProject) that the multi-view check
 //      did not refute (confirm_frames; off by default: every return). The nearest one (k = 1)
@@ -160,6 +163,11 @@ struct DepthHistoryOptions {
   /// nearer) is not overruled by the older frames that saw through it. Off by default
   /// (NanoMap's: the answering frame's returns alone).
   bool newer_returns_count = false;
+  /// The horizon past a far floor (arcnav's; unknown policy only; docs/perception.md, "The
+  /// horizon past a far floor"): a pixel without a return counts as beyond range (free to the
+  /// range) when a beyond-range return lies within this many pixels of it and no return
+  /// within range does. 0 = off (the default); at most 100.
+  int beyond_range_fill_px = 0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -183,10 +191,12 @@ struct DepthHistoryOptions {
     a->Visit("confirm_tolerance_m", &confirm_tolerance_m);
     a->Visit("confirm_tolerance_per_m2", &confirm_tolerance_per_m2);
     a->Visit("newer_returns_count", &newer_returns_count);
+    a->Visit("beyond_range_fill_px", &beyond_range_fill_px);
   }
   /// Throws InputError naming the key: history_s in (0, 60], max_frames in [1, 1000],
   /// occlusion_margin_m and self_radius_m finite and >= 0, confirm_frames in [0, 10],
-  /// confirm_window_px in [0, 8], the confirm tolerances finite and >= 0.
+  /// confirm_window_px in [0, 8], the confirm tolerances finite and >= 0, beyond_range_fill_px
+  /// in [0, 100].
   void Validate(const std::string& path = "depth_history") const;
 };
 
@@ -351,7 +361,8 @@ class DepthHistory {
   Eigen::Vector3d takeoff_c_W_ = Eigen::Vector3d::Zero();
   TimeNs takeoff_stamp_ns_ = 0;
   double takeoff_min_range_m_ = 0.0;
-  std::vector<std::unique_ptr<Frame>> pool_;  // dropped frames, reused to avoid allocation
+  std::vector<std::unique_ptr<Frame>> pool_;   // dropped frames, reused to avoid allocation
+  std::vector<std::uint32_t> spread_scratch_;  // beyond_range_fill_px's summed-area tables
   mutable std::int64_t query_count_ = 0;
   // IsFree's memo (ObstacleWithin), cleared whenever the frames change. Queries are const but
   // fill it: a DepthHistory is used from one thread at a time, like its planner.

@@ -55,6 +55,31 @@ QueryStatus RefSee(const DepthFrame& f, const DepthHistoryOptions& o, const Eige
   return p_C.z() < d - o.occlusion_margin_m ? QueryStatus::kFree : QueryStatus::kOccluded;
 }
 
+// beyond_range_fill_px (kUnknown), coded independently: a pixel without a return is flagged
+// beyond range when a flagged pixel and no return lie within h pixels (a (2h+1)-square) of it
+// in the frame as it came, scanned pixel by pixel.
+DepthFrame RefSpread(const DepthFrame& f, int h) {
+  DepthFrame out = f;
+  if (f.beyond_range.empty() || h <= 0) return out;
+  const int W = f.intrinsics.width_px, H = f.intrinsics.height_px;
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * W + u;
+      if (f.depth_m[i] != 0.0f || f.BeyondRange(i)) continue;
+      bool flagged = false, returned = false;
+      for (int vv = std::max(v - h, 0); vv <= std::min(v + h, H - 1); ++vv) {
+        for (int uu = std::max(u - h, 0); uu <= std::min(u + h, W - 1); ++uu) {
+          const std::size_t j = static_cast<std::size_t>(vv) * W + uu;
+          flagged = flagged || f.BeyondRange(j);
+          returned = returned || f.depth_m[j] != 0.0f;
+        }
+      }
+      if (flagged && !returned) out.beyond_range[i] = 1;
+    }
+  }
+  return out;
+}
+
 // A reference frame: the inserted frame and which of its returns the multi-view check refuted.
 struct RefFrame {
   DepthFrame f;
@@ -274,7 +299,8 @@ std::vector<Eigen::Vector3d> QueryPoints(const std::vector<DepthFrame>& frames, 
 // Runs history vs brute force on one random scene; returns the status histogram of Query.
 void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int frames_count,
                           int queries, std::map<QueryStatus, int>* histogram,
-                          std::map<int, int>* answering, int* memo_answers, int* refuted_total) {
+                          std::map<int, int>* answering, int* memo_answers, int* refuted_total,
+                          int* spread_total) {
   std::mt19937_64 rng(seed);
   DepthHistoryOptions o;
   o.occlusion_margin_m = std::uniform_real_distribution<double>(0.0, 0.3)(rng);
@@ -292,6 +318,12 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
     o.confirm_window_px = static_cast<int>(rng() % 4);
     o.confirm_tolerance_m = std::uniform_real_distribution<double>(0.02, 0.3)(rng);
     o.confirm_tolerance_per_m2 = std::uniform_real_distribution<double>(0.0, 0.05)(rng);
+  }
+  // beyond_range_fill_px under kUnknown in half the scenes, from a stream of its own (the
+  // scenes and queries stay those of the seed).
+  std::mt19937_64 fill_rng(seed ^ 0xF111ULL);
+  if (o.no_return_policy == NoReturnPolicy::kUnknown && fill_rng() % 2 == 0) {
+    o.beyond_range_fill_px = 1 + static_cast<int>(fill_rng() % 4);
   }
   const AnalyticScene scene = RandomScene(rng);
   std::vector<DepthFrame> all = RandomFrames(scene, K, frames_count, rng);
@@ -320,6 +352,21 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
   }
   DepthHistory history(o);
   for (const DepthFrame& f : all) history.Insert(f);
+  // The frames as the history reads them: with beyond_range_fill_px, flags spread.
+  std::vector<DepthFrame> seen;
+  for (const DepthFrame& f : all) {
+    seen.push_back(
+        o.no_return_policy == NoReturnPolicy::kUnknown ? RefSpread(f, o.beyond_range_fill_px) : f);
+  }
+  *spread_total += [&] {
+    int n = 0;
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      for (std::size_t i = 0; i < all[k].depth_m.size(); ++i) {
+        n += seen[k].BeyondRange(i) && !all[k].BeyondRange(i) ? 1 : 0;
+      }
+    }
+    return n;
+  }();
   // The window after inserting frames [0, n), newest first, applied independently.
   const auto window = [&](int n) {
     std::vector<int> held;
@@ -334,13 +381,13 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
   std::vector<RefFrame> ref;  // newest first
   int refuted = 0;
   for (const int i : window(static_cast<int>(all.size()))) {
-    RefFrame rf{all[i], {}};
+    RefFrame rf{seen[i], {}};
     if (o.confirm_frames > 0) {
       std::vector<const DepthFrame*> before;  // held when frame i was inserted, newest first
       for (const int j : window(i)) {
-        if (static_cast<int>(before.size()) < o.confirm_frames) before.push_back(&all[j]);
+        if (static_cast<int>(before.size()) < o.confirm_frames) before.push_back(&seen[j]);
       }
-      rf.refuted = RefRefuted(all[i], before, o);
+      rf.refuted = RefRefuted(seen[i], before, o);
       refuted += static_cast<int>(std::count(rf.refuted.begin(), rf.refuted.end(), true));
     }
     ref.push_back(std::move(rf));
@@ -428,15 +475,16 @@ void CompareOnRandomScene(std::uint64_t seed, const CameraIntrinsics& K, int fra
 TEST(DepthHistory, MatchesBruteForceOnSmallRandomScenes) {
   std::map<QueryStatus, int> histogram;
   std::map<int, int> answering;
-  int memo_answers = 0, refuted = 0;
+  int memo_answers = 0, refuted = 0, spread = 0;
   // Sizes that are and are not multiples of the 4x4 leaf tiles, down to a single pixel.
   const int sizes[4][2] = {{48, 28}, {37, 23}, {13, 6}, {1, 1}};
   for (std::uint64_t seed = 1; seed <= 80; ++seed) {
     const int* wh = sizes[seed % 4];
     CompareOnRandomScene(seed, SmallCamera(wh[0], wh[1]), 10, 300, &histogram, &answering,
-                         &memo_answers, &refuted);
+                         &memo_answers, &refuted, &spread);
   }
   EXPECT_GE(refuted, 200);  // returns the multi-view check refuted in the held frames
+  EXPECT_GE(spread, 200);   // pixels beyond_range_fill_px flagged in the inserted frames
   // The scenes must exercise every status and older answering frames, or the test is weak.
   for (QueryStatus s :
        {QueryStatus::kFree, QueryStatus::kNearObstacle, QueryStatus::kOccluded,
@@ -453,10 +501,10 @@ TEST(DepthHistory, MatchesBruteForceOnSmallRandomScenes) {
 TEST(DepthHistory, MatchesBruteForceOnFullSizeFrames) {
   std::map<QueryStatus, int> histogram;
   std::map<int, int> answering;
-  int memo_answers = 0, refuted = 0;
+  int memo_answers = 0, refuted = 0, spread = 0;
   for (std::uint64_t seed = 100; seed < 104; ++seed) {
     CompareOnRandomScene(seed, CameraIntrinsics{}, 3, 150, &histogram, &answering, &memo_answers,
-                         &refuted);
+                         &refuted, &spread);
   }
   EXPECT_GE(histogram[QueryStatus::kNearObstacle], 20);
   EXPECT_GE(histogram[QueryStatus::kFree], 20);
@@ -567,6 +615,70 @@ TEST(DepthHistory, BeyondRangeReturnsAreFreeToTheRange) {
   DepthHistory past(o);
   past.Insert(f);
   EXPECT_EQ(past.IsFree(p, 0.6), QueryStatus::kFree);
+}
+
+// beyond_range_fill_px: the horizon of an open hall. A camera 1.6 m above a floor that returns
+// within the range up to 10 m and beyond it up to 20 m (a D455's far returns; nothing past
+// 20 m) sees no return at its own height: under kUnknown a point there is not seen free.
+// The floor's far returns are 17 px below the horizon at fy = 212.5 and its returns within
+// range 34 px, so a fill of 24 px frees the horizon, 16 px does not reach it, 40 px reaches
+// the returns within range and leaves it unknown; so does a return within range beside it
+// and a frame without any flag (an all-zero frame: nothing says the hole is far).
+TEST(DepthHistory, TheHorizonPastAFarFloorIsFreedOnlyNextToFarReturns) {
+  const CameraIntrinsics K;
+  const Eigen::Isometry3d X_WC = CameraPose(Eigen::Vector3d(0, 0, 1.6), 0, 0);
+  std::vector<float> depth(static_cast<std::size_t>(K.width_px) * K.height_px, 0.0f);
+  std::vector<std::uint8_t> far(depth.size(), 0);
+  for (int v = 0; v < K.height_px; ++v) {
+    if (v <= K.cy_px) continue;
+    const double z = 1.6 * K.fy_px / (v - K.cy_px);  // where the floor meets the pixel's ray
+    for (int u = 0; u < K.width_px; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * K.width_px + u;
+      if (z <= K.max_range_m)
+        depth[i] = static_cast<float>(z);
+      else if (z <= 20.0)
+        far[i] = 1;
+    }
+  }
+  DepthFrame hall;
+  hall.intrinsics = K;
+  hall.X_WC = X_WC;
+  hall.stamp_ns = kNsPerSecond;
+  hall.depth_m = depth;
+  hall.beyond_range = far;
+  hall.Validate();
+  const Eigen::Vector3d horizon(5.0, 0.0, 1.6);  // at the camera's height, 5 m ahead
+  const Eigen::Vector3d sky(5.0, 0.0, 1.6 + 5.0 * 30.0 / K.fy_px);  // 30 px above it
+  const auto status = [](const DepthFrame& f, int fill, const Eigen::Vector3d& p) {
+    DepthHistoryOptions o;
+    o.answer_rule = AnswerRule::kHeldView;
+    o.no_return_policy = NoReturnPolicy::kUnknown;
+    o.beyond_range_fill_px = fill;
+    DepthHistory h(o);
+    h.Insert(f);
+    return h.IsFree(p, 0.6);
+  };
+  EXPECT_EQ(status(hall, 0, horizon), QueryStatus::kOccluded);
+  EXPECT_EQ(status(hall, 16, horizon), QueryStatus::kOccluded);
+  EXPECT_EQ(status(hall, 24, horizon), QueryStatus::kFree);
+  EXPECT_EQ(status(hall, 40, horizon), QueryStatus::kOccluded);
+  EXPECT_EQ(status(hall, 24, sky), QueryStatus::kOccluded);  // 47 px from the far returns
+  // A return within range 10 px above the horizon pixel, 2 m beyond the point: unknown again.
+  DepthFrame beside = hall;
+  const int u0 = static_cast<int>(K.cx_px), v0 = static_cast<int>(K.cy_px);
+  beside.depth_m[static_cast<std::size_t>(v0 - 10) * K.width_px + u0] = 7.0f;
+  EXPECT_EQ(status(beside, 24, horizon), QueryStatus::kOccluded);
+  DepthFrame blank = hall;
+  std::fill(blank.depth_m.begin(), blank.depth_m.end(), 0.0f);
+  blank.beyond_range.clear();
+  EXPECT_EQ(status(blank, 24, horizon), QueryStatus::kOccluded);
+  // Under kFreeToRange the fill changes nothing: no return is free already.
+  DepthHistoryOptions o;
+  o.answer_rule = AnswerRule::kHeldView;
+  o.beyond_range_fill_px = 24;
+  DepthHistory paper(o);
+  paper.Insert(blank);
+  EXPECT_EQ(paper.IsFree(horizon, 0.6), QueryStatus::kFree);
 }
 
 TEST(DepthHistory, EmptyHistoryIsNoData) {
@@ -1214,7 +1326,8 @@ TEST(DepthHistoryOptions, DefaultsYamlAndValidation) {
        {"history_s: 0", "history_s: -1", "max_frames: 0", "occlusion_margin_m: -0.1",
         "self_radius_m: .nan", "no_return_policy: maybe", "colour: red", "confirm_frames: -1",
         "confirm_frames: 11", "confirm_window_px: 9", "confirm_tolerance_m: -0.1",
-        "confirm_tolerance_per_m2: .nan"}) {
+        "confirm_tolerance_per_m2: .nan", "beyond_range_fill_px: -1",
+        "beyond_range_fill_px: 101"}) {
     try {
       load(bad);
       ADD_FAILURE() << bad;

@@ -300,6 +300,7 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
     config["forward_arc"]["odometry_jump_m"] = 0.05;
     config["forward_arc"]["max_sideways_speed_mps"] = 0.5;
     config["forward_arc"]["history"]["newer_returns_count"] = true;
+    config["forward_arc"]["history"]["beyond_range_fill_px"] = 24;  // under unknown only
     if (c.scene == "forest") {
       request.density_per_m2 = 0.1;
       YAML::Node f = config["scene"]["forest"];
