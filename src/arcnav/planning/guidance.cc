@@ -35,6 +35,7 @@ void GuidanceOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".min_bend_rad", min_bend_rad, 0.0, M_PI);
   CheckNonNegative(path + ".stall_s", stall_s);
   CheckInRange(path + ".stall_block_m", stall_block_m, 1.0, 50.0);
+  CheckInRange(path + ".clear_seen_free_m", clear_seen_free_m, 0.0, 50.0);
 }
 
 Guidance::Guidance(const GuidanceOptions& options) : options_(options) {
@@ -213,6 +214,49 @@ void Guidance::MarkBlocked(int cell) {
   }
 }
 
+void Guidance::UnmarkBlocked(int cell) {
+  const int x = cell % nx_, y = cell / nx_;
+  for (std::size_t k = 0; k < disk_dx_.size(); ++k) {
+    const int xx = x + disk_dx_[k], yy = y + disk_dy_[k];
+    if (xx >= 0 && yy >= 0 && xx < nx_ && yy < ny_) --closed_[yy * nx_ + xx];
+  }
+}
+
+void Guidance::ClearSeenFree(const Eigen::Vector3d& p_WV, const SeenFree& seen_free) {
+  const double c = options_.cell_m, h = options_.z_extent_m / kSlices;
+  const double z_lo = z0_ - 0.5 * options_.z_extent_m;
+  const double r = 0.5 * std::sqrt(2.0 * c * c + h * h);  // the ball holds the cell-slice
+  const double R = options_.clear_seen_free_m;
+  const int x0 = std::max(0, static_cast<int>(std::floor((p_WV.x() - R - origin_.x()) / c)));
+  const int y0 = std::max(0, static_cast<int>(std::floor((p_WV.y() - R - origin_.y()) / c)));
+  const int x1 = std::min(nx_ - 1, static_cast<int>(std::floor((p_WV.x() + R - origin_.x()) / c)));
+  const int y1 = std::min(ny_ - 1, static_cast<int>(std::floor((p_WV.y() + R - origin_.y()) / c)));
+  for (int y = y0; y <= y1; ++y) {
+    for (int x = x0; x <= x1; ++x) {
+      const int cell = y * nx_ + x;
+      // Only cells blocked by returns alone: the stall escape's closures stay.
+      if (!raw_[cell] || stalled_[cell]) continue;
+      const Eigen::Vector2d centre = Centre(cell);
+      if ((centre - p_WV.head<2>()).norm() > R) continue;
+      for (std::uint32_t bits = slices_[cell] & mask_; bits != 0; bits &= bits - 1) {
+        const int s = __builtin_ctz(bits);
+        const Eigen::Vector3d p(centre.x(), centre.y(), z_lo + (s + 0.5) * h);
+        if (seen_free(p, r)) {
+          slices_[cell] &= ~(1u << s);
+          ++stats_.cleared_slices;
+        }
+      }
+      if ((slices_[cell] & mask_) == 0) {
+        raw_[cell] = 0;
+        UnmarkBlocked(cell);
+        --stats_.blocked_cells;
+        ++stats_.cleared_cells;
+        dirty_ = true;
+      }
+    }
+  }
+}
+
 void Guidance::RebuildBlocked() {
   std::fill(closed_.begin(), closed_.end(), 0);
   stats_.blocked_cells = 0;
@@ -373,7 +417,7 @@ bool Guidance::Search(const Eigen::Vector3d& p_WV, std::vector<Eigen::Vector3d>*
   return true;
 }
 
-void Guidance::Update(const Eigen::Vector3d& p_WV, double t_s) {
+void Guidance::Update(const Eigen::Vector3d& p_WV, double t_s, const SeenFree& seen_free) {
   if (!options_.enabled || !has_goal_ || nx_ == 0) return;
   ARCNAV_THROW_UNLESS(p_WV.allFinite(), "guidance: non-finite vehicle position");
   if (options_.stall_s > 0.0 && !path_.empty()) {
@@ -400,6 +444,7 @@ void Guidance::Update(const Eigen::Vector3d& p_WV, double t_s) {
     dirty_ = true;
     path_blocked_ = path_blocked_ || !PathOpen();
   }
+  if (options_.clear_seen_free_m > 0.0 && seen_free) ClearSeenFree(p_WV, seen_free);
   int nearest = 0;
   const double off_path = path_.empty() ? 0.0 : DistanceToPath(p_WV.head<2>(), &nearest);
   const bool due = dirty_ && t_s - last_search_s_ >= options_.replan_period_s;

@@ -21,6 +21,7 @@
 // cells (8-connected A*, no corner cutting).
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -84,6 +85,15 @@ struct GuidanceOptions {
   /// goes another way. 0 disables.
   double stall_s = 10.0;
   double stall_block_m = 3.0;
+  /// Clearing what is seen free (arcnav's; realistic sensing, docs/forward_arc.md "What a real
+  /// sensor puts in the map"): at each Update, a cell within this of the vehicle [m] loses a
+  /// return of an altitude slice within band when the caller's depth history verifies the
+  /// ball about that cell-slice's centre free (radius: half its diagonal, so the ball holds the
+  /// whole cell-slice). Stereo's flying pixels float in space that the next frames see through,
+  /// and a drifting estimate registers a wall where the vehicle later flies; the map keeps every
+  /// return for the whole flight, so without this they close passages that are open. Closures
+  /// of the stall escape are kept. 0 = off (the default: every return kept).
+  double clear_seen_free_m = 0.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -103,6 +113,7 @@ struct GuidanceOptions {
     a->Visit("min_bend_rad", &min_bend_rad);
     a->Visit("stall_s", &stall_s);
     a->Visit("stall_block_m", &stall_block_m);
+    a->Visit("clear_seen_free_m", &clear_seen_free_m);
   }
   void Validate(const std::string& path = "guidance") const;
 };
@@ -117,6 +128,8 @@ struct GuidanceStats {
   int stalls = 0;                    ///< times the path ahead was closed by the stall escape
   std::int64_t behind_edges = 0;     ///< returns not inserted: behind a depth edge
   std::int64_t beyond_depth = 0;     ///< returns not inserted: farther than max_depth_m
+  std::int64_t cleared_slices = 0;   ///< cell-slices cleared as seen free (clear_seen_free_m)
+  int cleared_cells = 0;             ///< cells no longer blocked at the altitude by that
 };
 
 class Guidance {
@@ -132,8 +145,11 @@ class Guidance {
   void SetGoal(const Eigen::Vector3d& p_WG, const Eigen::Vector3d& p_WV);
   /// Inserts a validated depth frame's returns (no-op before SetGoal).
   void Insert(const DepthFrame& frame);
-  /// Brings the path up to date for a vehicle at p_WV at time t_s.
-  void Update(const Eigen::Vector3d& p_WV, double t_s);
+  /// Whether the ball of radius r about p_W is verified free now (the planner's depth history).
+  using SeenFree = std::function<bool(const Eigen::Vector3d& p_W, double r)>;
+  /// Brings the path up to date for a vehicle at p_WV at time t_s. With clear_seen_free_m > 0
+  /// and `seen_free`, first clears the returns near the vehicle that it verifies free.
+  void Update(const Eigen::Vector3d& p_WV, double t_s, const SeenFree& seen_free = {});
 
   /// The cost-to-go of p_W: min over visible path points q of |p − q|_xy + L(q), combined
   /// with the altitude difference to the goal as sqrt(c² + Δz²); without a path (disabled,
@@ -178,6 +194,9 @@ class Guidance {
   /// Whether the return at (u, v), depth d, lies behind a depth edge (edge_window_px).
   bool BehindAnEdge(const DepthFrame& frame, int u, int v, float d) const;
   void MarkBlocked(int cell);
+  void UnmarkBlocked(int cell);
+  /// clear_seen_free_m: clears the cell-slices within band near p_WV that seen_free verifies.
+  void ClearSeenFree(const Eigen::Vector3d& p_WV, const SeenFree& seen_free);
   bool PathOpen() const;
   double DistanceToPath(const Eigen::Vector2d& p, int* nearest) const;
   /// A* from the vehicle's cell to the goal's: the path points, the length left from each,

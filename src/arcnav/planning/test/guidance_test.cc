@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "arcnav/common/check.h"
+#include "arcnav/perception/depth_history.h"
 
 namespace arcnav {
 namespace {
@@ -240,6 +241,50 @@ TEST(Guidance, ReturnsBeyondMaxDepthAreLeftOutOfTheMap) {
   }
 }
 
+// clear_seen_free_m: a wall that the map holds but that the depth history now sees through
+// (a flying pixel's, a drifted estimate's) is cleared when it is near and in view; a wall the
+// history still shows is kept, and so is everything with the option off.
+TEST(Guidance, ClearingWhatTheHistorySeesFreeOpensTheMapAndKeepsWhatItShows) {
+  const auto seen_free_by = [](const DepthHistory& history) {
+    return [&history](const Eigen::Vector3d& p_W, double r) {
+      return history.Visibility(p_W, 0) == QueryStatus::kFree &&
+             history.IsFree(p_W, r) == QueryStatus::kFree;
+    };
+  };
+  const double straight = (kGoal - kStart).norm();
+  const double geodesic = 2.0 * std::hypot(6.0, 3.0 + GuidanceOptions().blocked_radius_m);
+  // The map holds a 6 m wide wall 6 m ahead; the history, a wall 9 m ahead across the view
+  // (so the space in front of it is seen free) or the same 6 m wall.
+  DepthFrame see_through = WallFrame(kStart, 9.0, 100.0);
+  see_through.stamp_ns = kNsPerSecond;
+  DepthFrame same_wall = WallFrame(kStart, 6.0, 3.0);
+  same_wall.stamp_ns = kNsPerSecond;
+  const auto fly = [&](double clear_m, const DepthFrame& seen, GuidanceStats* stats) {
+    GuidanceOptions options;
+    options.clear_seen_free_m = clear_m;
+    Guidance guidance(options);
+    guidance.SetGoal(kGoal, kStart);
+    guidance.Insert(WallFrame(kStart, 6.0, 3.0));
+    guidance.Update(kStart, 0.0);
+    EXPECT_GT(guidance.CostToGo(kStart), geodesic - 0.3);
+    DepthHistory history;
+    history.Insert(seen);
+    guidance.Update(kStart, 1.0, seen_free_by(history));
+    *stats = guidance.stats();
+    return guidance.CostToGo(kStart);
+  };
+  GuidanceStats stats;
+  EXPECT_LT(fly(8.0, see_through, &stats), straight + 0.3);
+  EXPECT_GT(stats.cleared_cells, 20);  // the wall's 6 m, 24 cells at 0.25 m
+  EXPECT_GE(stats.cleared_slices, stats.cleared_cells);
+  EXPECT_GT(fly(8.0, same_wall, &stats), geodesic - 0.3);
+  EXPECT_EQ(stats.cleared_cells, 0);
+  EXPECT_GT(fly(0.0, see_through, &stats), geodesic - 0.3);  // off: the map keeps it
+  EXPECT_EQ(stats.cleared_slices, 0);
+  EXPECT_GT(fly(5.0, see_through, &stats), geodesic - 0.3);  // the wall is 6 m away
+  EXPECT_EQ(stats.cleared_cells, 0);
+}
+
 TEST(Guidance, BadInputIsNamed) {
   Guidance guidance;
   const double nan = std::nan("");
@@ -266,6 +311,9 @@ TEST(Guidance, BadInputIsNamed) {
   EXPECT_THROW(Guidance{bad}, InputError);
   bad = GuidanceOptions();
   bad.max_depth_m = -1.0;
+  EXPECT_THROW(Guidance{bad}, InputError);
+  bad = GuidanceOptions();
+  bad.clear_seen_free_m = -1.0;
   EXPECT_THROW(Guidance{bad}, InputError);
 }
 
