@@ -147,12 +147,13 @@ void DepthHistory::Frame::Build(const DepthFrame& f) {
 // 201^2 < 2^16 for h <= 100, and unsigned wrap-around leaves a square's differences exact),
 // so the cost is O(W H) whatever h, and the differences of a row vectorise.
 void DepthHistory::Frame::SpreadBeyondRange(int h, std::vector<std::uint32_t>* scratch) {
-  if (beyond_range.empty() || h <= 0) return;
+  if (beyond_range.empty()) return;  // nothing far to spread
   // Locals, not members: a byte store may alias anything, so members would be reloaded per pixel.
   const int w = W, rows = H, w1 = W + 1;
   const std::size_t m = static_cast<std::size_t>(w1) * (rows + 1);
-  scratch->assign(m + static_cast<std::size_t>(w), 0u);
+  scratch->resize(m + static_cast<std::size_t>(w));  // every entry is written below
   std::uint32_t* const sat = scratch->data();
+  std::fill(sat, sat + w1, 0u);                    // row 0; column 0 per row below
   std::uint32_t* const box = scratch->data() + m;  // one row: pixel counts, then square counts
   const float* const depth_px = depth.data();
   std::uint8_t* const flags = beyond_range.data();
@@ -161,6 +162,7 @@ void DepthHistory::Frame::SpreadBeyondRange(int h, std::vector<std::uint32_t>* s
     const std::uint8_t* b = flags + static_cast<std::size_t>(v) * w;
     const std::uint32_t* above = sat + static_cast<std::size_t>(v) * w1 + 1;
     std::uint32_t* here = sat + static_cast<std::size_t>(v + 1) * w1 + 1;
+    here[-1] = 0u;
     // The pixels' counts first, in a loop that vectorises (a refuted return, negated, is a
     // return within range too); then the running sum, whose chain is one add per pixel.
     for (int u = 0; u < w; ++u) {

@@ -202,12 +202,8 @@ PlanDiagnostics ForwardArcPlanner::DoPlan(TimeNs t_ns, RoundView* round) {
   const FlatState S = schedule_.Evaluate(t_k + options_.period_s);
   round->takeover = S;
   p_last_ = S.p_W;
-  // The guidance map may clear what the depth history verifies free now (clear_seen_free_m):
-  // the newest frame must see the point, so that only what is in view is cleared.
-  guidance_.Update(S.p_W, t_k, [this](const Eigen::Vector3d& p_W, double r) {
-    return history_.size() > 0 && history_.Visibility(p_W, 0) == QueryStatus::kFree &&
-           history_.IsFree(p_W, r) == QueryStatus::kFree;
-  });
+  // The guidance map may clear what the depth history verifies free now (clear_seen_free_m).
+  guidance_.Update(S.p_W, t_k, &history_);
   // 2. Terminal: within the goal tolerance, stop there.
   if ((S.p_W - *goal()).norm() < options_.goal_tolerance_m) return CommitGoalStop(t_k, S, round);
   // 3. Approach: is the goal within one primitive's reach and in sight (no wall seen between)?

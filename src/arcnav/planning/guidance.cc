@@ -206,23 +206,19 @@ bool Guidance::BehindAnEdge(const DepthFrame& frame, int u, int v, float d) cons
   return false;
 }
 
-void Guidance::MarkBlocked(int cell) {
+void Guidance::MarkBlocked(int cell, int delta) {
   const int x = cell % nx_, y = cell / nx_;
   for (std::size_t k = 0; k < disk_dx_.size(); ++k) {
     const int xx = x + disk_dx_[k], yy = y + disk_dy_[k];
-    if (xx >= 0 && yy >= 0 && xx < nx_ && yy < ny_) ++closed_[yy * nx_ + xx];
+    if (xx >= 0 && yy >= 0 && xx < nx_ && yy < ny_) {
+      std::uint16_t& n = closed_[yy * nx_ + xx];
+      n = static_cast<std::uint16_t>(n + delta);
+    }
   }
 }
 
-void Guidance::UnmarkBlocked(int cell) {
-  const int x = cell % nx_, y = cell / nx_;
-  for (std::size_t k = 0; k < disk_dx_.size(); ++k) {
-    const int xx = x + disk_dx_[k], yy = y + disk_dy_[k];
-    if (xx >= 0 && yy >= 0 && xx < nx_ && yy < ny_) --closed_[yy * nx_ + xx];
-  }
-}
-
-void Guidance::ClearSeenFree(const Eigen::Vector3d& p_WV, const SeenFree& seen_free) {
+void Guidance::ClearSeenFree(const Eigen::Vector3d& p_WV, const DepthHistory& history) {
+  if (history.size() == 0) return;
   const double c = options_.cell_m, h = options_.z_extent_m / kSlices;
   const double z_lo = z0_ - 0.5 * options_.z_extent_m;
   const double r = 0.5 * std::sqrt(2.0 * c * c + h * h);  // the ball holds the cell-slice
@@ -241,14 +237,16 @@ void Guidance::ClearSeenFree(const Eigen::Vector3d& p_WV, const SeenFree& seen_f
       for (std::uint32_t bits = slices_[cell] & mask_; bits != 0; bits &= bits - 1) {
         const int s = __builtin_ctz(bits);
         const Eigen::Vector3d p(centre.x(), centre.y(), z_lo + (s + 0.5) * h);
-        if (seen_free(p, r)) {
+        // The newest frame must see the centre, so that only what is in view is cleared.
+        if (history.Visibility(p, 0) == QueryStatus::kFree &&
+            history.IsFree(p, r) == QueryStatus::kFree) {
           slices_[cell] &= ~(1u << s);
           ++stats_.cleared_slices;
         }
       }
       if ((slices_[cell] & mask_) == 0) {
         raw_[cell] = 0;
-        UnmarkBlocked(cell);
+        MarkBlocked(cell, -1);
         --stats_.blocked_cells;
         ++stats_.cleared_cells;
         dirty_ = true;
@@ -417,7 +415,7 @@ bool Guidance::Search(const Eigen::Vector3d& p_WV, std::vector<Eigen::Vector3d>*
   return true;
 }
 
-void Guidance::Update(const Eigen::Vector3d& p_WV, double t_s, const SeenFree& seen_free) {
+void Guidance::Update(const Eigen::Vector3d& p_WV, double t_s, const DepthHistory* history) {
   if (!options_.enabled || !has_goal_ || nx_ == 0) return;
   ARCNAV_THROW_UNLESS(p_WV.allFinite(), "guidance: non-finite vehicle position");
   if (options_.stall_s > 0.0 && !path_.empty()) {
@@ -444,7 +442,7 @@ void Guidance::Update(const Eigen::Vector3d& p_WV, double t_s, const SeenFree& s
     dirty_ = true;
     path_blocked_ = path_blocked_ || !PathOpen();
   }
-  if (options_.clear_seen_free_m > 0.0 && seen_free) ClearSeenFree(p_WV, seen_free);
+  if (options_.clear_seen_free_m > 0.0 && history != nullptr) ClearSeenFree(p_WV, *history);
   int nearest = 0;
   const double off_path = path_.empty() ? 0.0 : DistanceToPath(p_WV.head<2>(), &nearest);
   const bool due = dirty_ && t_s - last_search_s_ >= options_.replan_period_s;

@@ -21,13 +21,13 @@
 // cells (8-connected A*, no corner cutting).
 
 #include <cstdint>
-#include <functional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
 
 #include "arcnav/perception/depth_frame.h"
+#include "arcnav/perception/depth_history.h"
 
 namespace arcnav {
 
@@ -145,11 +145,10 @@ class Guidance {
   void SetGoal(const Eigen::Vector3d& p_WG, const Eigen::Vector3d& p_WV);
   /// Inserts a validated depth frame's returns (no-op before SetGoal).
   void Insert(const DepthFrame& frame);
-  /// Whether the ball of radius r about p_W is verified free now (the planner's depth history).
-  using SeenFree = std::function<bool(const Eigen::Vector3d& p_W, double r)>;
   /// Brings the path up to date for a vehicle at p_WV at time t_s. With clear_seen_free_m > 0
-  /// and `seen_free`, first clears the returns near the vehicle that it verifies free.
-  void Update(const Eigen::Vector3d& p_WV, double t_s, const SeenFree& seen_free = {});
+  /// and a `history`, first clears the returns near the vehicle whose cell-slice the newest
+  /// frame sees and the history verifies free (DepthHistory::IsFree).
+  void Update(const Eigen::Vector3d& p_WV, double t_s, const DepthHistory* history = nullptr);
 
   /// The cost-to-go of p_W: min over visible path points q of |p − q|_xy + L(q), combined
   /// with the altitude difference to the goal as sqrt(c² + Δz²); without a path (disabled,
@@ -193,10 +192,10 @@ class Guidance {
   void RebuildBlocked();
   /// Whether the return at (u, v), depth d, lies behind a depth edge (edge_window_px).
   bool BehindAnEdge(const DepthFrame& frame, int u, int v, float d) const;
-  void MarkBlocked(int cell);
-  void UnmarkBlocked(int cell);
-  /// clear_seen_free_m: clears the cell-slices within band near p_WV that seen_free verifies.
-  void ClearSeenFree(const Eigen::Vector3d& p_WV, const SeenFree& seen_free);
+  /// Counts a raw cell in (delta 1) or out of (delta -1) the closed counts of its disk.
+  void MarkBlocked(int cell, int delta = 1);
+  /// clear_seen_free_m: clears the cell-slices within band near p_WV that `history` verifies.
+  void ClearSeenFree(const Eigen::Vector3d& p_WV, const DepthHistory& history);
   bool PathOpen() const;
   double DistanceToPath(const Eigen::Vector2d& p, int* nearest) const;
   /// A* from the vehicle's cell to the goal's: the path points, the length left from each,

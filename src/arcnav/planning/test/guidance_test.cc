@@ -245,12 +245,6 @@ TEST(Guidance, ReturnsBeyondMaxDepthAreLeftOutOfTheMap) {
 // (a flying pixel's, a drifted estimate's) is cleared when it is near and in view; a wall the
 // history still shows is kept, and so is everything with the option off.
 TEST(Guidance, ClearingWhatTheHistorySeesFreeOpensTheMapAndKeepsWhatItShows) {
-  const auto seen_free_by = [](const DepthHistory& history) {
-    return [&history](const Eigen::Vector3d& p_W, double r) {
-      return history.Visibility(p_W, 0) == QueryStatus::kFree &&
-             history.IsFree(p_W, r) == QueryStatus::kFree;
-    };
-  };
   const double straight = (kGoal - kStart).norm();
   const double geodesic = 2.0 * std::hypot(6.0, 3.0 + GuidanceOptions().blocked_radius_m);
   // The map holds a 6 m wide wall 6 m ahead; the history, a wall 9 m ahead across the view
@@ -269,7 +263,7 @@ TEST(Guidance, ClearingWhatTheHistorySeesFreeOpensTheMapAndKeepsWhatItShows) {
     EXPECT_GT(guidance.CostToGo(kStart), geodesic - 0.3);
     DepthHistory history;
     history.Insert(seen);
-    guidance.Update(kStart, 1.0, seen_free_by(history));
+    guidance.Update(kStart, 1.0, &history);
     *stats = guidance.stats();
     return guidance.CostToGo(kStart);
   };
