@@ -14,4 +14,4 @@ scenes:
 speeds_mps: [1.6]
 runs: 1
 sensing: [realistic]
-overrides: {forward_arc: {history: {no_return_policy: unknown, newer_returns_count: true, beyond_range_fill_px: 24}, guidance: {edge_window_px: 2, max_depth_m: 6}, odometry_jump_m: 0.05, max_sideways_speed_mps: 0.5, thin_obstacle: {diameter_m: 0.03}}}
+overrides: {forward_arc: {history: {no_return_policy: unknown, newer_returns_count: true, beyond_range_fill_px: 24}, guidance: {edge_window_px: 2, max_depth_m: 6, clear_seen_free_m: 6, clear_margin_per_m: 0.008}, odometry_jump_m: 0.05, max_sideways_speed_mps: 0.5, thin_obstacle: {diameter_m: 0.03}}}

@@ -4,7 +4,9 @@
 # (guidance.edge_window_px, max_depth_m), and takes its odometry-jump and sideways rules
 # (odometry_jump_m, max_sideways_speed_mps; docs/forward_arc.md), and the newer frames' returns
 # count where an older frame answers (history.newer_returns_count; docs/perception.md), and
-# a hole beside far returns only is beyond range too (history.beyond_range_fill_px).
+# a hole beside far returns only is beyond range too (history.beyond_range_fill_px), and a
+# blocked guidance cell within 6 m that the history verifies free opens again (guidance.
+# clear_seen_free_m, its ball grown with range by clear_margin_per_m; docs/forward_arc.md).
 name: density_realistic_unknown
 planners: [forward_arc]
 scenes:
@@ -12,4 +14,4 @@ scenes:
 speeds_mps: [3]
 runs: 1
 sensing: [realistic]
-overrides: {forward_arc: {history: {no_return_policy: unknown, newer_returns_count: true, beyond_range_fill_px: 24}, guidance: {edge_window_px: 2, max_depth_m: 6}, odometry_jump_m: 0.05, max_sideways_speed_mps: 0.5}}
+overrides: {forward_arc: {history: {no_return_policy: unknown, newer_returns_count: true, beyond_range_fill_px: 24}, guidance: {edge_window_px: 2, max_depth_m: 6, clear_seen_free_m: 6, clear_margin_per_m: 0.008}, odometry_jump_m: 0.05, max_sideways_speed_mps: 0.5}}

@@ -22,6 +22,8 @@ forward_arc:
   guidance:
     edge_window_px: 2
     max_depth_m: 6.0
+    clear_seen_free_m: 6.0
+    clear_margin_per_m: 0.008
   odometry_jump_m: 0.05
   max_sideways_speed_mps: 0.5
   thin_obstacle:

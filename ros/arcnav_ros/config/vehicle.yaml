@@ -50,6 +50,15 @@ forward_arc:
     # And returns beyond 6 m: stereo error grows as z² (0.27 m RMS at 8 m), and far returns of a
     # floor or ceiling scatter into the flight altitude and close a tunnel that is open.
     max_depth_m: 6.0
+    # The map keeps every return for the whole flight; what stereo's flying pixels and a drifting
+    # estimate put in it closes passages that are open. So within 6 m of the vehicle a blocked
+    # cell whose space the depth history now verifies free opens again: the newest frame sees its
+    # centre, and no return lies in a ball that holds the cell (0.22 m) grown by 0.008 d² at the
+    # cell's distance d (twice the D455's RMS depth error at 424x240, 0.004 d²), so a far
+    # obstacle's scattered returns do not let the ball pass beside it (docs/forward_arc.md,
+    # "Clearing what the history sees free").
+    clear_seen_free_m: 6.0
+    clear_margin_per_m: 0.008
   # A VIO estimate can jump (a relocalisation, an altitude step during a stop): a position
   # jump of more than 5 cm that the estimate's own velocities do not explain moves the depth
   # history's older frames and the committed reference with it, so the vehicle stays where

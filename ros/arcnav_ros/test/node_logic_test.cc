@@ -710,6 +710,9 @@ TEST(NodeConfig, VehicleConfigReadsNoReturnAsUnknown) {
   // The guidance map leaves out what stereo makes up: returns behind depth edges, far returns.
   EXPECT_EQ(resolved["guidance"]["edge_window_px"].as<int>(), 2);
   EXPECT_DOUBLE_EQ(resolved["guidance"]["max_depth_m"].as<double>(), 6.0);
+  // And opens within 6 m what the depth history verifies free, with a ball grown with range.
+  EXPECT_DOUBLE_EQ(resolved["guidance"]["clear_seen_free_m"].as<double>(), 6.0);
+  EXPECT_DOUBLE_EQ(resolved["guidance"]["clear_margin_per_m"].as<double>(), 0.008);
   // An estimator's jump moves the history and the reference; no sideways slide out of view.
   EXPECT_DOUBLE_EQ(resolved["odometry_jump_m"].as<double>(), 0.05);
   EXPECT_DOUBLE_EQ(resolved["max_sideways_speed_mps"].as<double>(), 0.5);

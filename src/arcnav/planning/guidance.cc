@@ -36,6 +36,7 @@ void GuidanceOptions::Validate(const std::string& path) const {
   CheckNonNegative(path + ".stall_s", stall_s);
   CheckInRange(path + ".stall_block_m", stall_block_m, 1.0, 50.0);
   CheckInRange(path + ".clear_seen_free_m", clear_seen_free_m, 0.0, 50.0);
+  CheckInRange(path + ".clear_margin_per_m", clear_margin_per_m, 0.0, 1.0);
 }
 
 Guidance::Guidance(const GuidanceOptions& options) : options_(options) {
@@ -233,13 +234,15 @@ void Guidance::ClearSeenFree(const Eigen::Vector3d& p_WV, const DepthHistory& hi
       // Only cells blocked by returns alone: the stall escape's closures stay.
       if (!raw_[cell] || stalled_[cell]) continue;
       const Eigen::Vector2d centre = Centre(cell);
-      if ((centre - p_WV.head<2>()).norm() > R) continue;
+      const double d = (centre - p_WV.head<2>()).norm();
+      if (d > R) continue;
+      const double ball = r + options_.clear_margin_per_m * d * d;
       for (std::uint32_t bits = slices_[cell] & mask_; bits != 0; bits &= bits - 1) {
         const int s = __builtin_ctz(bits);
         const Eigen::Vector3d p(centre.x(), centre.y(), z_lo + (s + 0.5) * h);
         // The newest frame must see the centre, so that only what is in view is cleared.
         if (history.Visibility(p, 0) == QueryStatus::kFree &&
-            history.IsFree(p, r) == QueryStatus::kFree) {
+            history.IsFree(p, ball) == QueryStatus::kFree) {
           slices_[cell] &= ~(1u << s);
           ++stats_.cleared_slices;
         }

@@ -94,6 +94,11 @@ struct GuidanceOptions {
   /// return for the whole flight, so without this they close passages that are open. Closures
   /// of the stall escape are kept. 0 = off (the default: every return kept).
   double clear_seen_free_m = 0.0;
+  /// The clearing ball grows with the cell's range d from the vehicle by this times d^2 [1/m]:
+  /// stereo's depth error grows as d^2 (a D455 at 424x240: sigma = 0.004 d^2, docs/sensing.md),
+  /// and a ball narrower than that scatter passes beside a far obstacle's returns. 0 = the
+  /// cell-slice's own ball at every range.
+  double clear_margin_per_m = 0.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -114,6 +119,7 @@ struct GuidanceOptions {
     a->Visit("stall_s", &stall_s);
     a->Visit("stall_block_m", &stall_block_m);
     a->Visit("clear_seen_free_m", &clear_seen_free_m);
+    a->Visit("clear_margin_per_m", &clear_margin_per_m);
   }
   void Validate(const std::string& path = "guidance") const;
 };

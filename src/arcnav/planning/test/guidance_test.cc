@@ -279,6 +279,31 @@ TEST(Guidance, ClearingWhatTheHistorySeesFreeOpensTheMapAndKeepsWhatItShows) {
   EXPECT_EQ(stats.cleared_cells, 0);
 }
 
+// clear_margin_per_m: stereo measures a far wall with a scatter growing as d^2, so a frame may
+// put it 0.4 m behind where an earlier frame did. The cell-slice's own ball (0.22 m) fits
+// between the two and clears the wall at 6 m; the ball grown with range does not, and still
+// clears a near wall with the same 0.4 m between the frames.
+TEST(Guidance, TheClearingBallGrowsWithRangeSoAFarWallsScatterIsNotSeenThrough) {
+  const auto cleared = [](double wall_m, double margin_per_m) {
+    GuidanceOptions options;
+    options.clear_seen_free_m = 8.0;
+    options.clear_margin_per_m = margin_per_m;
+    Guidance guidance(options);
+    guidance.SetGoal(kGoal, kStart);
+    guidance.Insert(WallFrame(kStart, wall_m, 1.0));
+    guidance.Update(kStart, 0.0);
+    DepthHistory history;
+    DepthFrame farther = WallFrame(kStart, wall_m + 0.4, 1.0);
+    farther.stamp_ns = kNsPerSecond;
+    history.Insert(farther);
+    guidance.Update(kStart, 1.0, &history);
+    return guidance.stats().cleared_cells;
+  };
+  EXPECT_GT(cleared(6.0, 0.0), 4);    // the 2 m wall's 8 cells at 0.25 m, less its ends
+  EXPECT_EQ(cleared(6.0, 0.008), 0);  // a 0.51 m ball at 6 m reaches the farther returns
+  EXPECT_GT(cleared(2.0, 0.008), 4);  // 0.25 m at 2 m does not
+}
+
 TEST(Guidance, BadInputIsNamed) {
   Guidance guidance;
   const double nan = std::nan("");
@@ -308,6 +333,9 @@ TEST(Guidance, BadInputIsNamed) {
   EXPECT_THROW(Guidance{bad}, InputError);
   bad = GuidanceOptions();
   bad.clear_seen_free_m = -1.0;
+  EXPECT_THROW(Guidance{bad}, InputError);
+  bad = GuidanceOptions();
+  bad.clear_margin_per_m = std::nan("");
   EXPECT_THROW(Guidance{bad}, InputError);
 }
 

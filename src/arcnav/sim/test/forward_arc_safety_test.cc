@@ -297,6 +297,8 @@ void FlyRealisticChecked(const std::vector<RealisticCase>& cases, double time_ca
     config["forward_arc"]["history"]["no_return_policy"] = c.no_return_policy;
     config["forward_arc"]["guidance"]["edge_window_px"] = 2;  // as vehicle.yaml and the specs
     config["forward_arc"]["guidance"]["max_depth_m"] = 6.0;
+    config["forward_arc"]["guidance"]["clear_seen_free_m"] = 6.0;
+    config["forward_arc"]["guidance"]["clear_margin_per_m"] = 0.008;
     config["forward_arc"]["odometry_jump_m"] = 0.05;
     config["forward_arc"]["max_sideways_speed_mps"] = 0.5;
     config["forward_arc"]["history"]["newer_returns_count"] = true;

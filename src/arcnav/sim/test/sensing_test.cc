@@ -4,6 +4,7 @@
 
 #include "arcnav/sim/sensing.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -641,6 +642,7 @@ TEST(StereoDepthModel, Avx2VariantGivesTheSameBitsAsTheDefault) {
   ThinStructureOptions invalid_thin;
   invalid_thin.replacement = ThinReplacement::kInvalid;
   int frames = 0;
+  long long flagged = 0;
   for (const ThinStructureOptions& thin : {ThinStructureOptions{}, invalid_thin}) {
     StereoDepthModel a(StereoDepthOptions{}, thin, 21), b(StereoDepthOptions{}, thin, 21);
     for (int k = 0; k < 8; ++k) {
@@ -656,11 +658,14 @@ TEST(StereoDepthModel, Avx2VariantGivesTheSameBitsAsTheDefault) {
       ASSERT_EQ(fa.depth_m.size(), fb.depth_m.size());
       EXPECT_EQ(std::memcmp(fa.depth_m.data(), fb.depth_m.data(), fa.depth_m.size() * 4), 0)
           << "frame " << k;
+      EXPECT_EQ(fa.beyond_range, fb.beyond_range) << "frame " << k;  // the surviving flags
+      flagged += std::count(fa.beyond_range.begin(), fa.beyond_range.end(), std::uint8_t{1});
       EXPECT_NE(fa.depth_m, ideal.depth_m);  // the model did something
       ++frames;
     }
   }
   EXPECT_GE(frames, 10);
+  EXPECT_GT(flagged, 1000);  // the floor beyond the range: the flags' pass was compared too
   // Apply runs the dispatched variant (AVX2 on this CPU): the same bits as the default's.
   EXPECT_EQ(StereoDepthModel::DispatchedIsa(), StereoDepthModel::Isa::kAvx2);
   const DepthFrame ideal = camera.Render(
