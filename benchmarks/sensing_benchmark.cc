@@ -41,18 +41,27 @@ std::vector<Eigen::Isometry3d> FlightPoses(const SceneInstance& s) {
   return poses;
 }
 
+// The first 64 rendered frames of a flight through the forest (ρ = 0.1, no branches).
+const std::vector<DepthFrame>& FlightFrames() {
+  static const std::vector<DepthFrame> frames = [] {
+    const SceneInstance& s = Forest(0.0);
+    const DepthCamera camera;
+    std::vector<DepthFrame> f;
+    for (const auto& X : FlightPoses(s)) {
+      if (f.size() >= 64) break;
+      f.push_back(camera.Render(s.scene, X, 0));
+    }
+    return f;
+  }();
+  return frames;
+}
+
 // The fast model on rendered forest frames (rendered once, outside the timing; each iteration
 // copies a frame, ≈ 5 µs, see BM_CopyFrame, and applies the model). Arg: 0 every part at its
 // defaults; 1 without thin structure; 2 without flying pixels; 3 without occlusion; 4 noise,
 // quantization and dropouts alone; 5 thin structure alone.
 void BM_FastStereoModel(benchmark::State& state) {
-  const SceneInstance& s = Forest(0.0);
-  const DepthCamera camera;
-  std::vector<DepthFrame> frames;
-  for (const auto& X : FlightPoses(s)) {
-    if (frames.size() >= 64) break;
-    frames.push_back(camera.Render(s.scene, X, 0));
-  }
+  const std::vector<DepthFrame>& frames = FlightFrames();
   SensingOptions sensing;  // the defaults
   const int parts = static_cast<int>(state.range(0));
   if (parts == 1) sensing.thin_structure.enabled = false;
@@ -70,6 +79,29 @@ void BM_FastStereoModel(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_FastStereoModel)->DenseRange(0, 5)->Unit(benchmark::kMicrosecond);
+
+// The fast model at its defaults through each compiled variant (Arg: 0 baseline x86-64, 1 AVX2,
+// 2 AVX-512; the same bits, StereoDepthModel.VectorVariantsGiveTheSameBitsAsTheDefault).
+// BM_FastStereoModel/0 runs the dispatched one.
+void BM_FastStereoModelIsa(benchmark::State& state) {
+  const auto isa = static_cast<StereoDepthModel::Isa>(state.range(0));
+  if (!StereoDepthModel::Supports(isa)) {
+    state.SkipWithError("this CPU lacks the variant's instructions");
+    return;
+  }
+  const std::vector<DepthFrame>& frames = FlightFrames();
+  const SensingOptions sensing;  // the defaults
+  StereoDepthModel model(sensing.depth, sensing.thin_structure, 1);
+  DepthFrame frame;
+  long long k = 0;
+  for (auto _ : state) {
+    frame = frames[k % frames.size()];
+    model.ApplyWith(isa, k++, &frame);
+    benchmark::DoNotOptimize(frame.depth_m.data());
+  }
+  state.SetLabel(ToString(isa));
+}
+BENCHMARK(BM_FastStereoModelIsa)->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
 
 void BM_CopyFrame(benchmark::State& state) {
   const SceneInstance& s = Forest(0.0);

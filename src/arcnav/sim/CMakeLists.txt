@@ -14,9 +14,10 @@ target_link_libraries(arcnav_sim PRIVATE opencv_core opencv_calib3d opencv_imgpr
 target_include_directories(arcnav_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # The stereo model's passes are branch-free loops over rows; these let GCC vectorise them (as
-# for the depth camera, scene/CMakeLists.txt).
+# for the depth camera, scene/CMakeLists.txt). No contraction: AVX-512F has fused multiply-adds
+# of its own, and the model's AVX-512 variant must compute the baseline's bits.
 set_source_files_properties(sensing.cc PROPERTIES COMPILE_OPTIONS
-                            "-fno-math-errno;-fno-trapping-math")
+                            "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 
 arcnav_add_test(sim_test
   SOURCES test/trial_test.cc test/forward_arc_safety_test.cc test/guidance_trial_test.cc

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <type_traits>
 
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
@@ -47,19 +48,112 @@ inline Eigen::Matrix3d YawRotation(double yaw) {
 
 // A flat-window opening (erosion, then dilation, width w) of one line of n samples:
 // out[i] = max_{j<w} min_{l<w} a[clamp(i - j + l)]. Removes peaks narrower than w, keeps
-// plateaus at least w wide, ramps and steps exactly. `e` (n samples) holds the erosion.
-ARCNAV_ALWAYS_INLINE void OpenLine(const float* a, int n, int w, float* e, float* out) {
-  for (int u = 0; u < n; ++u) e[u] = a[u];
-  for (int l = 1; l < w; ++l) {
-    const int inner = std::max(n - l, 0);
-    for (int u = 0; u < inner; ++u) e[u] = std::min(e[u], a[u + l]);
-    for (int u = inner; u < n; ++u) e[u] = std::min(e[u], a[n - 1]);
+// plateaus at least w wide, ramps and steps exactly. `e` (n samples) holds the erosion. kW > 0
+// fixes w at compile time (one fused loop per half, w loads each); kW = 0 takes the runtime w.
+// Either way every sample is the same sequence of std::min, then of std::max (l, j ascending).
+template <int kW>
+ARCNAV_ALWAYS_INLINE void OpenLine(const float* a, int n, int w_runtime, float* e, float* out) {
+  const int w = kW > 0 ? kW : w_runtime;
+  const int inner = std::max(n - (w - 1), 0);
+  // a, e and out are distinct rows: no dependence between iterations.
+#pragma GCC ivdep
+  for (int u = 0; u < inner; ++u) {
+    float m = a[u];
+    for (int l = 1; l < w; ++l) m = std::min(m, a[u + l]);
+    e[u] = m;
   }
-  for (int u = 0; u < n; ++u) out[u] = e[u];
-  for (int j = 1; j < w; ++j) {
-    const int lead = std::min(j, n);
-    for (int u = 0; u < lead; ++u) out[u] = std::max(out[u], e[0]);
-    for (int u = lead; u < n; ++u) out[u] = std::max(out[u], e[u - j]);
+  for (int u = inner; u < n; ++u) {
+    float m = a[u];
+    for (int l = 1; l < w; ++l) m = std::min(m, a[std::min(u + l, n - 1)]);
+    e[u] = m;
+  }
+  const int lead = std::min(w - 1, n);
+  for (int u = 0; u < lead; ++u) {
+    float m = e[u];
+    for (int j = 1; j < w; ++j) m = std::max(m, e[std::max(u - j, 0)]);
+    out[u] = m;
+  }
+#pragma GCC ivdep
+  for (int u = lead; u < n; ++u) {
+    float m = e[u];
+    for (int j = 1; j < w; ++j) m = std::max(m, e[u - j]);
+    out[u] = m;
+  }
+}
+
+// The thin-structure pass: the opening of the disparity image d (width × height) along rows
+// (into o), then along columns, and the loss test of every pixel against it: what the opening
+// lowered by more than the tolerance is lost (replaced by the opening, the background around
+// it), and also invalid if `to_invalid` is 1. The column erosion of row v is over rows
+// v..v+w−1 (clamped) into e_col's row v; the dilation of row v over the erosions of rows
+// v−w+1..v (computed already); `row_a` is a row of scratch.
+template <int kW>
+ARCNAV_ALWAYS_INLINE void ThinPass(int w_runtime, int width, int height, float to_invalid, float* d,
+                                   float* o, float* e_col, float* row_a, float* invalid) {
+  const int w = kW > 0 ? kW : w_runtime;
+  const std::size_t W = static_cast<std::size_t>(width);
+  for (int v = 0; v < height; ++v) OpenLine<kW>(d + v * W, width, w, row_a, o + v * W);
+  constexpr int kMaxW = kW > 0 ? kW : 1;
+  for (int v = 0; v < height; ++v) {
+    float* e = e_col + v * W;
+    const float* below[kMaxW];  // rows v..v+w−1 of the row opening (clamped), kW > 0
+    const float* above[kMaxW];  // the erosions of rows v..v−w+1 (clamped), kW > 0
+    for (int l = 0; l < kMaxW; ++l) {
+      below[l] = o + std::min(v + l, height - 1) * W;
+      above[l] = e_col + std::max(v - l, 0) * W;
+    }
+    // The arrays are distinct (d, o, e_col, invalid): no dependence between iterations.
+#pragma GCC ivdep
+    for (int u = 0; u < width; ++u) {
+      float m = o[v * W + u];
+      if constexpr (kW > 0) {
+        for (int l = 1; l < kW; ++l) m = std::min(m, below[l][u]);
+      } else {
+        for (int l = 1; l < w; ++l) m = std::min(m, o[std::min(v + l, height - 1) * W + u]);
+      }
+      e[u] = m;
+    }
+    float* dv = d + v * W;
+    float* iv = invalid + v * W;
+#pragma GCC ivdep
+    for (int u = 0; u < width; ++u) {
+      float opened = e[u];
+      if constexpr (kW > 0) {
+        for (int j = 1; j < kW; ++j) opened = std::max(opened, above[j][u]);
+      } else {
+        for (int j = 1; j < w; ++j) opened = std::max(opened, e_col[std::max(v - j, 0) * W + u]);
+      }
+      const float lost = dv[u] - opened > kThinToleranceDisparityPx ? 1.0f : 0.0f;
+      iv[u] = std::max(iv[u], lost * to_invalid);
+      dv[u] += lost * (opened - dv[u]);
+    }
+  }
+}
+
+// The occlusion of one row of n disparities d (0: no return) into `invalid`. A pixel at column
+// u with disparity d[u] is matched at x[u] = u − d[u] in the right image: when x[u] exceeds
+// m[u], the least x[u'] of the pixels to its right (u' > u), a nearer surface to its right
+// hides it from the right imager (the band left of a foreground's left edge is
+// f·B·(1/z_near − 1/z_far) px wide); x[u] < 0 falls left of the right image. m is a suffix
+// minimum, computed by doubling (window L: the least of x[u+1..u+L]) over two rows of scratch,
+// y and t, so that every pass vectorises. A window of the row's largest disparity suffices: a
+// pixel farther right, u' > u + max d, has x[u'] > u >= x[u], so it never decides the test.
+ARCNAV_ALWAYS_INLINE void OcclusionRow(const float* d, int n, float* y, float* t, float* invalid) {
+  // The largest disparity, as integers: the bits of non-negative floats are ordered as their
+  // values, and an integer maximum vectorises (a float one needs -ffinite-math-only).
+  std::int32_t d_max_bits = 0;
+  for (int u = 0; u < n; ++u) d_max_bits = std::max(d_max_bits, std::bit_cast<std::int32_t>(d[u]));
+  const float d_max = std::bit_cast<float>(d_max_bits);
+  for (int u = 0; u + 1 < n; ++u) y[u] = static_cast<float>(u + 1) - d[u + 1];
+  if (n > 0) y[n - 1] = std::numeric_limits<float>::infinity();
+  for (int L = 1; static_cast<float>(L) < d_max && L < n; L *= 2) {
+    for (int u = 0; u < n - L; ++u) t[u] = std::min(y[u], y[u + L]);
+    for (int u = std::max(n - L, 0); u < n; ++u) t[u] = y[u];
+    std::swap(y, t);
+  }
+  for (int u = 0; u < n; ++u) {
+    const float x = static_cast<float>(u) - d[u];
+    invalid[u] = (d[u] > 0.0f) & ((x > y[u]) | (x < 0.0f)) ? 1.0f : 0.0f;
   }
 }
 
@@ -230,19 +324,33 @@ StereoDepthModel::StereoDepthModel(const StereoDepthOptions& depth,
 
 namespace {
 
-// The model's passes (StereoDepthModel::Apply), compiled twice: for the baseline x86-64 and for
-// AVX2 (eight lanes and native 32-bit multiplies for the hashes), dispatched once per process
-// by __builtin_cpu_supports. Every pass is elementwise or a running minimum, and GCC's "avx2"
-// target has no FMA, so both variants compute the same bits on any machine
-// (StereoDepthModel.Avx2VariantGivesTheSameBitsAsTheDefault). The body and the helpers it calls
-// are always inlined so that each variant vectorises its own copy of every loop.
-ARCNAV_ALWAYS_INLINE void ApplyStereoModelBody(const StereoDepthOptions& depth,
-                                               const ThinStructureOptions& thin, std::uint64_t seed,
-                                               long long frame_index, const std::uint8_t* beyond,
-                                               DepthFrame* frame, std::vector<float>* disparity,
-                                               std::vector<float>* opened,
-                                               std::vector<float>* scratch,
-                                               std::vector<float>* invalid_mask) {
+// The arguments of one compiled variant of the model (below).
+struct StereoModelCall {
+  const StereoDepthOptions* depth;
+  const ThinStructureOptions* thin;
+  std::uint64_t seed;
+  long long frame_index;
+  const std::uint8_t* beyond_in;  // the frame's flags before the model, or nullptr
+  DepthFrame* frame;
+  std::vector<float>*disparity, *opened, *scratch, *invalid;
+  std::uint64_t flag_key;    // the flags' dropout draw
+  double p_drop;             // its probability
+  std::uint8_t* beyond_out;  // the surviving flags (n), when beyond_in is not nullptr
+};
+
+// The model's passes (StereoDepthModel::Apply), compiled three times: for the baseline x86-64,
+// for AVX2 (eight lanes and native 32-bit multiplies for the hashes) and for AVX-512 (sixteen
+// lanes), dispatched once per process by __builtin_cpu_supports. Every pass is elementwise or
+// a running minimum or maximum, and GCC's "avx2" and "avx512f" targets have no FMA, so every
+// variant computes the same bits on any machine
+// (StereoDepthModel.VectorVariantsGiveTheSameBitsAsTheDefault). The body and the helpers it
+// calls are always inlined so that each variant vectorises its own copy of every loop.
+ARCNAV_ALWAYS_INLINE void ApplyStereoPasses(const StereoDepthOptions& depth,
+                                            const ThinStructureOptions& thin, std::uint64_t seed,
+                                            long long frame_index, const std::uint8_t* beyond,
+                                            DepthFrame* frame, std::vector<float>* disparity,
+                                            std::vector<float>* opened, std::vector<float>* scratch,
+                                            std::vector<float>* invalid_mask) {
   const CameraIntrinsics& k = frame->intrinsics;
   const int width = k.width_px, height = k.height_px;
   const std::size_t n = static_cast<std::size_t>(width) * height;
@@ -281,26 +389,8 @@ ARCNAV_ALWAYS_INLINE void ApplyStereoModelBody(const StereoDepthOptions& depth,
   }
 
   if (depth.enabled && depth.occlusion) {
-    // A pixel at column u with disparity d is matched at u − d in the right image. Scanning
-    // right to left, m is the least u' − d' of the pixels to its right: when u − d > m a
-    // nearer surface to its right hides it from the right imager (the band left of a
-    // foreground's left edge is f·B·(1/z_near − 1/z_far) px wide), and u − d < 0 falls left of
-    // the right image. Eight rows at a time: eight independent running minima.
-    constexpr int kRows = 8;
-    for (int v0 = 0; v0 < height; v0 += kRows) {
-      const int rows = std::min(kRows, height - v0);
-      float m[kRows];
-      for (float& x : m) x = std::numeric_limits<float>::infinity();
-      const std::size_t base = static_cast<std::size_t>(v0) * W;
-      for (int u = width - 1; u >= 0; --u) {
-        const float fu = static_cast<float>(u);
-        for (int r = 0; r < rows; ++r) {
-          const std::size_t i = base + static_cast<std::size_t>(r) * W + u;
-          const float x = fu - d[i];
-          invalid[i] = (d[i] > 0.0f) & ((x > m[r]) | (x < 0.0f)) ? 1.0f : 0.0f;
-          m[r] = std::min(m[r], x);
-        }
-      }
+    for (int v = 0; v < height; ++v) {
+      OcclusionRow(d + v * W, width, row_a, row_b, invalid + v * W);
     }
   } else {
     std::fill(invalid, invalid + n, 0.0f);
@@ -309,32 +399,28 @@ ARCNAV_ALWAYS_INLINE void ApplyStereoModelBody(const StereoDepthOptions& depth,
   // Thin structure: open along rows, then along columns; what the opening lowered by more than
   // the tolerance is lost (replaced by the opening: the background around it).
   if (thin.enabled && thin.min_width_px > 1) {
-    const int w = thin.min_width_px;
-    for (int v = 0; v < height; ++v) OpenLine(d + v * W, width, w, row_a, o + v * W);
     const float to_invalid = thin.replacement == ThinReplacement::kInvalid ? 1.0f : 0.0f;
-    for (int v = 0; v < height; ++v) {
-      // Erosion of row v over rows v..v+w−1 (clamped), then dilation over the erosions of rows
-      // v−w+1..v (computed already), then the loss test against row v's own disparity.
-      float* e = e_col + v * W;
-      const float* a = o + v * W;
-      for (int u = 0; u < width; ++u) e[u] = a[u];
-      for (int l = 1; l < w; ++l) {
-        const float* b = o + std::min(v + l, height - 1) * W;
-        for (int u = 0; u < width; ++u) e[u] = std::min(e[u], b[u]);
-      }
-      float* opened_row = row_b;
-      for (int u = 0; u < width; ++u) opened_row[u] = e[u];
-      for (int j = 1; j < w; ++j) {
-        const float* b = e_col + std::max(v - j, 0) * W;
-        for (int u = 0; u < width; ++u) opened_row[u] = std::max(opened_row[u], b[u]);
-      }
-      float* dv = d + v * W;
-      float* iv = invalid + v * W;
-      for (int u = 0; u < width; ++u) {
-        const float lost = dv[u] - opened_row[u] > kThinToleranceDisparityPx ? 1.0f : 0.0f;
-        iv[u] = std::max(iv[u], lost * to_invalid);
-        dv[u] += lost * (opened_row[u] - dv[u]);
-      }
+    // A fixed width compiles into fused loops (ThinPass); others take the runtime width.
+    const int w = thin.min_width_px;
+    switch (w) {
+      case 2:
+        ThinPass<2>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
+        break;
+      case 3:
+        ThinPass<3>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
+        break;
+      case 4:
+        ThinPass<4>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
+        break;
+      case 5:
+        ThinPass<5>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
+        break;
+      case 6:
+        ThinPass<6>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
+        break;
+      default:
+        ThinPass<0>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
+        break;
     }
   }
 
@@ -414,22 +500,56 @@ ARCNAV_ALWAYS_INLINE void ApplyStereoModelBody(const StereoDepthOptions& depth,
   (void)row_d;
 }
 
-void ApplyStereoModelDefault(const StereoDepthOptions& depth, const ThinStructureOptions& thin,
-                             std::uint64_t seed, long long frame_index, const std::uint8_t* beyond,
-                             DepthFrame* frame, std::vector<float>* disparity,
-                             std::vector<float>* opened, std::vector<float>* scratch,
-                             std::vector<float>* invalid_mask) {
-  ApplyStereoModelBody(depth, thin, seed, frame_index, beyond, frame, disparity, opened, scratch,
-                       invalid_mask);
+// The flags that survive the model (`out`, n pixels): flagged in `in`, valid in the matcher's
+// passes, no return within range, and not dropped: a draw of its own, kept where
+// UnitUniform(SplitMix64(key ^ i)) >= p_drop, in the exact integer form
+// (SplitMix64(key ^ i) >> 11) >= ceil(p_drop · 2⁵³) so that the loop vectorises. Returns
+// whether any flag survives.
+ARCNAV_ALWAYS_INLINE bool SurvivingFlags(const std::uint8_t* in, const float* invalid,
+                                         const float* z, std::size_t n, std::uint64_t key,
+                                         double p_drop, std::uint8_t* out) {
+  std::uint8_t any = 0;
+  if (p_drop > 0.0) {
+    const auto threshold = static_cast<std::uint64_t>(std::ceil(std::min(p_drop, 1.0) * 0x1.0p53));
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool kept = (SplitMix64(key ^ i) >> 11) >= threshold;
+      const auto f =
+          static_cast<std::uint8_t>((in[i] != 0) & (invalid[i] == 0.0f) & (z[i] == 0.0f) & kept);
+      out[i] = f;
+      any |= f;
+    }
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto f =
+          static_cast<std::uint8_t>((in[i] != 0) & (invalid[i] == 0.0f) & (z[i] == 0.0f));
+      out[i] = f;
+      any |= f;
+    }
+  }
+  return any != 0;
 }
 
-__attribute__((target("avx2"))) void ApplyStereoModelAvx2(
-    const StereoDepthOptions& depth, const ThinStructureOptions& thin, std::uint64_t seed,
-    long long frame_index, const std::uint8_t* beyond, DepthFrame* frame,
-    std::vector<float>* disparity, std::vector<float>* opened, std::vector<float>* scratch,
-    std::vector<float>* invalid_mask) {
-  ApplyStereoModelBody(depth, thin, seed, frame_index, beyond, frame, disparity, opened, scratch,
-                       invalid_mask);
+// One compiled variant of the model: the passes, then (when the frame had beyond-range flags)
+// the flags that survive them; returns whether any does.
+ARCNAV_ALWAYS_INLINE bool ApplyStereoModelBody(const StereoModelCall& c) {
+  ApplyStereoPasses(*c.depth, *c.thin, c.seed, c.frame_index, c.beyond_in, c.frame, c.disparity,
+                    c.opened, c.scratch, c.invalid);
+  if (c.beyond_in == nullptr) return false;
+  return SurvivingFlags(c.beyond_in, c.invalid->data(), c.frame->depth_m.data(),
+                        c.frame->depth_m.size(), c.flag_key, c.p_drop, c.beyond_out);
+}
+
+bool ApplyStereoModelDefault(const StereoModelCall& c) { return ApplyStereoModelBody(c); }
+
+__attribute__((target("avx2"))) bool ApplyStereoModelAvx2(const StereoModelCall& c) {
+  return ApplyStereoModelBody(c);
+}
+
+// Sixteen lanes, native 64-bit multiplies for the flags' hash; the 512-bit vectors are
+// preferred (GCC's generic tuning would otherwise keep 256-bit ones).
+__attribute__((target("avx512f,avx512bw,avx512dq,avx512vl,prefer-vector-width=512"))) bool
+ApplyStereoModelAvx512(const StereoModelCall& c) {
+  return ApplyStereoModelBody(c);
 }
 
 bool CpuHasAvx2() {
@@ -440,20 +560,51 @@ bool CpuHasAvx2() {
   return has;
 }
 
-}  // namespace
-
-StereoDepthModel::Isa StereoDepthModel::DispatchedIsa() {
-  return CpuHasAvx2() ? Isa::kAvx2 : Isa::kDefault;
+bool CpuHasAvx512() {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") != 0 && __builtin_cpu_supports("avx512bw") != 0 &&
+           __builtin_cpu_supports("avx512dq") != 0 && __builtin_cpu_supports("avx512vl") != 0;
+  }();
+  return has;
 }
 
-bool StereoDepthModel::Supports(Isa isa) { return isa == Isa::kDefault || CpuHasAvx2(); }
+}  // namespace
+
+const char* ToString(StereoDepthModel::Isa isa) {
+  switch (isa) {
+    case StereoDepthModel::Isa::kDefault:
+      return "x86-64";
+    case StereoDepthModel::Isa::kAvx2:
+      return "avx2";
+    case StereoDepthModel::Isa::kAvx512:
+      return "avx512";
+  }
+  return "?";
+}
+
+StereoDepthModel::Isa StereoDepthModel::DispatchedIsa() {
+  return CpuHasAvx512() ? Isa::kAvx512 : CpuHasAvx2() ? Isa::kAvx2 : Isa::kDefault;
+}
+
+bool StereoDepthModel::Supports(Isa isa) {
+  switch (isa) {
+    case Isa::kDefault:
+      return true;
+    case Isa::kAvx2:
+      return CpuHasAvx2();
+    case Isa::kAvx512:
+      return CpuHasAvx512();
+  }
+  return false;
+}
 
 void StereoDepthModel::Apply(long long frame_index, DepthFrame* frame) {
   ApplyWith(DispatchedIsa(), frame_index, frame);
 }
 
 void StereoDepthModel::ApplyWith(Isa isa, long long frame_index, DepthFrame* frame) {
-  ARCNAV_THROW_UNLESS(Supports(isa), "StereoDepthModel: this CPU has no AVX2");
+  ARCNAV_THROW_UNLESS(Supports(isa), "StereoDepthModel: this CPU has no " << ToString(isa));
   beyond_in_.swap(frame->beyond_range);
   frame->beyond_range.clear();
   const std::size_t n = frame->depth_m.size();
@@ -461,33 +612,27 @@ void StereoDepthModel::ApplyWith(Isa isa, long long frame_index, DepthFrame* fra
   ARCNAV_THROW_UNLESS(
       !far || beyond_in_.size() == n,
       "StereoDepthModel: " << beyond_in_.size() << " beyond-range flags for " << n << " pixels");
-  const auto apply = isa == Isa::kAvx2 ? ApplyStereoModelAvx2 : ApplyStereoModelDefault;
-  apply(depth_, thin_, seed_, frame_index, far ? beyond_in_.data() : nullptr, frame, &disparity_,
-        &opened_, &scratch_, &invalid_);
-  if (!far) return;
-  // The flags that survive: valid in the matcher's passes, no return within range, and not
-  // dropped (a draw of its own, at the far range's dropout probability when depth is enabled).
-  // First the candidates, in a loop that vectorises (through local pointers: a byte store may
-  // alias anything, so member reads would be reloaded per pixel); then the draw, a 64-bit hash
-  // that does not vectorise, only for the candidates (UnitUniform >= 0: with p_drop = 0 nothing
-  // is dropped).
-  const std::uint64_t key =
+  if (far) frame->beyond_range.resize(n);
+  StereoModelCall call;
+  call.depth = &depth_;
+  call.thin = &thin_;
+  call.seed = seed_;
+  call.frame_index = frame_index;
+  call.beyond_in = far ? beyond_in_.data() : nullptr;
+  call.frame = frame;
+  call.disparity = &disparity_;
+  call.opened = &opened_;
+  call.scratch = &scratch_;
+  call.invalid = &invalid_;
+  // The surviving flags' dropouts: at the far range's probability when depth is enabled.
+  call.flag_key =
       SplitMix64(seed_ ^ 0xBE70ADULL ^ SplitMix64(static_cast<std::uint64_t>(frame_index)));
-  const double p_drop = depth_.enabled ? depth_.dropout_probability_at_max_range : 0.0;
-  frame->beyond_range.resize(n);
-  const std::uint8_t* in = beyond_in_.data();
-  const float* invalid = invalid_.data();
-  const float* z = frame->depth_m.data();
-  std::uint8_t* out = frame->beyond_range.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    out[i] = static_cast<std::uint8_t>((in[i] != 0) & (invalid[i] == 0.0f) & (z[i] == 0.0f));
-  }
-  if (p_drop > 0.0) {
-    for (std::size_t i = 0; i < n; ++i) {
-      if (out[i] != 0) out[i] = UnitUniform(SplitMix64(key ^ i)) >= p_drop ? 1 : 0;
-    }
-  }
-  if (std::find(out, out + n, std::uint8_t{1}) == out + n) frame->beyond_range.clear();
+  call.p_drop = depth_.enabled ? depth_.dropout_probability_at_max_range : 0.0;
+  call.beyond_out = far ? frame->beyond_range.data() : nullptr;
+  const auto apply = isa == Isa::kAvx512 ? ApplyStereoModelAvx512
+                     : isa == Isa::kAvx2 ? ApplyStereoModelAvx2
+                                         : ApplyStereoModelDefault;
+  if (!apply(call)) frame->beyond_range.clear();
 }
 
 // ---- The odometry error model -------------------------------------------------------------

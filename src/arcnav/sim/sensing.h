@@ -367,9 +367,9 @@ struct SensingOptions {
 std::uint64_t SensingSeed(std::uint64_t seed, int pair, int run);
 
 /// The fast stereo model (StereoDepthOptions, ThinStructureOptions) applied to rendered frames.
-/// Costs ≈ 0.4–0.6 ms per 424×240 frame on one core (docs/sensing.md, "Cost"; the passes
-/// stream row by row and vectorise, with an AVX2 variant). Not thread-safe (scratch buffers);
-/// one per simulator.
+/// Costs ≈ 0.28 ms per 424×240 frame on one core with AVX-512, 0.45 ms with AVX2 only
+/// (docs/sensing.md, "Cost"; the passes stream row by row and vectorise, with AVX2 and AVX-512
+/// variants). Not thread-safe (scratch buffers): one per simulator.
 class StereoDepthModel {
  public:
   /// Validates the options. `seed`: the trial's SensingSeed.
@@ -384,10 +384,10 @@ class StereoDepthModel {
   /// only where it stays valid and survives a dropout at dropout_probability_at_max_range.
   void Apply(long long frame_index, DepthFrame* frame);
 
-  /// The two compiled variants of the model's passes: the baseline x86-64 and AVX2. Apply runs
-  /// DispatchedIsa() (AVX2 when the CPU has it, decided once per process); both give the same
-  /// bits (tested), so results do not depend on the machine.
-  enum class Isa { kDefault, kAvx2 };
+  /// The three compiled variants of the model's passes: the baseline x86-64, AVX2 and AVX-512
+  /// (F, BW, DQ, VL). Apply runs DispatchedIsa() (the widest the CPU has, decided once per
+  /// process); all give the same bits (tested), so results do not depend on the machine.
+  enum class Isa { kDefault, kAvx2, kAvx512 };
   static Isa DispatchedIsa();
   static bool Supports(Isa isa);
   /// Apply with the given variant; throws InputError if the CPU does not support it.
@@ -404,6 +404,9 @@ class StereoDepthModel {
   std::vector<float> invalid_;  // 1 = invalid (a float mask: the passes vectorise over floats)
   std::vector<std::uint8_t> beyond_in_;  // the frame's beyond_range flags before the model
 };
+
+/// "x86-64", "avx2" or "avx512".
+const char* ToString(StereoDepthModel::Isa isa);
 
 /// Statistics of ‖p̂ − p‖ over a flight, sampled at every control tick.
 struct OdometryErrorStats {

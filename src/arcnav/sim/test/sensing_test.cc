@@ -561,7 +561,7 @@ ReferenceFrame ReferenceStereoModel(const StereoDepthOptions& o, const ThinStruc
 
 TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
   // Forest frames with branches (every effect occurs), the defaults and variations of them,
-  // through both compiled variants: the model is exactly the reference above.
+  // through every compiled variant the CPU has: the model is exactly the reference above.
   SceneOptions options;
   options.forest.density_per_m2 = 0.1;
   options.forest.branches.per_trunk = 2.0;
@@ -569,7 +569,7 @@ TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
   const StartGoalPair& p = forest.pairs.front();
   const Eigen::Vector3d dir = (p.goal_W - p.start_W).normalized();
   const DepthCamera camera;
-  std::vector<std::pair<StereoDepthOptions, ThinStructureOptions>> variants(5);
+  std::vector<std::pair<StereoDepthOptions, ThinStructureOptions>> variants(7);
   variants[1].second.replacement = ThinReplacement::kInvalid;
   variants[1].second.min_width_px = 4;
   variants[2].first.disparity_step_px = 0.0;
@@ -578,7 +578,14 @@ TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
   variants[3].first.enabled = false;  // thin structure alone
   variants[4].first.flying_pixel_probability = 1.0;
   variants[4].first.edge_jump_px = 0.2;
+  variants[5].second.min_width_px = 3;  // the fixed widths' fused loops (2-6) and
+  variants[6].second.min_width_px = 8;  // the runtime width's
   int compared = 0;
+  int isas = 0;
+  for (const auto isa : {StereoDepthModel::Isa::kDefault, StereoDepthModel::Isa::kAvx2,
+                         StereoDepthModel::Isa::kAvx512}) {
+    isas += StereoDepthModel::Supports(isa);
+  }
   for (std::size_t vi = 0; vi < variants.size(); ++vi) {
     const auto& [o, t] = variants[vi];
     for (int k = 0, frames = 0; k < 12 && frames < 3; ++k) {
@@ -591,7 +598,8 @@ TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
       ++frames;
       const ReferenceFrame reference = ReferenceStereoModel(o, t, 17, k, ideal);
       const std::vector<float>& expected = reference.z;
-      for (const auto isa : {StereoDepthModel::Isa::kDefault, StereoDepthModel::Isa::kAvx2}) {
+      for (const auto isa : {StereoDepthModel::Isa::kDefault, StereoDepthModel::Isa::kAvx2,
+                             StereoDepthModel::Isa::kAvx512}) {
         if (!StereoDepthModel::Supports(isa)) continue;
         StereoDepthModel model(o, t, 17);
         DepthFrame f = ideal;
@@ -621,17 +629,17 @@ TEST(StereoDepthModel, EqualsAStraightforwardReferenceBitForBit) {
       }
     }
   }
-  EXPECT_EQ(compared, 30);
+  EXPECT_EQ(compared, 7 * 3 * isas);
 }
 
-TEST(StereoDepthModel, Avx2VariantGivesTheSameBitsAsTheDefault) {
-  // The model's passes are compiled twice (baseline x86-64 and AVX2, dispatched once per
-  // process): both variants, called explicitly, on forest frames with branches (edges, thin
-  // structure, occlusion, flying pixels, every part at its defaults and with thin structure
-  // made invalid), must agree bit for bit.
-  if (!StereoDepthModel::Supports(StereoDepthModel::Isa::kAvx2)) {
-    GTEST_SKIP() << "this CPU has no AVX2";
-  }
+TEST(StereoDepthModel, VectorVariantsGiveTheSameBitsAsTheDefault) {
+  // The model's passes are compiled three times (baseline x86-64, AVX2 and AVX-512, dispatched
+  // once per process): each vector variant the CPU has, called explicitly, on forest frames
+  // with branches (edges, thin structure, occlusion, flying pixels, every part at its defaults,
+  // with thin structure made invalid, and with a width that takes the runtime-width loops),
+  // must agree with the default bit for bit, depth and surviving beyond-range flags.
+  using Isa = StereoDepthModel::Isa;
+  if (!StereoDepthModel::Supports(Isa::kAvx2)) GTEST_SKIP() << "this CPU has no AVX2";
   SceneOptions options;
   options.forest.density_per_m2 = 0.1;
   options.forest.branches.per_trunk = 2.0;
@@ -639,42 +647,48 @@ TEST(StereoDepthModel, Avx2VariantGivesTheSameBitsAsTheDefault) {
   const StartGoalPair& p = forest.pairs.front();
   const Eigen::Vector3d dir = (p.goal_W - p.start_W).normalized();
   const DepthCamera camera;
-  ThinStructureOptions invalid_thin;
+  ThinStructureOptions invalid_thin, wide_thin;
   invalid_thin.replacement = ThinReplacement::kInvalid;
+  wide_thin.min_width_px = 9;  // beyond the fixed widths (2-6): the runtime-width loops
   int frames = 0;
   long long flagged = 0;
-  for (const ThinStructureOptions& thin : {ThinStructureOptions{}, invalid_thin}) {
-    StereoDepthModel a(StereoDepthOptions{}, thin, 21), b(StereoDepthOptions{}, thin, 21);
-    for (int k = 0; k < 8; ++k) {
-      Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
-      X_WB.translation() = p.start_W + 5.0 * k * dir;
-      X_WB.linear() = Eigen::AngleAxisd(std::atan2(dir.y(), dir.x()), Eigen::Vector3d::UnitZ())
-                          .toRotationMatrix();
-      if (forest.scene.DistanceToSurface(X_WB.translation()) < 0.5) continue;  // in a trunk
-      const DepthFrame ideal = camera.Render(forest.scene, X_WB, 0);
-      DepthFrame fa = ideal, fb = ideal;
-      a.ApplyWith(StereoDepthModel::Isa::kDefault, k, &fa);
-      b.ApplyWith(StereoDepthModel::Isa::kAvx2, k, &fb);
-      ASSERT_EQ(fa.depth_m.size(), fb.depth_m.size());
-      EXPECT_EQ(std::memcmp(fa.depth_m.data(), fb.depth_m.data(), fa.depth_m.size() * 4), 0)
-          << "frame " << k;
-      EXPECT_EQ(fa.beyond_range, fb.beyond_range) << "frame " << k;  // the surviving flags
-      flagged += std::count(fa.beyond_range.begin(), fa.beyond_range.end(), std::uint8_t{1});
-      EXPECT_NE(fa.depth_m, ideal.depth_m);  // the model did something
-      ++frames;
+  for (const ThinStructureOptions& thin : {ThinStructureOptions{}, invalid_thin, wide_thin}) {
+    for (const Isa isa : {Isa::kAvx2, Isa::kAvx512}) {
+      if (!StereoDepthModel::Supports(isa)) continue;
+      StereoDepthModel a(StereoDepthOptions{}, thin, 21), b(StereoDepthOptions{}, thin, 21);
+      for (int k = 0; k < 8; ++k) {
+        Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+        X_WB.translation() = p.start_W + 5.0 * k * dir;
+        X_WB.linear() = Eigen::AngleAxisd(std::atan2(dir.y(), dir.x()), Eigen::Vector3d::UnitZ())
+                            .toRotationMatrix();
+        if (forest.scene.DistanceToSurface(X_WB.translation()) < 0.5) continue;  // in a trunk
+        const DepthFrame ideal = camera.Render(forest.scene, X_WB, 0);
+        DepthFrame fa = ideal, fb = ideal;
+        a.ApplyWith(Isa::kDefault, k, &fa);
+        b.ApplyWith(isa, k, &fb);
+        ASSERT_EQ(fa.depth_m.size(), fb.depth_m.size());
+        EXPECT_EQ(std::memcmp(fa.depth_m.data(), fb.depth_m.data(), fa.depth_m.size() * 4), 0)
+            << ToString(isa) << " frame " << k;
+        EXPECT_EQ(fa.beyond_range, fb.beyond_range) << ToString(isa) << " frame " << k;
+        flagged += std::count(fa.beyond_range.begin(), fa.beyond_range.end(), std::uint8_t{1});
+        EXPECT_NE(fa.depth_m, ideal.depth_m);  // the model did something
+        ++frames;
+      }
     }
   }
-  EXPECT_GE(frames, 10);
+  EXPECT_GE(frames, 15);
   EXPECT_GT(flagged, 1000);  // the floor beyond the range: the flags' pass was compared too
-  // Apply runs the dispatched variant (AVX2 on this CPU): the same bits as the default's.
-  EXPECT_EQ(StereoDepthModel::DispatchedIsa(), StereoDepthModel::Isa::kAvx2);
+  // Apply runs the dispatched variant (the widest this CPU has): the default's bits.
+  EXPECT_NE(StereoDepthModel::DispatchedIsa(), Isa::kDefault);
+  EXPECT_EQ(StereoDepthModel::DispatchedIsa() == Isa::kAvx512,
+            StereoDepthModel::Supports(Isa::kAvx512));
   const DepthFrame ideal = camera.Render(
       forest.scene, Eigen::Translation3d(p.start_W) * Eigen::Isometry3d::Identity(), 0);
   StereoDepthModel a(StereoDepthOptions{}, ThinStructureOptions{}, 3);
   StereoDepthModel b(StereoDepthOptions{}, ThinStructureOptions{}, 3);
   DepthFrame fa = ideal, fb = ideal;
   a.Apply(7, &fa);
-  b.ApplyWith(StereoDepthModel::Isa::kDefault, 7, &fb);
+  b.ApplyWith(Isa::kDefault, 7, &fb);
   EXPECT_EQ(std::memcmp(fa.depth_m.data(), fb.depth_m.data(), fa.depth_m.size() * 4), 0);
 }
 
