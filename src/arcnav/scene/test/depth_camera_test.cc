@@ -296,6 +296,24 @@ TEST(DepthCamera, RendersFromSeveralThreadsIdentically) {
   for (const auto& f : frames) EXPECT_EQ(f.depth_m, reference.depth_m);
 }
 
+TEST(DepthCamera, The848x480FileKeepsTheFieldOfViewWithTwiceTheFocalLength) {
+  // config/d455_848x480.yaml (docs/ros.md): the default camera's field of view and ray through
+  // every pixel centre's corner, with f doubled, so a thin structure is twice as many pixels.
+  const YAML::Node file = LoadYamlFile(ARCNAV_SOURCE_DIR "/config/d455_848x480.yaml");
+  const DepthCameraOptions hi = LoadOptions<DepthCameraOptions>(file["camera"], "camera");
+  const CameraIntrinsics& k = DepthCameraOptions{}.intrinsics;
+  const CameraIntrinsics& h = hi.intrinsics;
+  EXPECT_EQ(h.width_px, 2 * k.width_px);
+  EXPECT_EQ(h.height_px, 2 * k.height_px);
+  EXPECT_DOUBLE_EQ(h.fx_px, 2 * k.fx_px);
+  EXPECT_DOUBLE_EQ(h.fy_px, 2 * k.fy_px);
+  EXPECT_DOUBLE_EQ(h.cx_px / h.fx_px, k.cx_px / k.fx_px);  // the same angles to the edges
+  EXPECT_DOUBLE_EQ(h.cy_px / h.fy_px, k.cy_px / k.fy_px);
+  EXPECT_EQ(h.min_range_m, k.min_range_m);
+  EXPECT_EQ(h.max_range_m, k.max_range_m);
+  EXPECT_NO_THROW(DepthCamera{hi});
+}
+
 TEST(DepthCamera, OptionsValidateAndMisuseThrows) {
   DepthCameraOptions o;
   o.quantization_m = -1;
