@@ -6,7 +6,6 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <type_traits>
 
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
@@ -127,6 +126,20 @@ ARCNAV_ALWAYS_INLINE void ThinPass(int w_runtime, int width, int height, float t
       iv[u] = std::max(iv[u], lost * to_invalid);
       dv[u] += lost * (opened - dv[u]);
     }
+  }
+}
+
+// ThinPass with w fixed at compile time when it is 2..kMaxFixed, with the runtime width
+// otherwise.
+template <int kMaxFixed>
+ARCNAV_ALWAYS_INLINE void ThinPassDispatch(int w, int width, int height, float to_invalid, float* d,
+                                           float* o, float* e_col, float* row_a, float* invalid) {
+  if constexpr (kMaxFixed < 2) {
+    ThinPass<0>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
+  } else if (w == kMaxFixed) {
+    ThinPass<kMaxFixed>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
+  } else {
+    ThinPassDispatch<kMaxFixed - 1>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
   }
 }
 
@@ -360,16 +373,15 @@ ARCNAV_ALWAYS_INLINE void ApplyStereoPasses(const StereoDepthOptions& depth,
   const std::size_t W = static_cast<std::size_t>(width);
   disparity->resize(n);
   opened->resize(n);
-  scratch->resize(n + 4 * W);
+  scratch->resize(n + 3 * W);
   invalid_mask->resize(n);
   float* z = frame->depth_m.data();
   float* d = disparity->data();
   float* o = opened->data();
   float* e_col = scratch->data();  // the column erosion, whole rows
-  float* row_a = e_col + n;        // four row buffers
+  float* row_a = e_col + n;        // three row buffers
   float* row_b = row_a + W;
   float* row_c = row_b + W;
-  float* row_d = row_c + W;
   float* invalid = invalid_mask->data();
   const float fB = static_cast<float>(k.fx_px * depth.baseline_m);
   const float min_z = static_cast<float>(k.min_range_m), max_z = static_cast<float>(k.max_range_m);
@@ -401,27 +413,7 @@ ARCNAV_ALWAYS_INLINE void ApplyStereoPasses(const StereoDepthOptions& depth,
   if (thin.enabled && thin.min_width_px > 1) {
     const float to_invalid = thin.replacement == ThinReplacement::kInvalid ? 1.0f : 0.0f;
     // A fixed width compiles into fused loops (ThinPass); others take the runtime width.
-    const int w = thin.min_width_px;
-    switch (w) {
-      case 2:
-        ThinPass<2>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
-        break;
-      case 3:
-        ThinPass<3>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
-        break;
-      case 4:
-        ThinPass<4>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
-        break;
-      case 5:
-        ThinPass<5>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
-        break;
-      case 6:
-        ThinPass<6>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
-        break;
-      default:
-        ThinPass<0>(w, width, height, to_invalid, d, o, e_col, row_a, invalid);
-        break;
-    }
+    ThinPassDispatch<6>(thin.min_width_px, width, height, to_invalid, d, o, e_col, row_a, invalid);
   }
 
   if (!depth.enabled) {
@@ -497,7 +489,6 @@ ARCNAV_ALWAYS_INLINE void ApplyStereoPasses(const StereoDepthOptions& depth,
     }
     NoiseRow(q, row, invalid + v * W, width, static_cast<std::uint32_t>(v * W), z + v * W);
   }
-  (void)row_d;
 }
 
 // The flags that survive the model (`out`, n pixels): flagged in `in`, valid in the matcher's

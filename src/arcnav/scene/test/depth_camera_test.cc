@@ -297,8 +297,8 @@ TEST(DepthCamera, RendersFromSeveralThreadsIdentically) {
 }
 
 TEST(DepthCamera, The848x480FileKeepsTheFieldOfViewWithTwiceTheFocalLength) {
-  // config/d455_848x480.yaml (docs/ros.md): the default camera's field of view and ray through
-  // every pixel centre's corner, with f doubled, so a thin structure is twice as many pixels.
+  // config/d455_848x480.yaml (docs/ros.md): the default camera's field of view and range with
+  // f doubled, so a thin structure is twice as many pixels wide.
   const YAML::Node file = LoadYamlFile(ARCNAV_SOURCE_DIR "/config/d455_848x480.yaml");
   const DepthCameraOptions hi = LoadOptions<DepthCameraOptions>(file["camera"], "camera");
   const CameraIntrinsics& k = DepthCameraOptions{}.intrinsics;
