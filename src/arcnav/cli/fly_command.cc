@@ -1,6 +1,7 @@
 // arcnav fly: one simulated flight, with its metrics, trajectory and a top-down picture.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -33,6 +34,18 @@ struct FlyArgs {
   int snapshot_every = 0;
 };
 
+void WriteRoundLine(const RoundView& r, std::ostream* out) {
+  const PlanDiagnostics& d = r.diagnostics;
+  char line[320];
+  std::snprintf(line, sizeof(line), "%.4f,%s,%s,%.3f,%.3f,%d,%d,%d,%d,%d,%lld,%.4f,%.4f,",
+                ToSeconds(r.t_ns), ToString(d.status), r.pass.c_str(), r.speed_mps,
+                r.takeover.v_W.norm(), d.candidates_evaluated, d.feasible_count, r.count_collision,
+                r.count_unknown, r.count_limits, d.queries, d.cost, d.compute_ms);
+  std::string reason = d.reason;  // free text: no commas in a CSV field
+  std::replace(reason.begin(), reason.end(), ',', ';');
+  *out << line << reason << "\n";
+}
+
 void Run(const FlyArgs& args) {
   FlightRequest request = args.request;
   YAML::Node config =
@@ -52,9 +65,14 @@ void Run(const FlyArgs& args) {
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   auto last_print = std::chrono::steady_clock::now();
+  // One line per planning round (rounds.csv): what each round decided and why.
+  std::ofstream rounds_csv(args.out + "/rounds.csv");
+  rounds_csv << "t_s,status,pass,speed_mps,takeover_speed_mps,candidates,feasible,collision,"
+                "unknown,limits,queries,cost,compute_ms,reason\n";
   TrialObservers observers;
   observers.on_round = [&](const Planner& planner) {
     const RoundView& r = planner.last_round();
+    WriteRoundLine(r, &rounds_csv);
     if (snapshots && !r.candidates.empty() && round++ % args.snapshot_every == 0) {
       snapshot_paths.push_back(WriteSnapshot(snapshot_dir, round - 1, r, newest));
     }
@@ -85,6 +103,8 @@ void Run(const FlyArgs& args) {
     f << CanonicalYaml(out.resolved.document) << "\n";
   }
   WriteTrajectoryCsv(args.out + "/trajectory.csv", out.trial);
+  rounds_csv.close();
+  ARCNAV_THROW_UNLESS(!rounds_csv.fail(), "cannot write " << args.out << "/rounds.csv");
   if (args.plot) {
     std::vector<std::string> plot = WriteSceneFiles(out.scene, args.out);
     char title[256];

@@ -409,6 +409,43 @@ TEST(FlyReplayTest, WrittenBesideTheFlightOrSkippedWithTheReason) {
   EXPECT_FALSE(fs::exists(dir / "c" / "replay.html"));
 }
 
+// rounds.csv: one line per planning round, in time order, with what it decided.
+TEST(FlyRoundsTest, OneLinePerRoundWithItsDecision) {
+  const fs::path dir = fs::path(ARCNAV_TEST_TMPDIR) / "fly_rounds";
+  fs::remove_all(dir);
+  ASSERT_EQ(RunShell(std::string("'") + ARCNAV_BINARY +
+                     "' fly --scene forest --no-plot --no-replay --out '" + dir.string() +
+                     "' >/dev/null"),
+            0);
+  const nlohmann::json result = nlohmann::json::parse(ReadText((dir / "result.json").string()));
+  std::istringstream csv(ReadText((dir / "rounds.csv").string()));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line,
+            "t_s,status,pass,speed_mps,takeover_speed_mps,candidates,feasible,collision,unknown,"
+            "limits,queries,cost,compute_ms,reason");
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    std::string field;
+    while (std::getline(ss, field, ',')) fields.push_back(field);
+    if (!line.empty() && line.back() == ',') fields.emplace_back();
+    ASSERT_EQ(fields.size(), 14u) << line;
+    rows.push_back(fields);
+  }
+  ASSERT_EQ(static_cast<int>(rows.size()), result.at("rounds").get<int>());
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_GT(std::stod(rows[i][0]), std::stod(rows[i - 1][0])) << "row " << i;
+  }
+  EXPECT_EQ(rows.front()[1], "committed");
+  EXPECT_EQ(rows.front()[2], "nominal");
+  EXPECT_DOUBLE_EQ(std::stod(rows.front()[3]), result.at("speed_mps").get<double>());
+  ASSERT_EQ(result.at("outcome"), "success");
+  EXPECT_EQ(rows.back()[1], "goal_reached");
+  EXPECT_EQ(rows.back()[13], "stop at the goal");
+}
+
 TEST(CampaignReplaysTest, FileNamesAreSafe) {
   EXPECT_EQ(CampaignReplays::FileName("forward_arc/forest/0.075/3/1/0/0"),
             "forward_arc_forest_0.075_3_1_0_0.html");
