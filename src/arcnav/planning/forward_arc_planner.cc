@@ -332,11 +332,16 @@ std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& 
                                                                bool goal_in_sight) const {
   // Approach: slow down when the goal, or (with guidance) the bend of the path where it passes
   // out of sight, is nearer than the library's reach, so that the arcs can still turn there.
+  // With adaptive speed the levels take the bends (unless slow_for_bends): a slower level wins
+  // where only its arcs turn onto the path.
   const LibraryOptions& base = options_.library;
+  const AdaptiveSpeedOptions& a = options_.adaptive_speed;
   const double reach = base.speed_mps * base.duration_s;
+  const bool bends = !a.enabled || a.slow_for_bends;
   const double approach_m =
       goal_in_sight ? (S.p_W - *goal()).norm()
-                    : guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad);
+      : bends       ? guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad)
+                    : reach;
   // Arcs of radius R = v² / a_lat <= d / 4 can still turn there: the cap, the fastest level.
   // (With adaptive speed, a rule by the goal's bearing, R <= d / (2 |sin β|), overshot goals
   // among trunks more often on the 28 flights of docs/results.md, "Where the time goes".)
@@ -346,7 +351,6 @@ std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& 
                      std::min(options_.goal_approach_min_speed_mps, cap), cap);
   }
   std::vector<Pass> passes;
-  const AdaptiveSpeedOptions& a = options_.adaptive_speed;
   if (!a.enabled) {
     passes.push_back(MakePass("nominal", S, t_s, base, cap, options_.collision_radius_m));
   } else {

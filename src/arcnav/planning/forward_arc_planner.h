@@ -122,6 +122,10 @@ struct AdaptiveSpeedOptions {
   /// at least min_blend_s, instead of over the whole look-ahead; otherwise the blend is the
   /// look-ahead, as in the paper (smooth speed changes).
   double min_blend_s = 0.8;
+  /// Lower the cap before a bend of the guidance path out of sight, as the fixed-speed planner
+  /// does (guidance.min_bend_rad). Off: the levels take the bend, a slower one winning where its
+  /// arcs turn onto the path and the fast ones cannot; the cap still comes down for the goal.
+  bool slow_for_bends = false;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -131,6 +135,7 @@ struct AdaptiveSpeedOptions {
     a->Visit("slower_margin_m", &slower_margin_m);
     a->Visit("lookahead_m", &lookahead_m);
     a->Visit("min_blend_s", &min_blend_s);
+    a->Visit("slow_for_bends", &slow_for_bends);
   }
   void Validate(const std::string& path) const;
 };

@@ -420,6 +420,35 @@ TEST(ForwardArcPlanner, AdaptiveSpeedCommitsASlowerLevelWhereTheFastArcsAreBlock
   EXPECT_TRUE(planner->schedule().EndsAtRest());
 }
 
+// A 6 m wide wall 6 m ahead, the goal behind it: the guidance path bends around the wall's end
+// where it leaves the view, 6–8 m away, within a 5 m/s library's reach (10 m). The fixed-speed
+// planner lowers its speed there so that its arcs can turn (v = sqrt(a_lat · d / 4) <= 2.45 m/s);
+// with adaptive speed the levels take the bend instead (slow_for_bends: false), unless asked.
+TEST(ForwardArcPlanner, AdaptiveSpeedLeavesTheBendsToTheLevelsUnlessAsked) {
+  AnalyticScene wall = Ground();
+  wall.boxes.push_back({Eigen::Vector3d(6.0, -3.0, -1), Eigen::Vector3d(7.0, 3.0, 20)});
+  const auto round_speed = [&](bool adaptive, bool slow_for_bends) {
+    ForwardArcOptions options;
+    options.library.speed_mps = 5.0;
+    options.adaptive_speed.enabled = adaptive;
+    options.adaptive_speed.slow_for_bends = slow_for_bends;
+    ForwardArcPlanner planner(options);
+    planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+    planner.SetGoal({30, 0, 1.5});
+    planner.AddDepthFrame(Frame(wall, 0));
+    const PlanDiagnostics d = planner.Plan(0);
+    EXPECT_EQ(d.status, PlanStatus::kCommitted);
+    return planner.last_round().speed_mps;
+  };
+  const LibraryOptions library;
+  // The bend's cap, d being where the path leaves the view beside the wall's end (6–8 m), well
+  // under the library's 5 m/s.
+  const double bend_cap = std::sqrt(library.max_lateral_accel_mps2 * 8.0 / 4.0);
+  EXPECT_LE(round_speed(false, false), bend_cap);
+  EXPECT_LE(round_speed(true, true), bend_cap);
+  EXPECT_GT(round_speed(true, false), bend_cap);
+}
+
 // The odometry along the committed reference at t (the estimate of a vehicle that tracks it
 // exactly), moved by `offset`.
 Odometry OdometryOnTheReference(const ForwardArcPlanner& planner, TimeNs t,
