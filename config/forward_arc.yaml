@@ -18,6 +18,8 @@ forward_arc:
       max_duration_s: 10.0
       yaw_ramp_s: 0.3
   period_s: 0.083333333333333329  # t_p = 1/12 s (12 Hz)
+  round_slack_s: 0.01           # a round this late or early plans from its nominal time (last commit + k t_p)
+  pin_tolerance_m: 0.02         # at rest this far inside a pass's radius: plan at the radius the vehicle is free at
   collision_radius_m: 0.6        # r_coll: vehicle sphere 0.3 m + margins
   history:
     history_s: 1.0               # 30 frames at 30 Hz

@@ -39,6 +39,8 @@ void AdaptiveSpeedOptions::Validate(const std::string& path) const {
 void ForwardArcOptions::Validate(const std::string& path) const {
   library.Validate(path + ".library");
   CheckInRange(path + ".period_s", period_s, 1e-3, 1.0);
+  CheckInRange(path + ".round_slack_s", round_slack_s, 0.0, 0.25 * period_s);
+  CheckInRange(path + ".pin_tolerance_m", pin_tolerance_m, 0.0, 0.1);
   ARCNAV_THROW_UNLESS(period_s < library.duration_s,
                       path << ".period_s (" << period_s << ") must be shorter than " << path
                            << ".library.duration_s (" << library.duration_s << ")");
@@ -179,11 +181,32 @@ FlatState ForwardArcPlanner::DoReference(TimeNs t_ns) const {
   return schedule_.Evaluate(ToSeconds(t_ns));
 }
 
+double ForwardArcPlanner::UnpinnedRadius(const FlatState& S, double r_coll) const {
+  const double tolerance = options_.pin_tolerance_m;
+  if (tolerance <= 0.0 || history_.IsFree(S.p_W, r_coll) == QueryStatus::kFree) return r_coll;
+  double lo = r_coll - tolerance, hi = r_coll;
+  if (history_.IsFree(S.p_W, lo) != QueryStatus::kFree) return r_coll;  // pinned too deep
+  for (int i = 0; i < 8; ++i) {                                         // to tolerance / 256
+    const double mid = 0.5 * (lo + hi);
+    (history_.IsFree(S.p_W, mid) == QueryStatus::kFree ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+double ForwardArcPlanner::RoundTime(double t_s) const {
+  if (options_.round_slack_s <= 0.0 || schedule_.commit_count() == 0) return t_s;
+  const double t_p = options_.period_s, last = schedule_.last_commit_s();
+  const double periods = std::round((t_s - last) / t_p);
+  if (periods < 1.0) return t_s;
+  const double nominal = last + periods * t_p;
+  return std::abs(t_s - nominal) <= options_.round_slack_s ? nominal : t_s;
+}
+
 // The life of a planning round (docs/forward_arc.md): every stage below is one function.
 PlanDiagnostics ForwardArcPlanner::DoPlan(TimeNs t_ns, RoundView* round) {
   PlanDiagnostics d;
   const std::int64_t queries_before = history_.query_count();
-  const double t_k = ToSeconds(t_ns);
+  const double t_k = RoundTime(ToSeconds(t_ns));
   schedule_.PruneBefore(t_k - 1.0);
   round->verified_radius_m = verified_radius_m_;
   if (!goal() || history_.empty()) {
@@ -302,7 +325,7 @@ ForwardArcPlanner::Pass ForwardArcPlanner::MakePass(const char* name, const Flat
                                                     double t_s, const LibraryOptions& base,
                                                     double v, double collision_radius_m) const {
   const AdaptiveSpeedOptions& a = options_.adaptive_speed;
-  Pass pass{name, base, collision_radius_m, base.duration_s};
+  Pass pass{name, base, UnpinnedRadius(S, collision_radius_m), base.duration_s};
   pass.library.speed_mps = v;
   if (!a.enabled) return pass;  // the paper: blend and check over the whole duration
   // Look ahead lookahead_m at most. Blend to the arc over the whole look-ahead (smooth, as

@@ -150,6 +150,20 @@ struct ForwardArcOptions {
   LibraryOptions library;
   /// Planning period t_p [s]; the paper plans at 12 Hz.
   double period_s = 1.0 / 12.0;
+  /// Rounds that come up to this late or early [s] plan from the round's nominal time, the last
+  /// commit's t_k plus a whole number of periods (RoundTime): the simulator runs a round at the
+  /// first physics tick at or after k · t_p (up to 1 ms late), a node at its timer's callback.
+  /// A round that planned from its late arrival time would take over past the end of the
+  /// primitive the last round committed, inside that primitive's stop: every such round
+  /// inherited a little of the stop's deceleration, and the reference cruised 4–8 % under the
+  /// library's speed. 0: plan from the arrival time.
+  double round_slack_s = 0.01;
+  /// A takeover state that lies inside a pass's radius by at most this [m] plans that pass at
+  /// the largest radius it is free at instead (the round's verified radius): nothing committed
+  /// comes nearer to a surface than the vehicle already is. Without it a vehicle that the narrow
+  /// pass brought to rest at its 0.45 m from a trunk, which newer frames sample 1 mm nearer,
+  /// fails every primitive at its first sample and turns in place until the time limit. 0: off.
+  double pin_tolerance_m = 0.02;
   /// A sample is in collision when an obstacle point of the answering frame lies within this
   /// [m]. The simulated vehicle's sphere is 0.3 m; the rest is margin for tracking error,
   /// sampling and depth quantization (docs/forward_arc.md derives it).
@@ -230,6 +244,8 @@ struct ForwardArcOptions {
   void Serialize(Archive* a) {
     a->Visit("library", &library);
     a->Visit("period_s", &period_s);
+    a->Visit("round_slack_s", &round_slack_s);
+    a->Visit("pin_tolerance_m", &pin_tolerance_m);
     a->Visit("collision_radius_m", &collision_radius_m);
     a->Visit("history", &history);
     a->Visit("goal_tolerance_m", &goal_tolerance_m);
@@ -339,6 +355,12 @@ class ForwardArcPlanner final : public Planner {
   /// The primitive swings backwards or sideways out of view, or (adaptive speed) overshoots
   /// the cap, or overshoots the thin-obstacle cap by more than 5 %.
   bool OutOfLimits(const ForwardArcPrimitive& primitive) const;
+  /// The radius a pass checks at from S: r_coll, or (pin_tolerance_m) the largest radius S is
+  /// free at when that is within the tolerance below r_coll.
+  double UnpinnedRadius(const FlatState& S, double r_coll) const;
+  /// The time a round at t_s plans from: the nominal round time within round_slack_s of it
+  /// (the last commit's t_k plus a whole number of periods), else t_s.
+  double RoundTime(double t_s) const;
   /// Fills the round's always-kept fields from the schedule (rest time) and the guidance map.
   void RecordSchedule(RoundView* round) const;
 

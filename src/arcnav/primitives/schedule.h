@@ -88,6 +88,8 @@ class Schedule {
   /// The segments, ordered by start time (never empty).
   const std::deque<ScheduleSegment>& segments() const { return segments_; }
   int commit_count() const { return commit_count_; }
+  /// The t_k of the last Commit (or the Reset time before any).
+  double last_commit_s() const { return last_commit_s_; }
 
  private:
   ScheduleOptions options_;

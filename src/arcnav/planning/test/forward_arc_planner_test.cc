@@ -112,6 +112,55 @@ TEST(ForwardArcPlanner, WallAheadLeavesTheScheduleAndReportsNoFeasiblePlan) {
   EXPECT_EQ(planner.Reference(FromSeconds(3.0)).p_W, kStart);
 }
 
+// A vehicle at rest just inside r_coll (0.6 m) of a wall it saw on its way in, heading away
+// from it, the goal ahead: every primitive starts inside the radius. Within pin_tolerance_m
+// (2 cm) the round plans at the largest radius the takeover state is free at, so the arcs that
+// lead away are feasible and nothing committed comes nearer the wall; deeper inside, or with
+// the tolerance off, nothing is feasible (the vehicle stays pinned).
+RoundView PlanInFrontOfAWallBehind(double wall_gap_m, double pin_tolerance_m) {
+  AnalyticScene wall = Ground();
+  wall.boxes.push_back(
+      {Eigen::Vector3d(-wall_gap_m - 1.0, -50, -1), Eigen::Vector3d(-wall_gap_m, 50, 20)});
+  ForwardArcOptions options;
+  options.narrow.enabled = false;
+  options.recovery_yaw_rate_radps = 0.0;
+  options.pin_tolerance_m = pin_tolerance_m;
+  ForwardArcPlanner planner(options);
+  planner.KeepRoundDetails(true);
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal({30, 0, 1.5});
+  planner.AddDepthFrame(Frame(wall, 0, kStart, M_PI));   // looking back at the wall
+  planner.AddDepthFrame(Frame(wall, FromSeconds(0.4)));  // and ahead
+  planner.Plan(FromSeconds(0.4));
+  return planner.last_round();
+}
+
+TEST(ForwardArcPlanner, AVehicleAtRestJustInsideTheRadiusLeadsAwayFromTheSurface) {
+  const double r_coll = ForwardArcOptions().collision_radius_m;
+  const double tolerance = ForwardArcOptions().pin_tolerance_m;
+  ASSERT_GT(tolerance, 0.01);
+  const double gap = r_coll - 0.01;  // the wall's face 1 cm inside r_coll
+  const RoundView round = PlanInFrontOfAWallBehind(gap, tolerance);
+  ASSERT_EQ(round.diagnostics.status, PlanStatus::kCommitted) << round.diagnostics.reason;
+  // Verified at the largest radius the takeover state is free at: under the wall's distance
+  // (the depth samples lie on its face), within the tolerance of r_coll.
+  EXPECT_LT(round.verified_radius_m, gap + 1e-3);
+  EXPECT_GE(round.verified_radius_m, r_coll - tolerance);
+  ASSERT_GE(round.chosen, 0);
+  const CandidateView& chosen = round.candidates[round.chosen];
+  ASSERT_NE(chosen.stop, nullptr);
+  for (const Trajectory* part : {chosen.trajectory.get(), chosen.stop.get()}) {
+    for (double t = 0.0; t <= part->duration_s(); t += 0.01) {
+      EXPECT_GE(part->Evaluate(t).p_W.x() + gap, round.verified_radius_m - 1e-9) << t << " s";
+    }
+  }
+  EXPECT_GT(chosen.trajectory->Evaluate(chosen.trajectory->duration_s()).p_W.x(), 2.0);
+  // Pinned: with the tolerance off, or 10 cm inside the radius.
+  EXPECT_EQ(PlanInFrontOfAWallBehind(gap, 0.0).diagnostics.status, PlanStatus::kNoFeasiblePlan);
+  EXPECT_EQ(PlanInFrontOfAWallBehind(r_coll - 0.1, tolerance).diagnostics.status,
+            PlanStatus::kNoFeasiblePlan);
+}
+
 TEST(ForwardArcPlanner, RecoveryTurnsInPlaceTowardTheGoalSide) {
   // 1.2 m ahead: even the slow narrow-passage arcs (1 m in 2 s, 0.45 m radius) reach the wall.
   AnalyticScene wall = Ground();
@@ -343,6 +392,52 @@ OpenFlight FlyTheOpenField(bool adaptive, double cap_mps) {
     }
   }
   return out;
+}
+
+// The reference of a flight toward a goal off to the side (so it turns) whose rounds arrive
+// `late_ns` after their nominal times k · t_p, as the simulator's (the first physics tick at or
+// after it) or a node's timer do; frames at the nominal times in every case.
+std::vector<FlatState> ReferenceWithRoundsLate(TimeNs late_ns, double round_slack_s) {
+  ForwardArcOptions options;
+  options.round_slack_s = round_slack_s;
+  ForwardArcPlanner planner(options);
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal({40, 15, 1.5});
+  const AnalyticScene ground = Ground();
+  std::vector<FlatState> out;
+  for (int k = 0; k < 12 * 8; ++k) {
+    const TimeNs nominal = FromSeconds(k * options.period_s);
+    const FlatState r = planner.Reference(nominal);
+    planner.AddDepthFrame(Frame(ground, nominal, r.p_W, r.yaw));
+    planner.Plan(nominal + (k % 2 == 1 ? late_ns : 0));  // every other round late
+    out.push_back(planner.Reference(nominal + FromSeconds(0.5 * options.period_s)));
+  }
+  return out;
+}
+
+// round_slack_s: a round that comes a little late plans from its nominal time, so it takes
+// over on the primitive the last round committed, not past its end inside the stop; the
+// reference is then the one of rounds on time. Planning from the arrival time instead gives a
+// different reference (a little of the stop's deceleration in every late round).
+TEST(ForwardArcPlanner, RoundsThatComeALittleLatePlanFromTheirNominalTime) {
+  constexpr TimeNs kTickNs = 1'000'000;  // the simulator's physics tick
+  const double slack = ForwardArcOptions().round_slack_s;
+  ASSERT_GT(slack, 1e-3);
+  const std::vector<FlatState> on_time = ReferenceWithRoundsLate(0, slack);
+  const std::vector<FlatState> late = ReferenceWithRoundsLate(kTickNs, slack);
+  const std::vector<FlatState> late_unslacked = ReferenceWithRoundsLate(kTickNs, 0.0);
+  ASSERT_EQ(on_time.size(), late.size());
+  double same = 0.0, unslacked = 0.0;
+  for (std::size_t i = 0; i < on_time.size(); ++i) {
+    same = std::max(same,
+                    (on_time[i].p_W - late[i].p_W).norm() + (on_time[i].v_W - late[i].v_W).norm());
+    unslacked = std::max(unslacked, (on_time[i].v_W - late_unslacked[i].v_W).norm());
+  }
+  EXPECT_LT(same, 1e-9);
+  EXPECT_GT(unslacked, 1e-3);
+  // The flight turned and reached the library's speed.
+  EXPECT_GT(on_time.back().v_W.norm(), 0.99 * LibraryOptions().speed_mps);
+  EXPECT_GT(on_time.back().p_W.y(), 1.0);
 }
 
 TEST(ForwardArcPlanner, AdaptiveSpeedCruisesAtTheCapWithinTheLimitsInTheOpen) {
@@ -695,6 +790,9 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
   using ::testing::HasSubstr;
   EXPECT_THAT(error("period: 0.1"), HasSubstr("forward_arc.period: unknown key"));
   EXPECT_THAT(error("period_s: 3"), HasSubstr("forward_arc.period_s"));
+  EXPECT_THAT(error("round_slack_s: 0.05"), HasSubstr("forward_arc.round_slack_s"));
+  EXPECT_THAT(error("round_slack_s: -0.001"), HasSubstr("forward_arc.round_slack_s"));
+  EXPECT_THAT(error("pin_tolerance_m: 0.2"), HasSubstr("forward_arc.pin_tolerance_m"));
   EXPECT_THAT(error("collision_radius_m: -1"), HasSubstr("forward_arc.collision_radius_m"));
   EXPECT_THAT(error("library: {omega_count: 4}"), HasSubstr("forward_arc.library.omega_count"));
   EXPECT_THAT(error("library: {duration_s: -2}"), HasSubstr("forward_arc.library.duration_s"));
