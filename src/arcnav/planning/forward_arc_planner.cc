@@ -74,6 +74,13 @@ void ForwardArcOptions::Validate(const std::string& path) const {
                       path << ".narrow.collision_radius_m (" << narrow.collision_radius_m
                            << ") must exceed the vehicle's radius vehicle.radius_m ("
                            << vehicle_radius_m << ")");
+  // A pinned vehicle plans down to r - pin_tolerance_m: still outside its own sphere.
+  const double smallest = narrow.enabled ? narrow.collision_radius_m : collision_radius_m;
+  ARCNAV_THROW_UNLESS(smallest - pin_tolerance_m > vehicle_radius_m,
+                      path << ".pin_tolerance_m (" << pin_tolerance_m << ") must leave the "
+                           << (narrow.enabled ? "narrow pass's " : "") << "collision radius ("
+                           << smallest << ") above the vehicle's radius vehicle.radius_m ("
+                           << vehicle_radius_m << ")");
 }
 
 namespace {
@@ -325,7 +332,7 @@ ForwardArcPlanner::Pass ForwardArcPlanner::MakePass(const char* name, const Flat
                                                     double t_s, const LibraryOptions& base,
                                                     double v, double collision_radius_m) const {
   const AdaptiveSpeedOptions& a = options_.adaptive_speed;
-  Pass pass{name, base, UnpinnedRadius(S, collision_radius_m), base.duration_s};
+  Pass pass{name, base, collision_radius_m, base.duration_s};
   pass.library.speed_mps = v;
   if (!a.enabled) return pass;  // the paper: blend and check over the whole duration
   // Look ahead lookahead_m at most. Blend to the arc over the whole look-ahead (smooth, as
@@ -374,21 +381,22 @@ std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& 
                      std::min(options_.goal_approach_min_speed_mps, cap), cap);
   }
   std::vector<Pass> passes;
+  const double r_nominal = UnpinnedRadius(S, options_.collision_radius_m);  // one per radius
   if (!a.enabled) {
-    passes.push_back(MakePass("nominal", S, t_s, base, cap, options_.collision_radius_m));
+    passes.push_back(MakePass("nominal", S, t_s, base, cap, r_nominal));
   } else {
     for (double f : a.speed_fractions) {
       const double v = f * cap;
       if (!passes.empty() && (v < a.min_speed_mps || v > passes.back().library.speed_mps - 1e-3)) {
         continue;
       }
-      passes.push_back(MakePass("nominal", S, t_s, base, v, options_.collision_radius_m));
+      passes.push_back(MakePass("nominal", S, t_s, base, v, r_nominal));
     }
   }
   if (options_.narrow.enabled) {
     // Narrow passage: the same library slower, checked with the smaller radius.
     passes.push_back(MakePass("narrow", S, t_s, base, std::min(cap, options_.narrow.speed_mps),
-                              options_.narrow.collision_radius_m));
+                              UnpinnedRadius(S, options_.narrow.collision_radius_m)));
   }
   return passes;
 }

@@ -334,7 +334,8 @@ class ForwardArcPlanner final : public Planner {
   /// `t_s`: the takeover time t_k + t_p.
   std::vector<Pass> Passes(const FlatState& S, double t_s, bool goal_in_sight) const;
   static bool IsNarrow(const Pass& pass) { return std::string(pass.name) == "narrow"; }
-  /// The pass of a library at forward speed v from S: its look-ahead and blend.
+  /// The pass of a library at forward speed v from S, checked at `collision_radius_m` (the
+  /// UnpinnedRadius of S): its look-ahead and blend.
   Pass MakePass(const char* name, const FlatState& S, double t_s, const LibraryOptions& base,
                 double v, double collision_radius_m) const;
   CostModel Costs(const FlatState& S, bool goal_in_sight) const;

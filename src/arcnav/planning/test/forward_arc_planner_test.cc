@@ -40,6 +40,25 @@ AnalyticScene Ground() {
   return s;
 }
 
+const Eigen::Vector3d kGoalAhead(30, 0, 1.5);
+
+// A planner at rest at kStart heading along x, its goal kGoalAhead, after one round at the time
+// of the last of `frames` (round details kept).
+struct OneRound {
+  std::unique_ptr<ForwardArcPlanner> planner;
+  PlanDiagnostics d;
+  const RoundView& round() const { return planner->last_round(); }
+};
+OneRound PlanOnce(const ForwardArcOptions& options, const std::vector<DepthFrame>& frames) {
+  OneRound r{std::make_unique<ForwardArcPlanner>(options), {}};
+  r.planner->KeepRoundDetails(true);
+  r.planner->Reset(FlatState::Hover(kStart, 0.0), 0);
+  r.planner->SetGoal(kGoalAhead);
+  for (const DepthFrame& frame : frames) r.planner->AddDepthFrame(frame);
+  r.d = r.planner->Plan(frames.back().stamp_ns);
+  return r;
+}
+
 TEST(ForwardArcPlanner, WaitsForDataAndHoldsTheStart) {
   ForwardArcPlanner planner;
   planner.Reset(FlatState::Hover(kStart, 0.3), 0);
@@ -54,17 +73,12 @@ TEST(ForwardArcPlanner, WaitsForDataAndHoldsTheStart) {
 
 TEST(ForwardArcPlanner, OpenFieldCommitsTheStraightArcTowardTheGoal) {
   ForwardArcOptions options;
-  ForwardArcPlanner planner(options);
-  planner.KeepRoundDetails(true);
-  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
-  planner.SetGoal({30, 0, 1.5});
-  planner.AddDepthFrame(Frame(Ground(), 0));
-  const PlanDiagnostics d = planner.Plan(0);
+  const auto [planner, d] = PlanOnce(options, {Frame(Ground(), 0)});
   ASSERT_EQ(d.status, PlanStatus::kCommitted);
   EXPECT_EQ(d.candidates_evaluated, options.library.omega_count);
   // From one frame, the sharper arcs leave the 90° field of view (with the r_coll view
   // margin, and no NanoMap fallback beyond the near field): unknown, not feasible.
-  const auto& round = planner.last_round();
+  const auto& round = planner->last_round();
   EXPECT_GE(d.feasible_count, 3);
   EXPECT_EQ(round.count_unknown, options.library.omega_count - d.feasible_count);
   ASSERT_EQ(round.chosen, d.chosen_index);
@@ -77,15 +91,15 @@ TEST(ForwardArcPlanner, OpenFieldCommitsTheStraightArcTowardTheGoal) {
   EXPECT_EQ(round.diagnostics.status, PlanStatus::kCommitted);
   EXPECT_GE(round.diagnostics.compute_ms, 0.0);
   ASSERT_TRUE(round.rest_time_s.has_value());
-  EXPECT_DOUBLE_EQ(*round.rest_time_s, planner.schedule().end_time_s());
+  EXPECT_DOUBLE_EQ(*round.rest_time_s, planner->schedule().end_time_s());
   EXPECT_GT(d.queries, 15 * 10);
-  EXPECT_TRUE(planner.schedule().EndsAtRest());
+  EXPECT_TRUE(planner->schedule().EndsAtRest());
   // The reference holds the start for one period, flies the primitive for one period, then
   // runs its stop (nothing was re-committed): it moves straight toward the goal and rests.
-  EXPECT_NEAR((planner.Reference(FromSeconds(options.period_s)).p_W - kStart).norm(), 0.0, 1e-9);
-  const FlatState moving = planner.Reference(FromSeconds(2.0 * options.period_s));
+  EXPECT_NEAR((planner->Reference(FromSeconds(options.period_s)).p_W - kStart).norm(), 0.0, 1e-9);
+  const FlatState moving = planner->Reference(FromSeconds(2.0 * options.period_s));
   EXPECT_GT(moving.v_W.x(), 0.0);
-  const FlatState end = planner.Reference(FromSeconds(planner.schedule().end_time_s()));
+  const FlatState end = planner->Reference(FromSeconds(planner->schedule().end_time_s()));
   EXPECT_GT(end.p_W.x(), kStart.x());
   EXPECT_NEAR(end.p_W.y(), 0.0, 1e-9);
   EXPECT_NEAR(end.v_W.norm(), 0.0, 1e-9);
@@ -97,19 +111,15 @@ TEST(ForwardArcPlanner, WallAheadLeavesTheScheduleAndReportsNoFeasiblePlan) {
   ForwardArcOptions options;
   options.recovery_yaw_rate_radps = 0.0;  // the paper's behaviour: nothing is committed
   options.narrow.enabled = false;         // (the slow pass would creep up to 0.45 m of the wall)
-  ForwardArcPlanner planner(options);
-  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
-  planner.SetGoal({30, 0, 1.5});
-  planner.AddDepthFrame(Frame(wall, 0));
-  const PlanDiagnostics d = planner.Plan(0);
+  const auto [planner, d] = PlanOnce(options, {Frame(wall, 0)});
   EXPECT_EQ(d.status, PlanStatus::kNoFeasiblePlan);
   EXPECT_EQ(d.feasible_count, 0);
-  EXPECT_EQ(planner.last_round().count_collision + planner.last_round().count_unknown,
+  EXPECT_EQ(planner->last_round().count_collision + planner->last_round().count_unknown,
             options.library.omega_count);
-  EXPECT_EQ(planner.schedule().commit_count(), 0);
-  EXPECT_FALSE(planner.last_round().committed);
+  EXPECT_EQ(planner->schedule().commit_count(), 0);
+  EXPECT_FALSE(planner->last_round().committed);
   EXPECT_EQ(d.reason, "nothing feasible");
-  EXPECT_EQ(planner.Reference(FromSeconds(3.0)).p_W, kStart);
+  EXPECT_EQ(planner->Reference(FromSeconds(3.0)).p_W, kStart);
 }
 
 // A vehicle at rest just inside r_coll (0.6 m) of a wall it saw on its way in, heading away
@@ -125,14 +135,9 @@ RoundView PlanInFrontOfAWallBehind(double wall_gap_m, double pin_tolerance_m) {
   options.narrow.enabled = false;
   options.recovery_yaw_rate_radps = 0.0;
   options.pin_tolerance_m = pin_tolerance_m;
-  ForwardArcPlanner planner(options);
-  planner.KeepRoundDetails(true);
-  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
-  planner.SetGoal({30, 0, 1.5});
-  planner.AddDepthFrame(Frame(wall, 0, kStart, M_PI));   // looking back at the wall
-  planner.AddDepthFrame(Frame(wall, FromSeconds(0.4)));  // and ahead
-  planner.Plan(FromSeconds(0.4));
-  return planner.last_round();
+  return PlanOnce(options, {Frame(wall, 0, kStart, M_PI),    // looking back at the wall
+                            Frame(wall, FromSeconds(0.4))})  // and ahead
+      .round();
 }
 
 TEST(ForwardArcPlanner, AVehicleAtRestJustInsideTheRadiusLeadsAwayFromTheSurface) {
@@ -309,13 +314,7 @@ TEST(ForwardArcPlanner, NarrowPassageFliesASlotSlowerWithTheSmallerRadius) {
     ForwardArcOptions options;
     options.recovery_yaw_rate_radps = 0.0;
     options.narrow.enabled = narrow;
-    auto planner = std::make_unique<ForwardArcPlanner>(options);
-    planner->KeepRoundDetails(true);
-    planner->Reset(FlatState::Hover(kStart, 0.0), 0);
-    planner->SetGoal({30, 0, 1.5});
-    planner->AddDepthFrame(Frame(slot, 0));
-    const PlanDiagnostics d = planner->Plan(0);
-    return std::make_pair(std::move(planner), d);
+    return PlanOnce(options, {Frame(slot, 0)});
   };
   const auto [paper, d_paper] = plan(false);
   EXPECT_EQ(d_paper.status, PlanStatus::kNoFeasiblePlan);
@@ -348,12 +347,9 @@ TEST(ForwardArcPlanner, NarrowPassageFliesASlotSlowerWithTheSmallerRadius) {
   EXPECT_GT(max_x, 0.9);  // 0.3 m into the slot (1 m in 2 s from hover)
 
   // In the open the nominal pass is used.
-  ForwardArcPlanner open;
-  open.Reset(FlatState::Hover(kStart, 0.0), 0);
-  open.SetGoal({30, 0, 1.5});
-  open.AddDepthFrame(Frame(Ground(), 0));
-  ASSERT_EQ(open.Plan(0).status, PlanStatus::kCommitted);
-  EXPECT_EQ(open.last_round().pass, "nominal");
+  const OneRound open = PlanOnce(ForwardArcOptions(), {Frame(Ground(), 0)});
+  ASSERT_EQ(open.d.status, PlanStatus::kCommitted);
+  EXPECT_EQ(open.round().pass, "nominal");
 }
 
 // Closed loop with perfect tracking over open ground toward a goal 80 m ahead.
@@ -477,13 +473,7 @@ TEST(ForwardArcPlanner, AdaptiveSpeedCommitsASlowerLevelWhereTheFastArcsAreBlock
     options.narrow.enabled = false;
     options.guidance.enabled = false;  // the paper's Euclidean cost: the goal is behind the wall
     options.adaptive_speed.enabled = adaptive;
-    auto planner = std::make_unique<ForwardArcPlanner>(options);
-    planner->KeepRoundDetails(true);
-    planner->Reset(FlatState::Hover(kStart, 0.0), 0);
-    planner->SetGoal({30, 0, 1.5});
-    planner->AddDepthFrame(Frame(wall, 0));
-    const PlanDiagnostics d = planner->Plan(0);
-    return std::make_pair(std::move(planner), d);
+    return PlanOnce(options, {Frame(wall, 0)});
   };
   const auto [paper, d_paper] = plan(false);
   EXPECT_EQ(d_paper.status, PlanStatus::kNoFeasiblePlan);
@@ -527,13 +517,9 @@ TEST(ForwardArcPlanner, AdaptiveSpeedLeavesTheBendsToTheLevelsUnlessAsked) {
     options.library.speed_mps = 5.0;
     options.adaptive_speed.enabled = adaptive;
     options.adaptive_speed.slow_for_bends = slow_for_bends;
-    ForwardArcPlanner planner(options);
-    planner.Reset(FlatState::Hover(kStart, 0.0), 0);
-    planner.SetGoal({30, 0, 1.5});
-    planner.AddDepthFrame(Frame(wall, 0));
-    const PlanDiagnostics d = planner.Plan(0);
-    EXPECT_EQ(d.status, PlanStatus::kCommitted);
-    return planner.last_round().speed_mps;
+    const OneRound r = PlanOnce(options, {Frame(wall, 0)});
+    EXPECT_EQ(r.d.status, PlanStatus::kCommitted);
+    return r.round().speed_mps;
   };
   const LibraryOptions library;
   // The bend's cap, d being where the path leaves the view beside the wall's end (6–8 m), well
@@ -803,6 +789,14 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
   // The narrow radius must clear the vehicle (0.3 m): not a key of its own, but checked.
   EXPECT_THAT(error("narrow: {collision_radius_m: 0.25}"),
               HasSubstr("must exceed the vehicle's radius vehicle.radius_m"));
+  // ... and so must the radius a pinned vehicle plans at, pin_tolerance_m below it.
+  EXPECT_THAT(error("narrow: {collision_radius_m: 0.31}"),
+              HasSubstr("forward_arc.pin_tolerance_m (0.02) must leave the narrow pass's "
+                        "collision radius (0.31) above the vehicle's radius"));
+  EXPECT_EQ(error("narrow: {collision_radius_m: 0.31}\npin_tolerance_m: 0.005"), "");
+  EXPECT_THAT(error("narrow: {enabled: false, collision_radius_m: 0.31}\n"
+                    "collision_radius_m: 0.315"),
+              HasSubstr("must leave the collision radius (0.315) above"));
   EXPECT_THAT(error("adaptive_speed: {speed_fractions: [0.5, 1.0]}"),
               HasSubstr("forward_arc.adaptive_speed.speed_fractions: must be decreasing"));
   EXPECT_THAT(error("adaptive_speed: {speed_fractions: []}"),
