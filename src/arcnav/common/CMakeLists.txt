@@ -1,5 +1,5 @@
 arcnav_add_library(common
-  SOURCES check.cc yaml_archive.cc png.cc
+  SOURCES check.cc cpu.cc yaml_archive.cc png.cc
   DEPS Eigen3::Eigen yaml-cpp PNG::PNG)
 
 arcnav_add_test(common_test

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "arcnav/common/check.h"
+#include "arcnav/common/cpu.h"
 
 namespace arcnav {
 
@@ -12,11 +13,12 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr float kInfF = std::numeric_limits<float>::infinity();
+constexpr float kNaNF = std::numeric_limits<float>::quiet_NaN();
 // Leaf tiles are kLeafPx x kLeafPx pixels; level L tiles are kLeafPx << L.
 constexpr int kLeafShift = 2;
 constexpr int kLeafPx = 1 << kLeafShift;
-// Pruning keeps a node unless its box is farther than r + kSlackM: rounding in the box corners
-// (products of doubles) is far below this, so pruning never drops a point within r.
+// Pruning keeps a node unless its box is farther than r + kSlackM. The boxes are rounded
+// outwards to float (Node), so pruning never drops a point within r.
 constexpr double kSlackM = 1e-9;
 // The search starts at the finest level whose tiles cover the query's image footprint in at
 // most this many nodes (measured: 4 beats 1, 2, 6, 16 and 36 on the forest benchmark).
@@ -30,19 +32,162 @@ constexpr double kMemoMarginM = 0.2;
 constexpr double kMemoSlackM = 1e-9;
 constexpr std::size_t kMemoCap = 256;
 
+// A tile of the pyramid: the bounding box, in camera coordinates, of its returns (those not
+// refuted), each point (a d, b d, d) as the queries compute it, rounded outwards to float. The
+// box of the points, not of the tile's frustum slice: a tile that sees a surface at a grazing
+// angle spans a wide depth range but a thin box, so a query beside a wall prunes it.
 struct Node {
-  float lo;  // min depth of the tile's returns; +inf when the tile has none
-  float hi;  // max depth of the tile's returns; 0 when none
+  float lo;                      // min depth (z) of the tile's returns; +inf when the tile has none
+  float hi;                      // max depth of the tile's returns; 0 when none
+  float x_lo, x_hi, y_lo, y_hi;  // +inf / -inf when none
 };
+constexpr Node kEmptyNode{kInfF, 0.0f, kInfF, -kInfF, kInfF, -kInfF};
+
+// Grows *n's box to hold m's.
+inline void Grow(Node* n, const Node& m) {
+  n->lo = std::min(n->lo, m.lo);
+  n->hi = std::max(n->hi, m.hi);
+  n->x_lo = std::min(n->x_lo, m.x_lo);
+  n->x_hi = std::max(n->x_hi, m.x_hi);
+  n->y_lo = std::min(n->y_lo, m.y_lo);
+  n->y_hi = std::max(n->y_hi, m.y_hi);
+}
+
+// The per-column bounds of one row of leaf tiles (BuildPyramid): z (depth) and y = b z of the
+// returns (d > 0) in its rows r0..r3 (repeated where the image ends); x = a z needs none, a
+// being the column's. Unaliased arrays and selects, so that the loop vectorises (with
+// -fno-trapping-math: CMakeLists.txt).
+ARCNAV_ALWAYS_INLINE void TileRowColumns(const float* __restrict r0, const float* __restrict r1,
+                                         const float* __restrict r2, const float* __restrict r3,
+                                         const float b[4], int w, float* __restrict z_lo,
+                                         float* __restrict z_hi, float* __restrict y_lo,
+                                         float* __restrict y_hi) {
+  static_assert(kLeafPx == 4);
+  const float b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
+  for (int u = 0; u < w; ++u) {
+    float zl = kInfF, zh = 0.0f, yl = kInfF, yh = -kInfF;
+    const auto add = [&](float d, float bk) {
+      // Not a return (none, or refuted: d <= 0): NaN, which no comparison below takes.
+      const float r = d > 0.0f ? d : kNaNF;
+      const float y = bk * r;
+      zl = r < zl ? r : zl;
+      zh = d > zh ? d : zh;  // zh >= 0 >= d when d is not a return
+      yl = y < yl ? y : yl;
+      yh = y > yh ? y : yh;
+    };
+    add(r0[u], b0);
+    add(r1[u], b1);
+    add(r2[u], b2);
+    add(r3[u], b3);
+    z_lo[u] = zl;
+    z_hi[u] = zh;
+    y_lo[u] = yl;
+    y_hi[u] = yh;
+  }
+}
+
+// The columns' x = a z bounds from their z bounds (a >= 0: x grows with z; a < 0: falls); none
+// where the column has no return.
+ARCNAV_ALWAYS_INLINE void ColumnsX(const float* __restrict a, const float* __restrict z_lo,
+                                   const float* __restrict z_hi, int w, float* __restrict x_lo,
+                                   float* __restrict x_hi) {
+  for (int u = 0; u < w; ++u) {
+    const bool any = z_lo[u] < kInfF;
+    const float near = a[u] * z_lo[u], far = a[u] * z_hi[u];
+    const float lo = a[u] >= 0.0f ? near : far, hi = a[u] >= 0.0f ? far : near;
+    x_lo[u] = any ? lo : kInfF;
+    x_hi[u] = any ? hi : -kInfF;
+  }
+}
+
+// Per tile of kLeafPx columns, the min (or max) over its columns: n tiles.
+ARCNAV_ALWAYS_INLINE void ReduceTiles(const float* __restrict in, int n, bool min,
+                                      float* __restrict out) {
+  static_assert(kLeafPx == 4);
+  if (min) {
+    for (int t = 0; t < n; ++t) {
+      const float* c = in + 4 * t;
+      const float a = c[1] < c[0] ? c[1] : c[0], b = c[3] < c[2] ? c[3] : c[2];
+      out[t] = b < a ? b : a;
+    }
+  } else {
+    for (int t = 0; t < n; ++t) {
+      const float* c = in + 4 * t;
+      const float a = c[1] > c[0] ? c[1] : c[0], b = c[3] > c[2] ? c[3] : c[2];
+      out[t] = b > a ? b : a;
+    }
+  }
+}
+
+// Widens the boxes' [lo, hi] (empty: +inf, -inf) by 2e-6 of their magnitude: a float product
+// a d is within 2^-23 |a d| of the double one (2^-24 for a in float, 2^-24 for the product),
+// and the widening's own rounding is 2^-24 of it.
+ARCNAV_ALWAYS_INLINE void Widen(int n, float* __restrict lo, float* __restrict hi) {
+  constexpr float kRel = 2e-6f, kAbs = 1e-30f;  // kAbs: underflow
+  for (int t = 0; t < n; ++t) {
+    lo[t] = lo[t] < kInfF ? lo[t] - (std::abs(lo[t]) * kRel + kAbs) : lo[t];
+    hi[t] = hi[t] > -kInfF ? hi[t] + (std::abs(hi[t]) * kRel + kAbs) : hi[t];
+  }
+}
+
+// The leaf tiles' boxes of a frame (BuildPyramid), one tile row at a time: per pixel column
+// over the tile's rows, then per tile over its kLeafPx columns (the row padded to whole tiles
+// with columns that have none). In float, so that the loops vectorise; the boxes' x and y are
+// widened to hold the double products the searches compute (Widen). Compiled for the baseline
+// x86-64 and for AVX2 (common/cpu.h): min, max, products and sums only, and GCC's "avx2" target
+// has no FMA, so both give the same bits.
+struct LeafBoxCall {
+  const float* depth;    // W x H, row-major
+  const float *ax, *by;  // per column and row: (u - cx) / fx, (v - cy) / fy
+  int W, H, nx, ny;      // image and leaf tiles
+  float* scratch;        // 6 (nx kLeafPx + nx) floats
+  Node* leaves;          // nx x ny, row-major
+};
+
+ARCNAV_ALWAYS_INLINE void LeafBoxesBody(const LeafBoxCall& c) {
+  const int W = c.W, H = c.H, n = c.nx, w = n << kLeafShift;
+  float* const col = c.scratch;     // z_lo, z_hi, x_lo, x_hi, y_lo, y_hi: w each
+  float* const tile = col + 6 * w;  // the same per tile: n each
+  constexpr float kNone[6] = {kInfF, 0.0f, kInfF, -kInfF, kInfF, -kInfF};
+  for (int k = 0; k < 6; ++k) std::fill(col + k * w + W, col + (k + 1) * w, kNone[k]);  // pad
+  for (int ty = 0; ty < c.ny; ++ty) {
+    const float* rows[kLeafPx];
+    float b[kLeafPx];
+    for (int k = 0; k < kLeafPx; ++k) {
+      const int v = std::min((ty << kLeafShift) + k, H - 1);
+      rows[k] = c.depth + static_cast<std::size_t>(v) * W;
+      b[k] = c.by[v];
+    }
+    TileRowColumns(rows[0], rows[1], rows[2], rows[3], b, W, col, col + w, col + 4 * w,
+                   col + 5 * w);
+    ColumnsX(c.ax, col, col + w, W, col + 2 * w, col + 3 * w);
+    for (int k = 0; k < 6; ++k) {
+      ReduceTiles(col + k * w, n, /*min=*/k % 2 == 0, tile + k * n);
+    }
+    Widen(n, tile + 2 * n, tile + 3 * n);
+    Widen(n, tile + 4 * n, tile + 5 * n);
+    Node* nodes = c.leaves + static_cast<std::size_t>(ty) * n;
+    for (int t = 0; t < n; ++t) {
+      nodes[t] = {tile[t],         tile[n + t],     tile[2 * n + t],
+                  tile[3 * n + t], tile[4 * n + t], tile[5 * n + t]};
+    }
+  }
+}
+
+void LeafBoxesDefault(const LeafBoxCall& c) { LeafBoxesBody(c); }
+
+#if defined(__x86_64__) || defined(__i386__)
+__attribute__((target("avx2"))) void LeafBoxesAvx2(const LeafBoxCall& c) { LeafBoxesBody(c); }
+#else
+void LeafBoxesAvx2(const LeafBoxCall& c) { LeafBoxesBody(c); }
+#endif
 
 }  // namespace
 
 struct DepthHistory::Frame {
   struct Level {
     int nx = 0, ny = 0;
-    std::vector<Node> nodes;         // row-major nx * ny
-    std::vector<double> a_lo, a_hi;  // per tile column: x/z of its first and last pixel
-    std::vector<double> b_lo, b_hi;  // per tile row: y/z of its first and last pixel
+    std::vector<Node> nodes;  // row-major nx * ny
     const Node& at(int tx, int ty) const { return nodes[static_cast<std::size_t>(ty) * nx + tx]; }
   };
 
@@ -57,6 +202,8 @@ struct DepthHistory::Frame {
   std::vector<float> depth;
   std::vector<std::uint8_t> beyond_range;  // DepthFrame::beyond_range (empty: none flagged)
   std::vector<double> ax, by;              // (u - cx) / fx per column, (v - cy) / fy per row
+  std::vector<float> axf, byf;             // the same in float (the pyramid's boxes)
+  std::vector<float> box_scratch;          // BuildPyramid's (LeafBoxCall::scratch)
   std::vector<Level> levels;               // levels[0] = leaves, back() = the 1x1 root
 
   /// Copies the frame (depth, pose, rays, the pyramid's geometry); BuildPyramid then fills
@@ -82,8 +229,7 @@ struct DepthHistory::Frame {
   std::size_t Bytes() const;
 
  private:
-  [[gnu::always_inline]] double BoxDist2(int level, int tx, int ty, const Node& n,
-                                         const Eigen::Vector3d& p) const;
+  [[gnu::always_inline]] static double BoxDist2(const Node& n, const Eigen::Vector3d& p);
   bool LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2,
                      Eigen::Vector3d* hit) const;
   double LeafNearest2(int tx, int ty, const Eigen::Vector3d& p, double best2) const;
@@ -104,6 +250,8 @@ void DepthHistory::Frame::Build(const DepthFrame& f) {
   by.resize(H);
   for (int u = 0; u < W; ++u) ax[u] = (u - K.cx_px) / K.fx_px;
   for (int v = 0; v < H; ++v) by[v] = (v - K.cy_px) / K.fy_px;
+  axf.assign(ax.begin(), ax.end());
+  byf.assign(by.begin(), by.end());
   {
     // Side planes through the optical centre and the outer pixel edges: x = a z, y = b z. The
     // angle between the axis and the plane x = a z is atan|a|.
@@ -122,22 +270,9 @@ void DepthHistory::Frame::Build(const DepthFrame& f) {
   for (int L = 0; L < nlevels; ++L) {
     Level& l = levels[L];
     const int shift = kLeafShift + L;
-    const int s = 1 << shift;
     l.nx = ((W - 1) >> shift) + 1;
     l.ny = ((H - 1) >> shift) + 1;
     l.nodes.resize(static_cast<std::size_t>(l.nx) * l.ny);
-    l.a_lo.resize(l.nx);
-    l.a_hi.resize(l.nx);
-    l.b_lo.resize(l.ny);
-    l.b_hi.resize(l.ny);
-    for (int t = 0; t < l.nx; ++t) {
-      l.a_lo[t] = ax[t * s];
-      l.a_hi[t] = ax[std::min((t + 1) * s, W) - 1];
-    }
-    for (int t = 0; t < l.ny; ++t) {
-      l.b_lo[t] = by[t * s];
-      l.b_hi[t] = by[std::min((t + 1) * s, H) - 1];
-    }
   }
 }
 
@@ -199,42 +334,30 @@ void DepthHistory::Frame::SpreadBeyondRange(int h, std::vector<std::uint32_t>* s
 
 void DepthHistory::Frame::BuildPyramid() {
   const int nlevels = static_cast<int>(levels.size());
-  // Leaves: min over returns (no return or refuted -> +inf), max over all (none -> 0).
+  // Leaves: the box of the returns (no return or refuted: none), LeafBoxes.
   Level& leaf = levels[0];
-  std::fill(leaf.nodes.begin(), leaf.nodes.end(), Node{kInfF, 0.0f});
-  for (int v = 0; v < H; ++v) {
-    const float* row = depth.data() + static_cast<std::size_t>(v) * W;
-    Node* tiles = leaf.nodes.data() + static_cast<std::size_t>(v >> kLeafShift) * leaf.nx;
-    const int full = W >> kLeafShift;
-    for (int t = 0; t < full; ++t) {
-      const float* d = row + t * kLeafPx;
-      float lo = tiles[t].lo, hi = tiles[t].hi;
-      for (int k = 0; k < kLeafPx; ++k) {
-        lo = std::min(lo, d[k] > 0.0f ? d[k] : kInfF);
-        hi = std::max(hi, d[k]);
-      }
-      tiles[t] = {lo, hi};
-    }
-    for (int u = full * kLeafPx; u < W; ++u) {
-      Node& n = tiles[u >> kLeafShift];
-      n.lo = std::min(n.lo, row[u] > 0.0f ? row[u] : kInfF);
-      n.hi = std::max(n.hi, row[u]);
-    }
-  }
+  box_scratch.resize(6 * static_cast<std::size_t>((leaf.nx << kLeafShift) + leaf.nx));
+  const LeafBoxCall call{depth.data(), axf.data(),         byf.data(),       W, H, leaf.nx,
+                         leaf.ny,      box_scratch.data(), leaf.nodes.data()};
+  (CpuHasAvx2() ? LeafBoxesAvx2 : LeafBoxesDefault)(call);
   for (int L = 1; L < nlevels; ++L) {
     const Level& c = levels[L - 1];
     Level& l = levels[L];
+    // A node's box holds its (up to) four children's.
     for (int ty = 0; ty < l.ny; ++ty) {
+      const Node* row0 = &c.at(0, 2 * ty);
+      const Node* row1 = 2 * ty + 1 < c.ny ? row0 + c.nx : nullptr;
+      Node* out = l.nodes.data() + static_cast<std::size_t>(ty) * l.nx;
       for (int tx = 0; tx < l.nx; ++tx) {
-        Node n{kInfF, 0.0f};
-        for (int cy = 2 * ty; cy < std::min(2 * ty + 2, c.ny); ++cy) {
-          for (int cx = 2 * tx; cx < std::min(2 * tx + 2, c.nx); ++cx) {
-            const Node& m = c.at(cx, cy);
-            n.lo = std::min(n.lo, m.lo);
-            n.hi = std::max(n.hi, m.hi);
-          }
+        const int cx = 2 * tx;
+        const bool right = cx + 1 < c.nx;
+        Node n = row0[cx];
+        if (right) Grow(&n, row0[cx + 1]);
+        if (row1 != nullptr) {
+          Grow(&n, row1[cx]);
+          if (right) Grow(&n, row1[cx + 1]);
         }
-        l.nodes[static_cast<std::size_t>(ty) * l.nx + tx] = n;
+        out[tx] = n;
       }
     }
   }
@@ -288,18 +411,10 @@ bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m,
          (b1 * z - y) >= m * std::sqrt(1.0 + b1 * b1);
 }
 
-inline double DepthHistory::Frame::BoxDist2(int level, int tx, int ty, const Node& n,
-                                            const Eigen::Vector3d& p) const {
-  // Every point of the node is (a d, b d, d) with a in [a_lo, a_hi], b in [b_lo, b_hi],
-  // d in [lo, hi]; its bounding box has the corners below (d > 0).
-  const Level& l = levels[level];
-  const double lo = n.lo, hi = n.hi;
-  const double al = l.a_lo[tx], ah = l.a_hi[tx], bl = l.b_lo[ty], bh = l.b_hi[ty];
-  const double x0 = al * (al < 0.0 ? hi : lo), x1 = ah * (ah > 0.0 ? hi : lo);
-  const double y0 = bl * (bl < 0.0 ? hi : lo), y1 = bh * (bh > 0.0 ? hi : lo);
-  const double dx = std::max({x0 - p.x(), p.x() - x1, 0.0});
-  const double dy = std::max({y0 - p.y(), p.y() - y1, 0.0});
-  const double dz = std::max({lo - p.z(), p.z() - hi, 0.0});
+inline double DepthHistory::Frame::BoxDist2(const Node& n, const Eigen::Vector3d& p) {
+  const double dx = std::max({n.x_lo - p.x(), p.x() - n.x_hi, 0.0});
+  const double dy = std::max({n.y_lo - p.y(), p.y() - n.y_hi, 0.0});
+  const double dz = std::max({n.lo - p.z(), p.z() - n.hi, 0.0});
   return dx * dx + dy * dy + dz * dz;
 }
 
@@ -392,7 +507,7 @@ bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r,
         const Level& l = levels[it.level];
         const Node& n = l.at(it.tx, it.ty);
         if (z + rp < n.lo || z - rp > n.hi) continue;
-        if (BoxDist2(it.level, it.tx, it.ty, n, p) > rp2) continue;
+        if (BoxDist2(n, p) > rp2) continue;
         if (it.level == 0) {
           if (LeafAnyWithin(it.tx, it.ty, p, r2, hit_C)) return true;
           continue;
@@ -420,7 +535,7 @@ double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p, double max
   const int root = static_cast<int>(levels.size()) - 1;
   const Node& rn = levels[root].at(0, 0);
   if (!(rn.lo <= rn.hi)) return kInf;  // no returns at all
-  stack[top++] = {root, 0, 0, BoxDist2(root, 0, 0, rn, p)};
+  stack[top++] = {root, 0, 0, BoxDist2(rn, p)};
   while (top > 0) {
     const Item it = stack[--top];
     if (it.lb2 >= best2) continue;
@@ -436,7 +551,7 @@ double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p, double max
       for (int cx = 2 * it.tx; cx < cx1; ++cx) {
         const Node& n = c.at(cx, cy);
         if (!(n.lo <= n.hi)) continue;
-        const double lb2 = BoxDist2(it.level - 1, cx, cy, n, p);
+        const double lb2 = BoxDist2(n, p);
         if (lb2 < best2) kids[nk++] = {it.level - 1, cx, cy, lb2};
       }
     }
@@ -453,9 +568,7 @@ std::size_t DepthHistory::Frame::Bytes() const {
   std::size_t b = depth.capacity() * sizeof(float) + beyond_range.capacity() +
                   (ax.capacity() + by.capacity()) * sizeof(double);
   for (const Level& l : levels) {
-    b += l.nodes.capacity() * sizeof(Node) +
-         (l.a_lo.capacity() + l.a_hi.capacity() + l.b_lo.capacity() + l.b_hi.capacity()) *
-             sizeof(double);
+    b += l.nodes.capacity() * sizeof(Node);
   }
   return b + levels.capacity() * sizeof(Level) + sizeof(Frame);
 }

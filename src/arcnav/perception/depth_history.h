@@ -30,10 +30,11 @@
 //   frame's points.
 //   max_keyframes keeps frames that left the window, queried after it.
 //
-// Structure per frame: a min/max-depth pyramid over 4x4-pixel tiles. Every node bounds the
-// points of its pixels by an axis-aligned box in C; a search descends only into nodes whose box
-// is within r_coll of p and tests real points at the leaves. Pruning uses a box that contains
-// every point of the node, so it never discards a point that could be within r_coll: IsFree is
+// Structure per frame: a pyramid over 4x4-pixel tiles. Every node bounds the points of its
+// pixels by an axis-aligned box in C (the box of its returns, rounded outwards to float); a
+// search descends only into nodes whose box is within r_coll of p and tests real points at the
+// leaves. Pruning uses a box that contains every point of the node, so it never discards a
+// point that could be within r_coll: IsFree is
 // exact (the same answer as brute force over all pixels) up to floating-point rounding, below
 // 1e-9 m. Nearest-point queries use the same pyramid as a branch-and-bound search, also exact.
 //

@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "arcnav/common/check.h"
+#include "arcnav/common/cpu.h"
 #include "arcnav/common/yaml_archive.h"
 #include "arcnav/sim/sensing_hash.h"
 
@@ -17,9 +18,6 @@ namespace {
 // A disparity drop below this [px] left by the opening is the curvature of a smooth surface (a
 // trunk's rounded front), not a lost structure: such pixels keep their own disparity.
 constexpr float kThinToleranceDisparityPx = 0.25f;
-
-// The passes and their helpers are inlined into each compiled variant of the model (below).
-#define ARCNAV_ALWAYS_INLINE inline __attribute__((always_inline))
 
 using sensing_hash::Hash32;
 using sensing_hash::SplitMix64;
@@ -541,23 +539,6 @@ __attribute__((target("avx2"))) bool ApplyStereoModelAvx2(const StereoModelCall&
 __attribute__((target("avx512f,avx512bw,avx512dq,avx512vl,prefer-vector-width=512"))) bool
 ApplyStereoModelAvx512(const StereoModelCall& c) {
   return ApplyStereoModelBody(c);
-}
-
-bool CpuHasAvx2() {
-  static const bool has = [] {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") != 0;
-  }();
-  return has;
-}
-
-bool CpuHasAvx512() {
-  static const bool has = [] {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx512f") != 0 && __builtin_cpu_supports("avx512bw") != 0 &&
-           __builtin_cpu_supports("avx512dq") != 0 && __builtin_cpu_supports("avx512vl") != 0;
-  }();
-  return has;
 }
 
 }  // namespace

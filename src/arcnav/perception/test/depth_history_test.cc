@@ -510,6 +510,68 @@ TEST(DepthHistory, MatchesBruteForceOnFullSizeFrames) {
   EXPECT_GE(histogram[QueryStatus::kFree], 20);
 }
 
+// The pyramid prunes by the boxes of its tiles' returns (rounded outwards to float), never
+// the tile that holds the nearest return. Beside a wall seen at a grazing angle (a sewer's,
+// a corridor's: tiles that span metres of depth and millimetres of x), on a floor and among
+// trunks, the nearest distance equals brute force's to the bit, computed as the history does
+// (in the camera's frame, each return (a d, b d, d)), and IsFree turns at it.
+TEST(DepthHistory, ThePyramidNeverPrunesTheNearestReturn) {
+  AnalyticScene scene;
+  scene.ground_z_m = 0.0;
+  scene.boxes.push_back({Eigen::Vector3d(-5, 0.55, -1), Eigen::Vector3d(30, 1.0, 4)});  // wall
+  scene.cylinders.push_back({6.0, -1.5, 0.3, 8.0});
+  scene.cylinders.push_back({3.0, -0.9, 0.15, 8.0});
+  const CameraIntrinsics K;
+  const DepthFrame f = scene.Render(K, CameraPose({0, 0, 1.2}, 0.05, 0.0), 0);
+  DepthHistory history;
+  history.Insert(f);
+  const Eigen::Isometry3d X_CW = f.X_WC.inverse(Eigen::Isometry);
+  const Eigen::Matrix3d R_CW = X_CW.linear();
+  const Eigen::Vector3d p_CW = X_CW.translation();
+  const auto brute_force = [&](const Eigen::Vector3d& p_W) {
+    const Eigen::Vector3d q = R_CW * p_W + p_CW;
+    double best2 = kInf;
+    for (int v = 0; v < K.height_px; ++v) {
+      const double b = (v - K.cy_px) / K.fy_px;
+      for (int u = 0; u < K.width_px; ++u) {
+        const double d = f.depth_m[static_cast<std::size_t>(v) * K.width_px + u];
+        if (!(d > 0.0)) continue;
+        const double a = (u - K.cx_px) / K.fx_px;
+        const double dx = a * d - q.x(), dy = b * d - q.y(), dz = d - q.z();
+        best2 = std::min(best2, dx * dx + dy * dy + dz * dz);
+      }
+    }
+    return std::sqrt(best2);
+  };
+  std::mt19937_64 rng(7);
+  std::uniform_int_distribution<int> pu(0, K.width_px - 1), pv(0, K.height_px - 1);
+  std::uniform_real_distribution<double> along(0.3, 0.97), jitter(-0.05, 0.05);
+  const auto nearest_of = [&](const Eigen::Vector3d& p) {
+    return history.Query(p, [](int, const Eigen::Vector3d&) { return kInf; });
+  };
+  int compared = 0, beside_the_wall = 0;
+  while (compared < 400) {
+    const int u = pu(rng), v = pv(rng);
+    const double d = f.depth_m[static_cast<std::size_t>(v) * K.width_px + u];
+    if (!(d > 0.0)) continue;
+    // A point on the pixel's ray in front of its return, moved a little.
+    const Eigen::Vector3d ray((u - K.cx_px) / K.fx_px, (v - K.cy_px) / K.fy_px, 1.0);
+    const Eigen::Vector3d p =
+        f.X_WC * (along(rng) * d * ray) + Eigen::Vector3d(jitter(rng), jitter(rng), jitter(rng));
+    const QueryResult got = nearest_of(p);
+    if (got.frame_index != 0) continue;  // not seen free (behind the jitter's surface)
+    const double want = brute_force(p);
+    ASSERT_EQ(got.nearest_distance_m, want) << p.transpose();
+    ++compared;
+    if (p.y() > 0.3 && want < 0.6) ++beside_the_wall;
+    // Within the held view, the ball reaching just past the nearest return is not free, and
+    // the one just short of it is not an obstacle.
+    EXPECT_NE(history.IsFree(p, want * (1.0 + 1e-7)), QueryStatus::kFree) << p.transpose();
+    EXPECT_NE(history.IsFree(p, want * (1.0 - 1e-7)), QueryStatus::kNearObstacle) << p.transpose();
+  }
+  EXPECT_GE(beside_the_wall, 40);
+}
+
 // With kUnknown a camera sees nothing nearer than min_range_m, so a frame must not answer for
 // a ball that reaches into that blind band: a sphere 1 m ahead of a camera whose minimum range
 // is 1.25 m leaves no return in that camera, and only an older frame that saw it from 6 m may
