@@ -73,6 +73,7 @@ forward_arc:
     lookahead_m: 6.0             # a level checks min(duration_s, lookahead_m / v) ahead
     min_blend_s: 0.8             # starts from below min_speed_mps blend as fast as the stop's limits allow
     slow_for_bends: false        # lower the cap before a bend out of sight (as fixed speed); false: the levels take it
+    goal_turn_margin: 3.0        # the cap comes down for the goal in sight as its bearing asks (arcs of d / (2 sin|b| margin)); 0: d / 4, as fixed speed
   thin_obstacle:                 # arcnav: cap the speed so that the thinnest obstacle is stopped for once seen
     diameter_m: 0.0              # its diameter [m]; 0 = off (docs/forward_arc.md, "Thin obstacles")
     window_px: 4.0               # the matcher loses what is narrower than this (sensing.thin_structure.min_width_px)

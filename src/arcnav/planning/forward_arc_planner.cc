@@ -34,6 +34,7 @@ void AdaptiveSpeedOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".slower_margin_m", slower_margin_m, 0.0, 1000.0);
   CheckInRange(path + ".lookahead_m", lookahead_m, 0.5, 100.0);
   CheckInRange(path + ".min_blend_s", min_blend_s, 0.05, 100.0);
+  CheckInRange(path + ".goal_turn_margin", goal_turn_margin, 0.0, 100.0);
 }
 
 void ForwardArcOptions::Validate(const std::string& path) const {
@@ -377,7 +378,15 @@ std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& 
   // among trunks more often on the 28 flights of docs/results.md, "Where the time goes".)
   double cap = std::min(base.speed_mps, sight_speed_mps_);
   if (options_.goal_approach_min_speed_mps > 0.0 && approach_m < reach) {
-    cap = std::clamp(std::sqrt(base.max_lateral_accel_mps2 * approach_m / 4.0),
+    double turn_radius_m = approach_m / 4.0;
+    if (a.enabled && a.goal_turn_margin > 0.0 && goal_in_sight) {
+      const Eigen::Vector3d to_goal = *goal() - S.p_W;
+      const double bearing =
+          std::remainder(std::atan2(to_goal.y(), to_goal.x()) - S.yaw, 2.0 * M_PI);
+      const double sine = std::abs(bearing) < M_PI / 2 ? std::abs(std::sin(bearing)) : 1.0;
+      turn_radius_m = approach_m / (2.0 * std::max(sine, 1e-6) * a.goal_turn_margin);
+    }
+    cap = std::clamp(std::sqrt(base.max_lateral_accel_mps2 * turn_radius_m),
                      std::min(options_.goal_approach_min_speed_mps, cap), cap);
   }
   std::vector<Pass> passes;

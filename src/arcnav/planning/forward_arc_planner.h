@@ -126,6 +126,12 @@ struct AdaptiveSpeedOptions {
   /// does (guidance.min_bend_rad). Off: the levels take the bend, a slower one winning where its
   /// arcs turn onto the path and the fast ones cannot; the cap still comes down for the goal.
   bool slow_for_bends = false;
+  /// > 0: the cap comes down for the goal only as far as its bearing asks. The arc from the
+  /// takeover state through the goal (distance d, bearing beta off the heading) has radius
+  /// d / (2 sin|beta|) (|beta| >= 90 deg: d / 2); the cap lets arcs of that radius divided by
+  /// this margin turn there (3: a goal abeam gets arcs of d / 6). 0: the fixed-speed rule,
+  /// arcs of radius d / 4 whatever the bearing.
+  double goal_turn_margin = 3.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -136,6 +142,7 @@ struct AdaptiveSpeedOptions {
     a->Visit("lookahead_m", &lookahead_m);
     a->Visit("min_blend_s", &min_blend_s);
     a->Visit("slow_for_bends", &slow_for_bends);
+    a->Visit("goal_turn_margin", &goal_turn_margin);
   }
   void Validate(const std::string& path) const;
 };

@@ -42,18 +42,19 @@ AnalyticScene Ground() {
 
 const Eigen::Vector3d kGoalAhead(30, 0, 1.5);
 
-// A planner at rest at kStart heading along x, its goal kGoalAhead, after one round at the time
-// of the last of `frames` (round details kept).
+// A planner at rest at kStart heading along x, its goal `goal`, after one round at the time of
+// the last of `frames` (round details kept).
 struct OneRound {
   std::unique_ptr<ForwardArcPlanner> planner;
   PlanDiagnostics d;
   const RoundView& round() const { return planner->last_round(); }
 };
-OneRound PlanOnce(const ForwardArcOptions& options, const std::vector<DepthFrame>& frames) {
+OneRound PlanOnce(const ForwardArcOptions& options, const std::vector<DepthFrame>& frames,
+                  const Eigen::Vector3d& goal = kGoalAhead) {
   OneRound r{std::make_unique<ForwardArcPlanner>(options), {}};
   r.planner->KeepRoundDetails(true);
   r.planner->Reset(FlatState::Hover(kStart, 0.0), 0);
-  r.planner->SetGoal(kGoalAhead);
+  r.planner->SetGoal(goal);
   for (const DepthFrame& frame : frames) r.planner->AddDepthFrame(frame);
   r.d = r.planner->Plan(frames.back().stamp_ns);
   return r;
@@ -530,6 +531,32 @@ TEST(ForwardArcPlanner, AdaptiveSpeedLeavesTheBendsToTheLevelsUnlessAsked) {
   EXPECT_GT(round_speed(true, false), bend_cap);
 }
 
+// goal_turn_margin: with adaptive speed the cap comes down for a goal in sight only as far as
+// its bearing asks. A goal 6 m straight ahead: the distance rule caps a 5 m/s flight at
+// sqrt(a_lat 6 / 4) = 2.1 m/s, the bearing rule not at all; 60 deg off the heading the bearing
+// rule (margin 3: arcs of radius 6 / (2 sin 60 deg 3) = 1.15 m) is the slower.
+TEST(ForwardArcPlanner, AdaptiveSpeedSlowsForTheGoalOnlyAsItsBearingAsks) {
+  const auto round_speed = [](double margin, const Eigen::Vector3d& to_goal) {
+    ForwardArcOptions options;
+    options.library.speed_mps = 5.0;
+    options.adaptive_speed.enabled = true;
+    options.adaptive_speed.goal_turn_margin = margin;
+    const OneRound r = PlanOnce(options, {Frame(Ground(), 0)}, kStart + to_goal);
+    EXPECT_EQ(r.d.status, PlanStatus::kCommitted) << margin;
+    return r.round().speed_mps;
+  };
+  const double a_lat = LibraryOptions().max_lateral_accel_mps2;
+  const Eigen::Vector3d ahead(6.0, 0.0, 0.0);
+  const Eigen::Vector3d aside = 6.0 * Eigen::Vector3d(std::cos(M_PI / 3), std::sin(M_PI / 3), 0.0);
+  EXPECT_NEAR(round_speed(0.0, ahead), std::sqrt(a_lat * 6.0 / 4.0), 1e-9);
+  EXPECT_DOUBLE_EQ(round_speed(3.0, ahead), 5.0);
+  // Aside, a slower level may win (its arcs turn onto the goal): at most the cap.
+  const double aside_cap = std::sqrt(a_lat * 6.0 / (2.0 * std::sin(M_PI / 3) * 3.0));
+  ASSERT_LT(aside_cap, std::sqrt(a_lat * 6.0 / 4.0));
+  EXPECT_LE(round_speed(0.0, aside), std::sqrt(a_lat * 6.0 / 4.0) + 1e-9);
+  EXPECT_LE(round_speed(3.0, aside), aside_cap + 1e-9);
+}
+
 // The odometry along the committed reference at t (the estimate of a vehicle that tracks it
 // exactly), moved by `offset`.
 Odometry OdometryOnTheReference(const ForwardArcPlanner& planner, TimeNs t,
@@ -812,6 +839,8 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
               HasSubstr("forward_arc.thin_obstacle.window_px"));
   EXPECT_THAT(error("thin_obstacle: {diameter: 0.02}"),
               HasSubstr("forward_arc.thin_obstacle.diameter: unknown key"));
+  EXPECT_THAT(error("adaptive_speed: {goal_turn_margin: -1}"),
+              HasSubstr("forward_arc.adaptive_speed.goal_turn_margin"));
   EXPECT_THAT(error("adaptive_speed: {lookahead: 3}"),
               HasSubstr("forward_arc.adaptive_speed.lookahead: unknown key"));
   EXPECT_EQ(error(""), "");
