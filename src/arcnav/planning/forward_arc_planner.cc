@@ -374,8 +374,9 @@ std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& 
       : bends       ? guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad)
                     : reach;
   // Arcs of radius R = v² / a_lat <= d / 4 can still turn there: the cap, the fastest level.
-  // (With adaptive speed, a rule by the goal's bearing, R <= d / (2 |sin β|), overshot goals
-  // among trunks more often on the 28 flights of docs/results.md, "Where the time goes".)
+  // With adaptive speed and a goal in sight, R <= d / (2 |sin β| goal_turn_margin) instead, β
+  // the goal's bearing: no slower than needed for a goal ahead. (With a margin of 1 or 1.5 it
+  // overshot goals among trunks on the 28 flights of docs/results.md; docs/forward_arc.md.)
   double cap = std::min(base.speed_mps, sight_speed_mps_);
   if (options_.goal_approach_min_speed_mps > 0.0 && approach_m < reach) {
     double turn_radius_m = approach_m / 4.0;
