@@ -1,7 +1,7 @@
 arcnav_add_library(perception
   SOURCES depth_frame.cc depth_camera_options.cc depth_history.cc
   DEPS arcnav::common)
-# The pyramid's per-column bounds (AccumulateColumns) vectorise only when a float compare may
+# The pyramid's leaf boxes (LeafBoxesBody and its helpers) vectorise only when a float compare may
 # be if-converted: no code here reads floating-point exception flags.
 set_source_files_properties(depth_history.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 

@@ -41,7 +41,6 @@ struct Node {
   float hi;                      // max depth of the tile's returns; 0 when none
   float x_lo, x_hi, y_lo, y_hi;  // +inf / -inf when none
 };
-constexpr Node kEmptyNode{kInfF, 0.0f, kInfF, -kInfF, kInfF, -kInfF};
 
 // Grows *n's box to hold m's.
 inline void Grow(Node* n, const Node& m) {
@@ -148,7 +147,7 @@ ARCNAV_ALWAYS_INLINE void LeafBoxesBody(const LeafBoxCall& c) {
   const int W = c.W, H = c.H, n = c.nx, w = n << kLeafShift;
   float* const col = c.scratch;     // z_lo, z_hi, x_lo, x_hi, y_lo, y_hi: w each
   float* const tile = col + 6 * w;  // the same per tile: n each
-  constexpr float kNone[6] = {kInfF, 0.0f, kInfF, -kInfF, kInfF, -kInfF};
+  constexpr float kNone[6] = {kInfF, 0.0f, kInfF, -kInfF, kInfF, -kInfF};  // a Node with none
   for (int k = 0; k < 6; ++k) std::fill(col + k * w + W, col + (k + 1) * w, kNone[k]);  // pad
   for (int ty = 0; ty < c.ny; ++ty) {
     const float* rows[kLeafPx];
