@@ -23,12 +23,19 @@ constexpr double kSlackM = 1e-9;
 // The search starts at the finest level whose tiles cover the query's image footprint in at
 // most this many nodes (measured: 4 beats 1, 2, 6, 16 and 36 on the forest benchmark).
 constexpr int kMaxStartNodes = 4;
-// The memo of IsFree (DepthHistory::ObstacleWithin): a search that finds nothing within
-// r + kMemoMarginM of p leaves a ball known free, which answers the queries within kMemoMarginM
-// of p (consecutive samples 0.15 m apart, the library's primitives and stops that share their
-// first metres). kMemoSlackM absorbs rounding between camera and world coordinates. At most
-// kMemoCap entries of each kind are kept (then the memo starts again).
+// The memo of IsFree (DepthHistory::ObstacleWithin): a search that finds no return within
+// r + kMemoMarginM of p leaves a ball known free of that radius, which answers the queries
+// within kMemoMarginM of p (consecutive samples 0.15 m apart, the library's primitives and stops
+// that share their first metres). One that finds a return between r and r + kMemoMarginM (beside
+// a wall) searches for the nearest return within r + kNearMarginM, which decides, and leaves a
+// ball as far as that return known free (the samples just off the first). A nearest search is
+// proven only by opening the tiles about its return, so its margin is the smaller: as the only
+// search, on sewer5 pair 6 with adaptive speed, it took 572 ms at 0.2, 322 at 0.1, 292 at 0.05;
+// after the grown search, 0.02, 0.05 and 0.1 cost the same within the machine's noise.
+// kMemoSlackM absorbs rounding between camera and world coordinates. At most kMemoCap entries
+// of each kind are kept (then the older half goes).
 constexpr double kMemoMarginM = 0.2;
+constexpr double kNearMarginM = 0.05;
 constexpr double kMemoSlackM = 1e-9;
 constexpr std::size_t kMemoCap = 256;
 
@@ -191,6 +198,7 @@ struct DepthHistory::Frame {
   };
 
   TimeNs stamp_ns = 0;
+  std::int64_t serial = 0;  // the order of insertion (frames_ holds them newest first)
   CameraIntrinsics K;
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
   Eigen::Matrix3d R_CW = Eigen::Matrix3d::Identity();
@@ -223,15 +231,26 @@ struct DepthHistory::Frame {
   double near_field_per_m = 0.0;
   /// Whether a return lies within r of p_C; the first found in *hit_C when given.
   bool AnyWithin(const Eigen::Vector3d& p_C, double r, Eigen::Vector3d* hit_C = nullptr) const;
-  // The exact nearest distance when below max_m, else +inf.
-  double NearestDistance(const Eigen::Vector3d& p_C, double max_m = kInf) const;
+  // The exact nearest distance when below max_m, else +inf; the nearest return in *nearest_C
+  // when one is that near and nearest_C is given.
+  double NearestDistance(const Eigen::Vector3d& p_C, double max_m = kInf,
+                         Eigen::Vector3d* nearest_C = nullptr) const;
   std::size_t Bytes() const;
 
  private:
   [[gnu::always_inline]] static double BoxDist2(const Node& n, const Eigen::Vector3d& p);
+  // The nodes (at `level`, [tx0, tx1] x [ty0, ty1]) a search of the ball of radius rp about
+  // p_C starts from; false when no pixel's ray can meet the ball.
+  struct Start {
+    int level, tx0, tx1, ty0, ty1;
+  };
+  bool StartNodes(const Eigen::Vector3d& p_C, double rp, Start* start) const;
   bool LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2,
                      Eigen::Vector3d* hit) const;
-  double LeafNearest2(int tx, int ty, const Eigen::Vector3d& p, double best2) const;
+  // min(best2, the squared distances of the leaf's returns); *best_i (row-major pixel) is set
+  // when one of them is nearer than best2.
+  double LeafNearest2(int tx, int ty, const Eigen::Vector3d& p, double best2,
+                      std::size_t* best_i) const;
 };
 
 void DepthHistory::Frame::Build(const DepthFrame& f) {
@@ -437,8 +456,8 @@ bool DepthHistory::Frame::LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p
   return false;
 }
 
-double DepthHistory::Frame::LeafNearest2(int tx, int ty, const Eigen::Vector3d& p,
-                                         double best2) const {
+double DepthHistory::Frame::LeafNearest2(int tx, int ty, const Eigen::Vector3d& p, double best2,
+                                         std::size_t* best_i) const {
   const int u0 = tx << kLeafShift, u1 = std::min(u0 + kLeafPx, W);
   const int v0 = ty << kLeafShift, v1 = std::min(v0 + kLeafPx, H);
   for (int v = v0; v < v1; ++v) {
@@ -448,10 +467,46 @@ double DepthHistory::Frame::LeafNearest2(int tx, int ty, const Eigen::Vector3d& 
       const double d = row[u];
       if (d <= 0.0) continue;
       const double dx = ax[u] * d - p.x(), dy = b * d - p.y(), dz = d - p.z();
-      best2 = std::min(best2, dx * dx + dy * dy + dz * dz);
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      if (d2 < best2) {
+        best2 = d2;
+        *best_i = static_cast<std::size_t>(v) * W + u;
+      }
     }
   }
   return best2;
+}
+
+bool DepthHistory::Frame::StartNodes(const Eigen::Vector3d& p, double rp, Start* start) const {
+  // Where the sphere lies in front of the camera, the tangent cone bounds the pixels whose rays
+  // can meet it (x/z of any point within rp of p lies in [t_lo, t_hi]); else the root.
+  *start = {static_cast<int>(levels.size()) - 1, 0, 0, 0, 0};
+  const double z = p.z();
+  if (!(z > rp + 1e-6)) return true;
+  const double den = z * z - rp * rp;
+  const double inv_den = 1.0 / den;
+  const double sx = std::sqrt(std::max(0.0, p.x() * p.x() + den));
+  const double sy = std::sqrt(std::max(0.0, p.y() * p.y() + den));
+  // floor(c) for c clamped to [-2, size + 1] (clamped in double first: far-off slopes would
+  // overflow an int), widened by one pixel on each side to absorb rounding of the slopes.
+  const auto floor_px = [](double c, int size) {
+    return static_cast<int>(std::clamp(c, -2.0, static_cast<double>(size) + 1.0) + 2.0) - 2;
+  };
+  const double fxd = K.fx_px * inv_den, fyd = K.fy_px * inv_den;
+  const int u0 = std::max(0, floor_px(fxd * (p.x() * z - rp * sx) + K.cx_px, W) - 1);
+  const int u1 = std::min(W - 1, floor_px(fxd * (p.x() * z + rp * sx) + K.cx_px, W) + 1);
+  const int v0 = std::max(0, floor_px(fyd * (p.y() * z - rp * sy) + K.cy_px, H) - 1);
+  const int v1 = std::min(H - 1, floor_px(fyd * (p.y() * z + rp * sy) + K.cy_px, H) + 1);
+  if (u0 > u1 || v0 > v1) return false;
+  for (int L = 0; L < static_cast<int>(levels.size()); ++L) {
+    const int shift = kLeafShift + L;
+    const int a0 = u0 >> shift, a1 = u1 >> shift, b0 = v0 >> shift, b1 = v1 >> shift;
+    if ((a1 - a0 + 1) * (b1 - b0 + 1) <= kMaxStartNodes) {
+      *start = {L, a0, a1, b0, b1};
+      break;
+    }
+  }
+  return true;
 }
 
 bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r,
@@ -460,47 +515,17 @@ bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r,
   const double r2 = r * r;
   const double rp = r + kSlackM;
   const double rp2 = rp * rp;
-
-  // Start nodes: where the sphere lies in front of the camera, the tangent cone bounds the
-  // pixels whose rays can meet it (x/z of any point within r of p lies in [t_lo, t_hi]).
-  int level = static_cast<int>(levels.size()) - 1;
-  int tx0 = 0, tx1 = 0, ty0 = 0, ty1 = 0;
+  Start start;
+  if (!StartNodes(p, rp, &start)) return false;
   const double z = p.z();
-  if (z > rp + 1e-6) {
-    const double den = z * z - rp2;
-    const double inv_den = 1.0 / den;
-    const double sx = std::sqrt(std::max(0.0, p.x() * p.x() + den));
-    const double sy = std::sqrt(std::max(0.0, p.y() * p.y() + den));
-    // floor(c) for c clamped to [-2, size + 1] (clamped in double first: far-off slopes would
-    // overflow an int), widened by one pixel on each side to absorb rounding of the slopes.
-    const auto floor_px = [](double c, int size) {
-      return static_cast<int>(std::clamp(c, -2.0, static_cast<double>(size) + 1.0) + 2.0) - 2;
-    };
-    const double fxd = K.fx_px * inv_den, fyd = K.fy_px * inv_den;
-    const int u0 = std::max(0, floor_px(fxd * (p.x() * z - rp * sx) + K.cx_px, W) - 1);
-    const int u1 = std::min(W - 1, floor_px(fxd * (p.x() * z + rp * sx) + K.cx_px, W) + 1);
-    const int v0 = std::max(0, floor_px(fyd * (p.y() * z - rp * sy) + K.cy_px, H) - 1);
-    const int v1 = std::min(H - 1, floor_px(fyd * (p.y() * z + rp * sy) + K.cy_px, H) + 1);
-    if (u0 > u1 || v0 > v1) return false;
-    for (int L = 0; L < static_cast<int>(levels.size()); ++L) {
-      const int shift = kLeafShift + L;
-      const int a0 = u0 >> shift, a1 = u1 >> shift, b0 = v0 >> shift, b1 = v1 >> shift;
-      if ((a1 - a0 + 1) * (b1 - b0 + 1) <= kMaxStartNodes) {
-        level = L;
-        tx0 = a0, tx1 = a1, ty0 = b0, ty1 = b1;
-        break;
-      }
-    }
-  }
-
   struct Item {
     int level, tx, ty;
   };
   Item stack[4 * 32 + kMaxStartNodes];
-  for (int ty = ty0; ty <= ty1; ++ty) {
-    for (int tx = tx0; tx <= tx1; ++tx) {
+  for (int ty = start.ty0; ty <= start.ty1; ++ty) {
+    for (int tx = start.tx0; tx <= start.tx1; ++tx) {
       int top = 0;
-      stack[top++] = {level, tx, ty};
+      stack[top++] = {start.level, tx, ty};
       while (top > 0) {
         const Item it = stack[--top];
         const Level& l = levels[it.level];
@@ -522,24 +547,34 @@ bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r,
   return false;
 }
 
-double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p, double max_m) const {
+double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p, double max_m,
+                                            Eigen::Vector3d* nearest_C) const {
   struct Item {
     int level, tx, ty;
     double lb2;
   };
-  Item stack[4 * 32];
-  int top = 0;
+  const Node& rn = levels.back().at(0, 0);
+  if (!(rn.lo <= rn.hi)) return kInf;  // no returns at all
   const double cutoff2 = max_m * max_m;
   double best2 = cutoff2;  // nodes and points at or beyond the cutoff are never searched
-  const int root = static_cast<int>(levels.size()) - 1;
-  const Node& rn = levels[root].at(0, 0);
-  if (!(rn.lo <= rn.hi)) return kInf;  // no returns at all
-  stack[top++] = {root, 0, 0, BoxDist2(rn, p)};
+  std::size_t best_i = depth.size();
+  // A finite cutoff starts where the ball of that radius does (AnyWithin); the pruning by the
+  // nodes' boxes makes it exact either way.
+  Start start{static_cast<int>(levels.size()) - 1, 0, 0, 0, 0};
+  if (std::isfinite(max_m) && !StartNodes(p, max_m + kSlackM, &start)) return kInf;
+  Item stack[4 * 32 + kMaxStartNodes];
+  int top = 0;
+  for (int ty = start.ty0; ty <= start.ty1; ++ty) {
+    for (int tx = start.tx0; tx <= start.tx1; ++tx) {
+      const Node& n = levels[start.level].at(tx, ty);
+      if (n.lo <= n.hi) stack[top++] = {start.level, tx, ty, BoxDist2(n, p)};
+    }
+  }
   while (top > 0) {
     const Item it = stack[--top];
     if (it.lb2 >= best2) continue;
     if (it.level == 0) {
-      best2 = LeafNearest2(it.tx, it.ty, p, best2);
+      best2 = LeafNearest2(it.tx, it.ty, p, best2, &best_i);
       continue;
     }
     const Level& c = levels[it.level - 1];
@@ -560,7 +595,13 @@ double DepthHistory::Frame::NearestDistance(const Eigen::Vector3d& p, double max
     }
     for (int k = 0; k < nk; ++k) stack[top++] = kids[k];
   }
-  return best2 < cutoff2 ? std::sqrt(best2) : kInf;
+  if (!(best2 < cutoff2)) return kInf;
+  if (nearest_C != nullptr) {
+    const double d = depth[best_i];
+    const int u = static_cast<int>(best_i % W), v = static_cast<int>(best_i / W);
+    *nearest_C = Eigen::Vector3d(ax[u] * d, by[v] * d, d);
+  }
+  return std::sqrt(best2);
 }
 
 std::size_t DepthHistory::Frame::Bytes() const {
@@ -635,7 +676,6 @@ DepthHistory& DepthHistory::operator=(DepthHistory&&) noexcept = default;
 
 void DepthHistory::Insert(const DepthFrame& frame) {
   frame.Validate();
-  ForgetMemo();
   if (!frames_.empty()) {
     const TimeNs newest = frames_.front()->stamp_ns;
     ARCNAV_THROW_UNLESS(frame.stamp_ns >= newest,
@@ -656,6 +696,7 @@ void DepthHistory::Insert(const DepthFrame& frame) {
   }
   if (options_.confirm_frames > 0) ConfirmReturns(f.get());
   f->BuildPyramid();
+  f->serial = next_serial_++;
   if (!have_takeoff_) {
     have_takeoff_ = true;
     takeoff_c_W_ = frame.X_WC.translation();
@@ -687,6 +728,7 @@ void DepthHistory::Insert(const DepthFrame& frame) {
     if (keep) {
       ++keyframes_;  // it stays where it is: the newest keyframe
     } else {
+      ForgetFrame(frames_[n_window - 1].get());
       pool_.push_back(std::move(frames_[n_window - 1]));
       frames_.erase(frames_.begin() + static_cast<std::ptrdiff_t>(n_window - 1));
     }
@@ -694,6 +736,7 @@ void DepthHistory::Insert(const DepthFrame& frame) {
   const TimeNs max_age_ns = FromSeconds(options_.keyframe_max_age_s);
   while (keyframes_ > 0 &&
          (keyframes_ > options_.max_keyframes || newest - frames_.back()->stamp_ns >= max_age_ns)) {
+    ForgetFrame(frames_.back().get());
     pool_.push_back(std::move(frames_.back()));
     frames_.pop_back();
     --keyframes_;
@@ -864,6 +907,21 @@ void DepthHistory::ForgetMemo() const {
   obstacles_.clear();
 }
 
+void DepthHistory::ForgetFrame(const Frame* f) const {
+  std::erase_if(free_balls_, [f](const FreeBall& b) { return b.frame == f; });
+  std::erase_if(obstacles_, [f](const Obstacle& o) { return o.frame == f; });
+}
+
+double DepthHistory::NearestSince(const Eigen::Vector3d& c_W, double cutoff_m,
+                                  std::int64_t serial) const {
+  double best = kInf;
+  for (const auto& f : frames_) {
+    if (f->serial <= serial) break;  // newest first: the rest are older
+    best = std::min(best, f->NearestDistance(f->R_CW * c_W + f->p_CW, std::min(best, cutoff_m)));
+  }
+  return best;
+}
+
 bool DepthHistory::Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
                           const Frame* only, Obstacle* hit) const {
   Eigen::Vector3d hit_C;
@@ -882,16 +940,48 @@ bool DepthHistory::Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C
   return false;
 }
 
+double DepthHistory::Nearest(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C,
+                             double cutoff_m, double enough_m, const Frame* only,
+                             Obstacle* nearest) const {
+  Eigen::Vector3d n_C;
+  if (only != nullptr) {
+    const double d = only->NearestDistance(p_C, cutoff_m, &n_C);
+    if (d < kInf) *nearest = {only->X_WC * n_C, (n_C - p_C).squaredNorm(), only};
+    return d;
+  }
+  // Each frame searches only nearer than the nearest return so far.
+  double best = kInf;
+  for (const auto& f : frames_) {
+    const Eigen::Vector3d q = f->R_CW * p_W + f->p_CW;
+    const double d = f->NearestDistance(q, std::min(best, cutoff_m), &n_C);
+    if (d < kInf) {
+      best = d;
+      *nearest = {f->X_WC * n_C, (n_C - q).squaredNorm(), f.get()};
+      if (best < enough_m) break;
+    }
+  }
+  return best;
+}
+
 bool DepthHistory::ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
                                   const Frame* only) const {
   // Known free: a ball about c with no return of the frames that count (`only`, or a ball of
-  // every frame) nearer than R to c holds the r-ball about p when |p - c| + r <= R.
+  // every frame) nearer than R to c holds the r-ball about p when |p - c| + r <= R. A ball of
+  // every frame known before the newest frames came is shrunk to hold none of their returns
+  // either (dropping frames only takes returns away).
+  const std::int64_t newest = frames_.front()->serial;
   for (auto it = free_balls_.rbegin(); it != free_balls_.rend(); ++it) {
-    if ((it->frame == nullptr || it->frame == only) &&
-        (p_W - it->c_W).norm() + r <= it->clear_m - kMemoSlackM) {
-      ++memo_answers_;
-      return false;
+    FreeBall& b = *it;
+    if (!(b.frame == nullptr || b.frame == only)) continue;
+    const double reach = (p_W - b.c_W).norm() + r;
+    if (reach > b.clear_m - kMemoSlackM) continue;
+    if (b.frame == nullptr && b.through_serial < newest) {
+      b.clear_m = std::min(b.clear_m, NearestSince(b.c_W, b.clear_m, b.through_serial));
+      b.through_serial = newest;
+      if (reach > b.clear_m - kMemoSlackM) continue;
     }
+    ++memo_answers_;
+    return false;
   }
   // Known obstacle: a return found earlier, of a frame that counts, within r.
   const double r2 = r * r;
@@ -901,20 +991,33 @@ bool DepthHistory::ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vecto
       return true;
     }
   }
-  if (free_balls_.size() >= kMemoCap || obstacles_.size() >= kMemoCap) ForgetMemo();
+  // Full: the older half goes (the lists are searched newest first).
+  if (free_balls_.size() >= kMemoCap) {
+    free_balls_.erase(free_balls_.begin(), free_balls_.begin() + kMemoCap / 2);
+  }
+  if (obstacles_.size() >= kMemoCap) {
+    obstacles_.erase(obstacles_.begin(), obstacles_.begin() + kMemoCap / 2);
+  }
   // Search once with the radius grown by the memo's margin: nothing there leaves a free ball;
-  // a return within r answers; one between r and the grown radius leaves the exact search.
+  // a return within r answers; one between r and the grown radius leaves the nearest search.
   const double grown = r + kMemoMarginM;
   Obstacle hit;
   if (!Search(p_W, p_C, grown, only, &hit)) {
-    free_balls_.push_back({p_W, grown, only});
+    free_balls_.push_back({p_W, grown, only, newest});
     return false;
   }
   obstacles_.push_back(hit);
   if (hit.dist2_at_query < r2) return true;
-  if (!Search(p_W, p_C, r, only, &hit)) return false;
+  const double near = r + kNearMarginM;
+  const double d = Nearest(p_W, p_C, near, r, only, &hit);
+  if (d == kInf) {
+    free_balls_.push_back({p_W, near, only, newest});
+    return false;
+  }
   obstacles_.push_back(hit);
-  return true;
+  if (hit.dist2_at_query < r2) return true;
+  free_balls_.push_back({p_W, d, only, newest});
+  return false;
 }
 
 namespace {

@@ -336,16 +336,28 @@ class DepthHistory {
     Eigen::Vector3d c_W;
     double clear_m = 0.0;
     const Frame* frame = nullptr;
+    std::int64_t through_serial = 0;  // (frame == nullptr) the newest frame it holds for
   };
   /// Whether a return lies within r of p_W: of frame `only` (p_C: p_W in its camera), or of any
   /// kept frame (only == nullptr: near-field answers). Exact, and memoized: the free balls and
-  /// returns it found since the frames last changed answer later queries they decide.
+  /// returns it found answer later queries they decide, across insertions (a ball of every
+  /// frame is shrunk to hold the newer frames' returns too before it answers).
   bool ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
                       const Frame* only) const;
-  /// The search behind ObstacleWithin (no memo); the return found in *hit.
+  /// Whether a return of `only` (or of any kept frame) lies within r of p_W (no memo); the
+  /// first found in *hit.
   bool Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r, const Frame* only,
               Obstacle* hit) const;
+  /// The nearest search behind ObstacleWithin (no memo): the distance of the nearest return of
+  /// `only` (or of every kept frame) nearer than cutoff_m, +inf if none, and that return in
+  /// *nearest. Over every frame it stops at the first return nearer than enough_m.
+  double Nearest(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double cutoff_m,
+                 double enough_m, const Frame* only, Obstacle* nearest) const;
   void ForgetMemo() const;
+  /// Drops the memo's entries of a frame that leaves the history.
+  void ForgetFrame(const Frame* f) const;
+  /// The nearest return nearer than cutoff_m to c_W of the frames inserted after `serial`.
+  double NearestSince(const Eigen::Vector3d& c_W, double cutoff_m, std::int64_t serial) const;
   /// The multi-view check of a new frame's returns against the frames before it
   /// (confirm_frames): marks the refuted ones.
   void ConfirmReturns(Frame* f);
@@ -365,9 +377,11 @@ class DepthHistory {
   std::vector<std::unique_ptr<Frame>> pool_;   // dropped frames, reused to avoid allocation
   std::vector<std::uint32_t> spread_scratch_;  // beyond_range_fill_px's summed-area tables
   mutable std::int64_t query_count_ = 0;
-  // IsFree's memo (ObstacleWithin), cleared whenever the frames change. Queries are const but
-  // fill it: a DepthHistory is used from one thread at a time, like its planner.
+  // IsFree's memo (ObstacleWithin): kept across insertions (a frame's entries go with it),
+  // cleared when the frames move (Reregister) or go (Clear). Queries are const but fill it: a
+  // DepthHistory is used from one thread at a time, like its planner.
   mutable std::vector<FreeBall> free_balls_;
+  std::int64_t next_serial_ = 0;
   mutable std::vector<Obstacle> obstacles_;
   mutable std::int64_t memo_answers_ = 0;
   std::int64_t refuted_returns_ = 0;

@@ -1150,6 +1150,107 @@ TEST(DepthHistory, TheNearFieldIsCheckedAgainstEveryKeptFrame) {
   EXPECT_EQ(all.IsFree(far, r_coll), one.IsFree(far, r_coll));
 }
 
+// IsFree's memo outlives insertions: a ball known free of every frame, known before a frame
+// that sees a wall inside it came, must not answer for that wall.
+TEST(DepthHistory, TheMemoHoldsNoReturnOfAFrameInsertedAfterIt) {
+  test::AnalyticScene scene;
+  scene.boxes.push_back({Eigen::Vector3d(-0.6, 0.5, 0.0), Eigen::Vector3d(0.3, 0.7, 3.0)});
+  const CameraIntrinsics K;
+  const Eigen::Vector3d c(0.0, 0.0, 1.5);
+  const DepthFrame away = scene.Render(K, test::CameraPose(c, 0.0, 0.0), 0);
+  const DepthFrame facing = scene.Render(K, test::CameraPose(c, M_PI / 2, 0.0), 100'000'000);
+  ASSERT_EQ(away.CountValid(), 0);
+  ASSERT_GT(facing.CountValid(), 0);
+  DepthHistoryOptions o;
+  o.answer_rule = AnswerRule::kHeldView;
+  DepthHistory history(o);
+  history.Insert(away);
+  const Eigen::Vector3d p(0.4, -0.05, 1.5);  // 0.56 m from the wall, in the near field
+  const double r_coll = 0.6;
+  ASSERT_EQ(history.IsFree(p, r_coll), QueryStatus::kFree);
+  ASSERT_EQ(history.IsFree(p + Eigen::Vector3d(0.0, 0.0, 0.01), r_coll), QueryStatus::kFree);
+  ASSERT_GE(history.memo_answers(), 1) << "the second query must come from the memo";
+  history.Insert(facing);
+  EXPECT_EQ(history.IsFree(p, r_coll), QueryStatus::kNearObstacle);
+  EXPECT_EQ(history.IsFree(p + Eigen::Vector3d(0.0, 0.0, 0.01), r_coll),
+            QueryStatus::kNearObstacle);
+  // Where the wall is beyond r_coll, the shrunk ball still answers free.
+  EXPECT_EQ(history.IsFree(Eigen::Vector3d(0.4, -0.3, 1.5), r_coll), QueryStatus::kFree);
+}
+
+// The memo kept across insertions and evictions (a window of 4 frames, 2 keyframes) gives the
+// answers of a history that starts afresh with the same frames, query for query, among boxes
+// and trunks, with the camera flying on and turning; the carried memo must answer queries a
+// fresh one cannot.
+TEST(DepthHistory, TheMemoAcrossInsertionsGivesTheFreshAnswers) {
+  std::mt19937_64 rng(20261225);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  test::AnalyticScene scene;
+  scene.ground_z_m = 0.0;
+  for (int k = 0; k < 25; ++k) {
+    scene.cylinders.push_back({3.0 + 5.0 * U(rng) + 3.0, 2.5 * U(rng), 0.15 + 0.1 * U(rng), 4.0});
+  }
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector3d lo(2.0 + 4.0 * (U(rng) + 1.0), 2.0 * U(rng), 0.0);
+    scene.boxes.push_back({lo, lo + Eigen::Vector3d(0.3, 0.3 + 0.5 * (U(rng) + 1.0), 2.5)});
+  }
+  DepthHistoryOptions o;
+  o.answer_rule = AnswerRule::kHeldView;
+  o.max_frames = 4;
+  o.max_keyframes = 2;
+  o.keyframe_spacing_m = 0.3;
+  const CameraIntrinsics K = SmallCamera(96, 54);
+  DepthHistory carried(o);
+  std::vector<DepthFrame> frames;
+  std::int64_t fresh_memo = 0;
+  int compared = 0, obstacles = 0;
+  for (int i = 0; i < 14; ++i) {
+    const Eigen::Vector3d c(0.15 * i, 0.3 * std::sin(0.4 * i), 1.2);
+    // Trunks appear near the path ahead (the world may change): the new frames see returns
+    // where the frames before saw free space, inside the balls the memo holds.
+    for (int k = 0; k < 2; ++k) {
+      scene.cylinders.push_back(
+          {c.x() + 0.5 + 0.6 * U(rng), c.y() + 0.8 * U(rng), 0.03 + 0.02 * U(rng), 4.0});
+    }
+    frames.push_back(
+        scene.Render(K, test::CameraPose(c, 0.9 * std::sin(0.7 * i), 0.05), i * 33'333'333));
+    carried.Insert(frames.back());
+    DepthHistory fresh(o);
+    for (const DepthFrame& f : frames) fresh.Insert(f);
+    ASSERT_EQ(fresh.size(), carried.size());
+    // Samples along arcs ahead of the camera, near field and beyond, as a round asks them,
+    // and about the camera (the near field, answered by every kept frame).
+    std::vector<Eigen::Vector3d> samples;
+    for (int a = -3; a <= 3; ++a) {
+      for (int k = 0; k < 16; ++k) {
+        const double s = 0.15 * k, yaw = 0.12 * a * s;
+        samples.push_back(c + Eigen::Vector3d(s * std::cos(yaw), s * std::sin(yaw), 0.0));
+      }
+    }
+    for (int k = 0; k < 60; ++k) {
+      samples.push_back(c + 0.9 * Eigen::Vector3d(U(rng), U(rng), 0.3 * U(rng)));
+    }
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      const Eigen::Vector3d& q = samples[k];
+      const double r = k % 3 == 0 ? 0.45 : 0.6;
+      const QueryResult want = fresh.Query(q, r);
+      const QueryStatus got = carried.IsFree(q, r);
+      const QueryStatus fresh_fast = fresh.IsFree(q, r);
+      SCOPED_TRACE(::testing::Message() << "frame " << i << " q " << q.transpose() << " r " << r);
+      if (std::abs(want.nearest_distance_m - r) > 1e-9) {
+        ASSERT_EQ(got, want.status);
+        ASSERT_EQ(fresh_fast, want.status);
+        ++compared;
+        obstacles += got == QueryStatus::kNearObstacle ? 1 : 0;
+      }
+    }
+    fresh_memo += fresh.memo_answers();
+  }
+  EXPECT_GE(compared, 2000);
+  EXPECT_GE(obstacles, 100);  // the scene must put returns near the samples
+  EXPECT_GT(carried.memo_answers(), fresh_memo);
+}
+
 // Beyond the near field the held-view rule is sound for the ball: whenever a query says kFree,
 // some frame holds the whole r_coll-ball inside its view and range, and no obstacle point of
 // that frame is within r_coll (checked against a brute-force frame-by-frame rule).
