@@ -4,7 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <queue>
 #include <sstream>
+#include <tuple>
 
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
@@ -502,26 +504,48 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
   Selection out;
   BuildLibrary(S, pass.library, &library_);
   const int n = static_cast<int>(library_.size());
-  std::vector<double> cost(n);
   // The paper's cost and the cost-to-go (a path's length) are at least the straight-line
   // distance from the end point to the goal: with a bound, a primitive that cannot be under it
   // is not costed at all. (The closest approach can be nearer than the end point: no bound.)
   const bool euclidean_bounds =
       !std::isinf(cost_bound) && cost_model.kind != CostModel::Kind::kClosestApproach;
-  for (int i = 0; i < n; ++i) {
+  std::vector<double> cost(n, std::numeric_limits<double>::quiet_NaN());
+  const auto exact_cost = [&](int i) {
     const ForwardArcPrimitive& prim = library_[i].trajectory;
-    cost[i] = euclidean_bounds && (*goal() - prim.Position(cost_horizon_s)).norm() >= cost_bound
-                  ? std::numeric_limits<double>::infinity()
-                  : Cost(cost_model, prim, cost_horizon_s);
-  }
+    return euclidean_bounds && (*goal() - prim.Position(cost_horizon_s)).norm() >= cost_bound
+               ? std::numeric_limits<double>::infinity()
+               : Cost(cost_model, prim, cost_horizon_s);
+  };
   // Cost order, ties by index: the same choice whether or not every primitive is checked.
-  std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost[a] < cost[b]; });
+  // Ranked by the cost-to-go, a primitive is costed only when its straight-line distance to
+  // the goal (a lower bound: a path to the goal is no shorter) comes up in that order; at equal
+  // values bounds come before costs, so the order is the full sort's. The round's details
+  // (and the paper's cost, the closest approach: no bound) cost every primitive.
+  using Key = std::tuple<double, int, int>;  // value, 0 = a bound / 1 = the cost, index
+  std::priority_queue<Key, std::vector<Key>, std::greater<Key>> queue;
+  const bool lazy = !details && cost_model.kind == CostModel::Kind::kCostToGo;
+  for (int i = 0; i < n; ++i) {
+    if (lazy) {
+      queue.emplace((*goal() - library_[i].trajectory.Position(cost_horizon_s)).norm(), 0, i);
+    } else {
+      cost[i] = exact_cost(i);
+      queue.emplace(cost[i], 1, i);
+    }
+  }
+  const auto next_in_cost_order = [&]() {
+    while (!queue.empty()) {
+      const auto [value, exact, i] = queue.top();
+      queue.pop();
+      if (exact) return i;
+      cost[i] = exact_cost(i);
+      queue.emplace(cost[i], 1, i);
+    }
+    return -1;
+  };
   if (details) out.details.assign(n, CandidateView());
   int chosen = -1;
   std::shared_ptr<const ForwardArcPrimitive> chosen_stop;
-  for (int i : order) {
+  for (int i = next_in_cost_order(); i >= 0; i = next_in_cost_order()) {
     if (chosen >= 0 && (first_only || !(options_.check_all_primitives || details))) break;
     if (cost[i] > cost_bound) break;  // in cost order: every later one costs more
     const ForwardArcPrimitive& prim = library_[i].trajectory;

@@ -277,31 +277,42 @@ TEST(ForwardArcPlanner, RejectsBadInput) {
   }
 }
 
+// Checking every primitive, checking until the first feasible one in cost order, and that
+// with the cost-to-go computed only as the primitives' straight-line bounds come up (the
+// default; a round that keeps its details costs every primitive first) choose the same
+// primitive at the same cost, at fixed and at adaptive speed.
 TEST(ForwardArcPlanner, CheckingOnlyUntilTheFirstFeasibleChoosesTheSamePrimitive) {
   std::mt19937_64 rng(20261214);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   int disagreements = 0, committed = 0;
-  for (int trial = 0; trial < 12; ++trial) {
+  for (int trial = 0; trial < 24; ++trial) {
     AnalyticScene scene = Ground();
     for (int k = 0; k < 12; ++k) {
       scene.cylinders.push_back({2.0 + 10.0 * uni(rng), -6.0 + 12.0 * uni(rng), 0.375, 8.0});
     }
     const Eigen::Vector3d goal(30.0, -10.0 + 20.0 * uni(rng), 1.5);
     ForwardArcOptions all, first;
+    all.check_all_primitives = true;
     first.check_all_primitives = false;
-    ForwardArcPlanner a(all), b(first);
-    for (ForwardArcPlanner* p : {&a, &b}) {
+    all.adaptive_speed.enabled = first.adaptive_speed.enabled = trial % 2 == 1;
+    ForwardArcPlanner a(all), b(first), c(first);
+    c.KeepRoundDetails(true);
+    for (ForwardArcPlanner* p : {&a, &b, &c}) {
       p->Reset(FlatState::Hover(kStart, 0.0), 0);
       p->SetGoal(goal);
       p->AddDepthFrame(Frame(scene, 0));
     }
-    const PlanDiagnostics da = a.Plan(0), db = b.Plan(0);
-    disagreements += da.chosen_index != db.chosen_index ? 1 : 0;
+    const PlanDiagnostics da = a.Plan(0), db = b.Plan(0), dc = c.Plan(0);
+    disagreements += da.chosen_index != db.chosen_index || dc.chosen_index != db.chosen_index;
+    if (db.status == PlanStatus::kCommitted) {
+      EXPECT_EQ(da.cost, db.cost);
+      EXPECT_EQ(dc.cost, db.cost);
+    }
     committed += da.status == PlanStatus::kCommitted ? 1 : 0;
     EXPECT_LE(db.queries, da.queries);
   }
   EXPECT_EQ(disagreements, 0);
-  EXPECT_GT(committed, 6);
+  EXPECT_GT(committed, 12);
 }
 
 // A slot 1.04 m wide (0.52 m from its centre line to each wall): nothing clears the nominal
