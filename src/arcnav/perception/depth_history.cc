@@ -229,6 +229,11 @@ struct DepthHistory::Frame {
   /// axis): a ball of radius r about a point on the axis is held only beyond r / sin θ.
   /// 0 when the principal point lies outside the image (no point of the axis is held).
   double near_field_per_m = 0.0;
+  /// The side planes through the optical centre and the outer pixel edges, x = a z and
+  /// y = b z, and the lengths of their normals (a, 0, -1) and (0, b, -1) (HoldsBall).
+  struct Sides {
+    double a0, a1, b0, b1, n_a0, n_a1, n_b0, n_b1;
+  } sides{};
   /// Whether a return lies within r of p_C; the first found in *hit_C when given.
   bool AnyWithin(const Eigen::Vector3d& p_C, double r, Eigen::Vector3d* hit_C = nullptr) const;
   // The exact nearest distance when below max_m, else +inf; the nearest return in *nearest_C
@@ -277,6 +282,14 @@ void DepthHistory::Frame::Build(const DepthFrame& f) {
     const double b0 = (-0.5 - K.cy_px) / K.fy_px, b1 = (H - 0.5 - K.cy_px) / K.fy_px;
     const double t = std::min({-a0, a1, -b0, b1});  // tan of the narrowest half-angle
     near_field_per_m = t > 0.0 ? std::sqrt(1.0 + t * t) / t : 0.0;
+    sides = {a0,
+             a1,
+             b0,
+             b1,
+             std::sqrt(1.0 + a0 * a0),
+             std::sqrt(1.0 + a1 * a1),
+             std::sqrt(1.0 + b0 * b0),
+             std::sqrt(1.0 + b1 * b1)};
   }
 
   int nlevels = 1;
@@ -413,9 +426,6 @@ bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m,
   if (!(m > 0.0)) return true;
   // A point within the self radius is seen free, but the frame does not see the space about
   // it (beside and behind the camera): it does not hold the ball.
-  // Side planes through the optical centre and the outer pixel edges: x = a z, y = b z.
-  const double a0 = (-0.5 - K.cx_px) / K.fx_px, a1 = (W - 0.5 - K.cx_px) / K.fx_px;
-  const double b0 = (-0.5 - K.cy_px) / K.fy_px, b1 = (H - 0.5 - K.cy_px) / K.fy_px;
   const double x = p_C.x(), y = p_C.y(), z = p_C.z();
   // The far side of the ball must be within range too: beyond it nothing is measured.
   if (z + m > K.max_range_m) return false;
@@ -423,10 +433,9 @@ bool DepthHistory::Frame::HoldsBall(const Eigen::Vector3d& p_C, double m,
   // the ball must lie beyond it, or an obstacle inside the blind band would not be among the
   // frame's points.
   if (BlindBandIsUnseen(o.no_return_policy) && z - m < K.min_range_m) return false;
-  return (x - a0 * z) >= m * std::sqrt(1.0 + a0 * a0) &&
-         (a1 * z - x) >= m * std::sqrt(1.0 + a1 * a1) &&
-         (y - b0 * z) >= m * std::sqrt(1.0 + b0 * b0) &&
-         (b1 * z - y) >= m * std::sqrt(1.0 + b1 * b1);
+  const Sides& s = sides;
+  return (x - s.a0 * z) >= m * s.n_a0 && (s.a1 * z - x) >= m * s.n_a1 &&
+         (y - s.b0 * z) >= m * s.n_b0 && (s.b1 * z - y) >= m * s.n_b1;
 }
 
 inline double DepthHistory::Frame::BoxDist2(const Node& n, const Eigen::Vector3d& p) {
@@ -868,6 +877,9 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
   for (std::size_t i = 0; i < frames_.size(); ++i) {
     const Frame& f = *frames_[i];
     const Eigen::Vector3d q = f.R_CW * p_W + f.p_CW;
+    // Once a frame sees p free (the fallback), only a frame that holds the ball can answer:
+    // the cheap test first, then the depth image.
+    if (fallback >= 0 && !f.HoldsBall(q, r, options_)) continue;
     const QueryStatus s = f.See(q, options_);
     if (s == QueryStatus::kFree) {
       if (!held_view || f.HoldsBall(q, r, options_)) {
