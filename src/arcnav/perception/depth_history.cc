@@ -877,9 +877,16 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
   for (std::size_t i = 0; i < frames_.size(); ++i) {
     const Frame& f = *frames_[i];
     const Eigen::Vector3d q = f.R_CW * p_W + f.p_CW;
-    // Once a frame sees p free (the fallback), only a frame that holds the ball can answer:
-    // the cheap test first, then the depth image.
-    if (fallback >= 0 && !f.HoldsBall(q, r, options_)) continue;
+    if (fallback >= 0) {
+      // A frame sees p free (the fallback): only a frame that holds the ball can answer now,
+      // so the cheap test first, then the depth image.
+      if (f.HoldsBall(q, r, options_) && f.See(q, options_) == QueryStatus::kFree) {
+        *index = static_cast<int>(i);
+        *p_C = q;
+        return QueryStatus::kFree;
+      }
+      continue;
+    }
     const QueryStatus s = f.See(q, options_);
     if (s == QueryStatus::kFree) {
       if (!held_view || f.HoldsBall(q, r, options_)) {
@@ -887,10 +894,8 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
         *p_C = q;
         return s;
       }
-      if (fallback < 0) {
-        fallback = static_cast<int>(i);
-        fallback_p_C = q;
-      }
+      fallback = static_cast<int>(i);
+      fallback_p_C = q;
     }
     if (i == 0) newest_status = s;
   }
@@ -924,12 +929,21 @@ void DepthHistory::ForgetFrame(const Frame* f) const {
   std::erase_if(obstacles_, [f](const Obstacle& o) { return o.frame == f; });
 }
 
-double DepthHistory::NearestSince(const Eigen::Vector3d& c_W, double cutoff_m,
-                                  std::int64_t serial) const {
+double DepthHistory::NearestOfFrames(const Eigen::Vector3d& p_W, double cutoff_m, double enough_m,
+                                     std::int64_t after_serial, Obstacle* nearest) const {
+  // Each frame searches only nearer than the nearest return so far.
+  Eigen::Vector3d n_C;
   double best = kInf;
   for (const auto& f : frames_) {
-    if (f->serial <= serial) break;  // newest first: the rest are older
-    best = std::min(best, f->NearestDistance(f->R_CW * c_W + f->p_CW, std::min(best, cutoff_m)));
+    if (f->serial <= after_serial) break;  // newest first: the rest are older
+    const Eigen::Vector3d q = f->R_CW * p_W + f->p_CW;
+    const double d =
+        f->NearestDistance(q, std::min(best, cutoff_m), nearest != nullptr ? &n_C : nullptr);
+    if (d < kInf) {
+      best = d;
+      if (nearest != nullptr) *nearest = {f->X_WC * n_C, (n_C - q).squaredNorm(), f.get()};
+      if (best < enough_m) break;
+    }
   }
   return best;
 }
@@ -955,24 +969,11 @@ bool DepthHistory::Search(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C
 double DepthHistory::Nearest(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C,
                              double cutoff_m, double enough_m, const Frame* only,
                              Obstacle* nearest) const {
+  if (only == nullptr) return NearestOfFrames(p_W, cutoff_m, enough_m, -1, nearest);
   Eigen::Vector3d n_C;
-  if (only != nullptr) {
-    const double d = only->NearestDistance(p_C, cutoff_m, &n_C);
-    if (d < kInf) *nearest = {only->X_WC * n_C, (n_C - p_C).squaredNorm(), only};
-    return d;
-  }
-  // Each frame searches only nearer than the nearest return so far.
-  double best = kInf;
-  for (const auto& f : frames_) {
-    const Eigen::Vector3d q = f->R_CW * p_W + f->p_CW;
-    const double d = f->NearestDistance(q, std::min(best, cutoff_m), &n_C);
-    if (d < kInf) {
-      best = d;
-      *nearest = {f->X_WC * n_C, (n_C - q).squaredNorm(), f.get()};
-      if (best < enough_m) break;
-    }
-  }
-  return best;
+  const double d = only->NearestDistance(p_C, cutoff_m, &n_C);
+  if (d < kInf) *nearest = {only->X_WC * n_C, (n_C - p_C).squaredNorm(), only};
+  return d;
 }
 
 bool DepthHistory::ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double r,
@@ -988,7 +989,8 @@ bool DepthHistory::ObstacleWithin(const Eigen::Vector3d& p_W, const Eigen::Vecto
     const double reach = (p_W - b.c_W).norm() + r;
     if (reach > b.clear_m - kMemoSlackM) continue;
     if (b.frame == nullptr && b.through_serial < newest) {
-      b.clear_m = std::min(b.clear_m, NearestSince(b.c_W, b.clear_m, b.through_serial));
+      b.clear_m =
+          std::min(b.clear_m, NearestOfFrames(b.c_W, b.clear_m, 0.0, b.through_serial, nullptr));
       b.through_serial = newest;
       if (reach > b.clear_m - kMemoSlackM) continue;
     }
@@ -1082,12 +1084,7 @@ QueryResult DepthHistory::QueryWithCutoff(
   }
   // Every kept frame's points count (the answering frame's among them); the answering frame's
   // cutoff bounds the search, and each frame searches only nearer than the best so far.
-  out.nearest_distance_m = kInf;
-  for (const auto& g : frames_) {
-    out.nearest_distance_m = std::min(
-        out.nearest_distance_m,
-        g->NearestDistance(g->R_CW * p_W + g->p_CW, std::min(out.nearest_distance_m, cutoff)));
-  }
+  out.nearest_distance_m = NearestOfFrames(p_W, cutoff, 0.0, -1, nullptr);
   return out;
 }
 

@@ -353,11 +353,13 @@ class DepthHistory {
   /// *nearest. Over every frame it stops at the first return nearer than enough_m.
   double Nearest(const Eigen::Vector3d& p_W, const Eigen::Vector3d& p_C, double cutoff_m,
                  double enough_m, const Frame* only, Obstacle* nearest) const;
+  /// The same over the kept frames inserted after `after_serial` (-1: all), newest first, each
+  /// searching only nearer than the best so far; *nearest only when given.
+  double NearestOfFrames(const Eigen::Vector3d& p_W, double cutoff_m, double enough_m,
+                         std::int64_t after_serial, Obstacle* nearest) const;
   void ForgetMemo() const;
   /// Drops the memo's entries of a frame that leaves the history.
   void ForgetFrame(const Frame* f) const;
-  /// The nearest return nearer than cutoff_m to c_W of the frames inserted after `serial`.
-  double NearestSince(const Eigen::Vector3d& c_W, double cutoff_m, std::int64_t serial) const;
   /// The multi-view check of a new frame's returns against the frames before it
   /// (confirm_frames): marks the refuted ones.
   void ConfirmReturns(Frame* f);
@@ -369,6 +371,7 @@ class DepthHistory {
   TimeNs window_ns_ = 0;
   std::deque<std::unique_ptr<Frame>> frames_;  // newest first: the window, then keyframes
   int keyframes_ = 0;                          // how many of frames_ (at the back) are keyframes
+  std::int64_t next_serial_ = 0;               // Frame::serial of the next frame inserted
   // The first frame since construction or Clear: the take-off camera and its blind band.
   bool have_takeoff_ = false;
   Eigen::Vector3d takeoff_c_W_ = Eigen::Vector3d::Zero();
@@ -381,7 +384,6 @@ class DepthHistory {
   // cleared when the frames move (Reregister) or go (Clear). Queries are const but fill it: a
   // DepthHistory is used from one thread at a time, like its planner.
   mutable std::vector<FreeBall> free_balls_;
-  std::int64_t next_serial_ = 0;
   mutable std::vector<Obstacle> obstacles_;
   mutable std::int64_t memo_answers_ = 0;
   std::int64_t refuted_returns_ = 0;

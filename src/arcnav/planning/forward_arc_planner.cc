@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <queue>
 #include <sstream>
 #include <tuple>
@@ -510,11 +509,14 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
   const bool euclidean_bounds =
       !std::isinf(cost_bound) && cost_model.kind != CostModel::Kind::kClosestApproach;
   std::vector<double> cost(n, std::numeric_limits<double>::quiet_NaN());
+  std::vector<double> straight(n);  // from the end point (at the cost horizon) to the goal
+  for (int i = 0; i < n; ++i) {
+    straight[i] = (*goal() - library_[i].trajectory.Position(cost_horizon_s)).norm();
+  }
   const auto exact_cost = [&](int i) {
-    const ForwardArcPrimitive& prim = library_[i].trajectory;
-    return euclidean_bounds && (*goal() - prim.Position(cost_horizon_s)).norm() >= cost_bound
+    return euclidean_bounds && straight[i] >= cost_bound
                ? std::numeric_limits<double>::infinity()
-               : Cost(cost_model, prim, cost_horizon_s);
+               : Cost(cost_model, library_[i].trajectory, cost_horizon_s);
   };
   // Cost order, ties by index: the same choice whether or not every primitive is checked.
   // Ranked by the cost-to-go, a primitive is costed only when its straight-line distance to
@@ -526,7 +528,7 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
   const bool lazy = !details && cost_model.kind == CostModel::Kind::kCostToGo;
   for (int i = 0; i < n; ++i) {
     if (lazy) {
-      queue.emplace((*goal() - library_[i].trajectory.Position(cost_horizon_s)).norm(), 0, i);
+      queue.emplace(straight[i], 0, i);
     } else {
       cost[i] = exact_cost(i);
       queue.emplace(cost[i], 1, i);
