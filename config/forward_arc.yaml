@@ -19,7 +19,8 @@ forward_arc:
       yaw_ramp_s: 0.3
   period_s: 0.083333333333333329  # t_p = 1/12 s (12 Hz)
   round_slack_s: 0.01           # a round this late or early plans from its nominal time (last commit + k t_p)
-  pin_tolerance_m: 0.02         # at rest this far inside a pass's radius: plan at the radius the vehicle is free at
+  pin_tolerance_m: 0.02         # this far inside a pass's radius: plan at the radius the vehicle is free at
+  pin_tolerance_slow_m: 0.1     # the same up to narrow.speed_mps (a turn in place shows the walls beside it nearer)
   collision_radius_m: 0.6        # r_coll: vehicle sphere 0.3 m + margins
   history:
     history_s: 1.0               # 30 frames at 30 Hz

@@ -43,6 +43,7 @@ void ForwardArcOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".period_s", period_s, 1e-3, 1.0);
   CheckInRange(path + ".round_slack_s", round_slack_s, 0.0, 0.25 * period_s);
   CheckInRange(path + ".pin_tolerance_m", pin_tolerance_m, 0.0, 0.1);
+  CheckInRange(path + ".pin_tolerance_slow_m", pin_tolerance_slow_m, 0.0, 0.2);
   ARCNAV_THROW_UNLESS(period_s < library.duration_s,
                       path << ".period_s (" << period_s << ") must be shorter than " << path
                            << ".library.duration_s (" << library.duration_s << ")");
@@ -76,13 +77,16 @@ void ForwardArcOptions::Validate(const std::string& path) const {
                       path << ".narrow.collision_radius_m (" << narrow.collision_radius_m
                            << ") must exceed the vehicle's radius vehicle.radius_m ("
                            << vehicle_radius_m << ")");
-  // A pinned vehicle plans down to r - pin_tolerance_m: still outside its own sphere.
+  // A pinned vehicle plans down to r - the tolerance: still outside its own sphere.
   const double smallest = narrow.enabled ? narrow.collision_radius_m : collision_radius_m;
-  ARCNAV_THROW_UNLESS(smallest - pin_tolerance_m > vehicle_radius_m,
-                      path << ".pin_tolerance_m (" << pin_tolerance_m << ") must leave the "
-                           << (narrow.enabled ? "narrow pass's " : "") << "collision radius ("
-                           << smallest << ") above the vehicle's radius vehicle.radius_m ("
-                           << vehicle_radius_m << ")");
+  for (const auto& [key, tolerance] : {std::pair{".pin_tolerance_m", pin_tolerance_m},
+                                       std::pair{".pin_tolerance_slow_m", pin_tolerance_slow_m}}) {
+    ARCNAV_THROW_UNLESS(smallest - tolerance > vehicle_radius_m,
+                        path << key << " (" << tolerance << ") must leave the "
+                             << (narrow.enabled ? "narrow pass's " : "") << "collision radius ("
+                             << smallest << ") above the vehicle's radius vehicle.radius_m ("
+                             << vehicle_radius_m << ")");
+  }
 }
 
 namespace {
@@ -190,8 +194,14 @@ FlatState ForwardArcPlanner::DoReference(TimeNs t_ns) const {
   return schedule_.Evaluate(ToSeconds(t_ns));
 }
 
+double ForwardArcPlanner::PinTolerance(const FlatState& S) const {
+  return S.v_W.norm() <= options_.narrow.speed_mps
+             ? std::max(options_.pin_tolerance_m, options_.pin_tolerance_slow_m)
+             : options_.pin_tolerance_m;
+}
+
 double ForwardArcPlanner::UnpinnedRadius(const FlatState& S, double r_coll) const {
-  const double tolerance = options_.pin_tolerance_m;
+  const double tolerance = PinTolerance(S);
   if (tolerance <= 0.0 || history_.IsFree(S.p_W, r_coll) == QueryStatus::kFree) return r_coll;
   double lo = r_coll - tolerance, hi = r_coll;
   if (history_.IsFree(S.p_W, lo) != QueryStatus::kFree) return r_coll;  // pinned too deep
@@ -650,12 +660,15 @@ PlanDiagnostics ForwardArcPlanner::Commit(double t_k, const Pass& pass, Selectio
   return d;
 }
 
-bool ForwardArcPlanner::CanTurnInPlace(const FlatState& S) const {
-  // At rest (to within what the controller cannot tell apart): a turn in place then never
-  // leaves the point where the verified schedule stopped.
+bool ForwardArcPlanner::AtRest(const FlatState& S) {
+  // To within what the controller cannot tell apart.
   constexpr double kRestSpeedMps = 0.05, kRestAccelMps2 = 0.1;
-  return options_.recovery_yaw_rate_radps > 0.0 && S.v_W.norm() < kRestSpeedMps &&
-         S.a_W.norm() < kRestAccelMps2;
+  return S.v_W.norm() < kRestSpeedMps && S.a_W.norm() < kRestAccelMps2;
+}
+
+bool ForwardArcPlanner::CanTurnInPlace(const FlatState& S) const {
+  // At rest: a turn in place then never leaves the point where the verified schedule stopped.
+  return options_.recovery_yaw_rate_radps > 0.0 && AtRest(S);
 }
 
 void ForwardArcPlanner::CommitRecoveryTurn(double t_k, const FlatState& S, RoundView* round) {
@@ -668,7 +681,12 @@ void ForwardArcPlanner::CommitRecoveryTurn(double t_k, const FlatState& S, Round
     recovery_sense_ = cross >= 0.0 ? 1.0 : -1.0;
   }
   const ArcCommand turn{0.0, 0.0, recovery_sense_ * options_.recovery_yaw_rate_radps};
-  auto primitive = std::make_shared<const ForwardArcPrimitive>(S, turn, options_.library.duration_s,
+  // Its translation is S's own stop (the same velocity polynomial: the command's v_x is 0),
+  // so what is left of S's motion dies out as fast as the limits allow, and past it the
+  // primitive turns on the spot exactly.
+  StopReport stop_report;
+  MakeStopPrimitive(S, options_.library.stop, &stop_report);
+  auto primitive = std::make_shared<const ForwardArcPrimitive>(S, turn, stop_report.duration_s,
                                                                options_.library.yaw_ramp_s);
   auto stop = std::make_shared<const ForwardArcPrimitive>(
       MakeStopPrimitive(primitive->Evaluate(t_p), options_.library.stop));

@@ -171,6 +171,15 @@ struct ForwardArcOptions {
   /// pass brought to rest at its 0.45 m from a trunk, which newer frames sample 1 mm nearer,
   /// fails every primitive at its first sample and turns in place until the time limit. 0: off.
   double pin_tolerance_m = 0.02;
+  /// The same for a takeover state no faster than the narrow pass's speed (narrow.speed_mps)
+  /// [m] (at least pin_tolerance_m applies). At rest a vehicle turns in place on the spot, and
+  /// its depth history samples the surfaces beside it from new angles: a narrow pass that
+  /// brought it to rest at 0.45 m from a pipe's wall by the frames of then may find it 3–7 cm
+  /// inside once the turn shows the wall nearer (sewer5 pair 6: turning in place until the time
+  /// limit). It holds while the vehicle leaves at up to that speed (a rule for rest alone let the
+  /// round after the start find the vehicle pinned again, and stop it), where the tracking error
+  /// is a fraction of what r_coll allows for at speed. 0: pin_tolerance_m alone.
+  double pin_tolerance_slow_m = 0.1;
   /// A sample is in collision when an obstacle point of the answering frame lies within this
   /// [m]. The simulated vehicle's sphere is 0.3 m; the rest is margin for tracking error,
   /// sampling and depth quantization (docs/forward_arc.md derives it).
@@ -253,6 +262,7 @@ struct ForwardArcOptions {
     a->Visit("period_s", &period_s);
     a->Visit("round_slack_s", &round_slack_s);
     a->Visit("pin_tolerance_m", &pin_tolerance_m);
+    a->Visit("pin_tolerance_slow_m", &pin_tolerance_slow_m);
     a->Visit("collision_radius_m", &collision_radius_m);
     a->Visit("history", &history);
     a->Visit("goal_tolerance_m", &goal_tolerance_m);
@@ -353,6 +363,8 @@ class ForwardArcPlanner final : public Planner {
                    double cost_bound = std::numeric_limits<double>::infinity(),
                    bool first_only = false, double cost_horizon_s = -1.0);
   PlanDiagnostics Commit(double t_k, const Pass& pass, Selection selection, RoundView* round);
+  /// S is at rest (|v| < 5 cm/s, |a| < 0.1 m/s²).
+  static bool AtRest(const FlatState& S);
   bool CanTurnInPlace(const FlatState& S) const;
   void CommitRecoveryTurn(double t_k, const FlatState& S, RoundView* round);
 
@@ -363,9 +375,13 @@ class ForwardArcPlanner final : public Planner {
   /// The primitive swings backwards or sideways out of view, or (adaptive speed) overshoots
   /// the cap, or overshoots the thin-obstacle cap by more than 5 %.
   bool OutOfLimits(const ForwardArcPrimitive& primitive) const;
-  /// The radius a pass checks at from S: r_coll, or (pin_tolerance_m) the largest radius S is
-  /// free at when that is within the tolerance below r_coll.
+  /// The radius a pass checks at from S: r_coll, or (pin_tolerance_m; pin_tolerance_slow_m up
+  /// to the narrow pass's speed) the largest radius S is free at when that is within the
+  /// tolerance below r_coll.
   double UnpinnedRadius(const FlatState& S, double r_coll) const;
+  /// The pin tolerance in force at S: pin_tolerance_m, up to the narrow pass's speed the larger
+  /// of it and pin_tolerance_slow_m.
+  double PinTolerance(const FlatState& S) const;
   /// The time a round at t_s plans from: the nominal round time within round_slack_s of it
   /// (the last commit's t_k plus a whole number of periods), else t_s.
   double RoundTime(double t_s) const;

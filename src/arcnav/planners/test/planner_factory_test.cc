@@ -75,9 +75,15 @@ TEST(PlannerFactory, RadiiAreCheckedAgainstTheVehiclesRadius) {
   EXPECT_THAT(ErrorOf("forward_arc", "", in),
               HasSubstr("forward_arc.narrow.collision_radius_m (0.45) must exceed the vehicle's "
                         "radius vehicle.radius_m (0.5)"));
-  EXPECT_EQ(ErrorOf("forward_arc", "{narrow: {collision_radius_m: 0.55}}", in), "");
-  EXPECT_THAT(ErrorOf("forward_arc", "{narrow: {collision_radius_m: 0.51}}", in),
-              HasSubstr("forward_arc.pin_tolerance_m (0.02) must leave"));
+  // ... and so must the radius a pinned vehicle plans at, the slow tolerance (0.1) below it.
+  EXPECT_THAT(ErrorOf("forward_arc", "{narrow: {collision_radius_m: 0.55}}", in),
+              HasSubstr("forward_arc.pin_tolerance_slow_m (0.1) must leave"));
+  EXPECT_EQ(ErrorOf("forward_arc",
+                    "{narrow: {collision_radius_m: 0.55}, pin_tolerance_slow_m: 0.04}", in),
+            "");
+  EXPECT_THAT(
+      ErrorOf("forward_arc", "{narrow: {collision_radius_m: 0.51}, pin_tolerance_slow_m: 0.0}", in),
+      HasSubstr("forward_arc.pin_tolerance_m (0.02) must leave"));
   EXPECT_THAT(ErrorOf("florence", "", in), HasSubstr("florence.robot_radius_m (0.45)"));
   EXPECT_THAT(ErrorOf("rappids", "", in), HasSubstr("rappids.collision.r_plan_m (0.46)"));
   // The derived quantities are not keys of the planner's section.

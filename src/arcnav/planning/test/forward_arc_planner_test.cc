@@ -124,11 +124,13 @@ TEST(ForwardArcPlanner, WallAheadLeavesTheScheduleAndReportsNoFeasiblePlan) {
 }
 
 // A vehicle at rest just inside r_coll (0.6 m) of a wall it saw on its way in, heading away
-// from it, the goal ahead: every primitive starts inside the radius. Within pin_tolerance_m
-// (2 cm) the round plans at the largest radius the takeover state is free at, so the arcs that
-// lead away are feasible and nothing committed comes nearer the wall; deeper inside, or with
-// the tolerance off, nothing is feasible (the vehicle stays pinned).
-RoundView PlanInFrontOfAWallBehind(double wall_gap_m, double pin_tolerance_m) {
+// from it, the goal ahead: every primitive starts inside the radius. Within the pin tolerance
+// (pin_tolerance_m, 2 cm; up to the narrow pass's speed pin_tolerance_slow_m, 10 cm) the round
+// plans at the largest radius the takeover state is free at, so the arcs that lead away are
+// feasible and nothing committed comes nearer the wall; deeper inside, or with the tolerances off,
+// nothing is feasible (the vehicle stays pinned).
+RoundView PlanInFrontOfAWallBehind(double wall_gap_m, double pin_tolerance_m,
+                                   double pin_tolerance_slow_m) {
   AnalyticScene wall = Ground();
   wall.boxes.push_back(
       {Eigen::Vector3d(-wall_gap_m - 1.0, -50, -1), Eigen::Vector3d(-wall_gap_m, 50, 20)});
@@ -136,6 +138,7 @@ RoundView PlanInFrontOfAWallBehind(double wall_gap_m, double pin_tolerance_m) {
   options.narrow.enabled = false;
   options.recovery_yaw_rate_radps = 0.0;
   options.pin_tolerance_m = pin_tolerance_m;
+  options.pin_tolerance_slow_m = pin_tolerance_slow_m;
   return PlanOnce(options, {Frame(wall, 0, kStart, M_PI),    // looking back at the wall
                             Frame(wall, FromSeconds(0.4))})  // and ahead
       .round();
@@ -144,27 +147,71 @@ RoundView PlanInFrontOfAWallBehind(double wall_gap_m, double pin_tolerance_m) {
 TEST(ForwardArcPlanner, AVehicleAtRestJustInsideTheRadiusLeadsAwayFromTheSurface) {
   const double r_coll = ForwardArcOptions().collision_radius_m;
   const double tolerance = ForwardArcOptions().pin_tolerance_m;
+  const double at_rest = ForwardArcOptions().pin_tolerance_slow_m;
   ASSERT_GT(tolerance, 0.01);
-  const double gap = r_coll - 0.01;  // the wall's face 1 cm inside r_coll
-  const RoundView round = PlanInFrontOfAWallBehind(gap, tolerance);
-  ASSERT_EQ(round.diagnostics.status, PlanStatus::kCommitted) << round.diagnostics.reason;
-  // Verified at the largest radius the takeover state is free at: under the wall's distance
-  // (the depth samples lie on its face), within the tolerance of r_coll.
-  EXPECT_LT(round.verified_radius_m, gap + 1e-3);
-  EXPECT_GE(round.verified_radius_m, r_coll - tolerance);
-  ASSERT_GE(round.chosen, 0);
-  const CandidateView& chosen = round.candidates[round.chosen];
-  ASSERT_NE(chosen.stop, nullptr);
-  for (const Trajectory* part : {chosen.trajectory.get(), chosen.stop.get()}) {
-    for (double t = 0.0; t <= part->duration_s(); t += 0.01) {
-      EXPECT_GE(part->Evaluate(t).p_W.x() + gap, round.verified_radius_m - 1e-9) << t << " s";
+  ASSERT_GT(at_rest, 0.06);
+  // The wall's face 1 cm inside r_coll (either tolerance), and 6 cm inside (the slow one only).
+  for (const double depth : {0.01, 0.06}) {
+    SCOPED_TRACE(depth);
+    const double gap = r_coll - depth;
+    const RoundView round = PlanInFrontOfAWallBehind(gap, tolerance, at_rest);
+    ASSERT_EQ(round.diagnostics.status, PlanStatus::kCommitted) << round.diagnostics.reason;
+    // Verified at the largest radius the takeover state is free at: under the wall's distance
+    // (the depth samples lie on its face), within the tolerance of r_coll.
+    EXPECT_LT(round.verified_radius_m, gap + 1e-3);
+    EXPECT_GE(round.verified_radius_m, r_coll - at_rest);
+    ASSERT_GE(round.chosen, 0);
+    const CandidateView& chosen = round.candidates[round.chosen];
+    ASSERT_NE(chosen.stop, nullptr);
+    for (const Trajectory* part : {chosen.trajectory.get(), chosen.stop.get()}) {
+      for (double t = 0.0; t <= part->duration_s(); t += 0.01) {
+        EXPECT_GE(part->Evaluate(t).p_W.x() + gap, round.verified_radius_m - 1e-9) << t << " s";
+      }
+    }
+    EXPECT_GT(chosen.trajectory->Evaluate(chosen.trajectory->duration_s()).p_W.x(), 2.0);
+    // Pinned with both tolerances off.
+    EXPECT_EQ(PlanInFrontOfAWallBehind(gap, 0.0, 0.0).diagnostics.status,
+              PlanStatus::kNoFeasiblePlan);
+  }
+  // 6 cm inside needs the tolerance at rest; 15 cm inside is pinned.
+  EXPECT_EQ(PlanInFrontOfAWallBehind(r_coll - 0.06, tolerance, 0.0).diagnostics.status,
+            PlanStatus::kNoFeasiblePlan);
+  EXPECT_EQ(PlanInFrontOfAWallBehind(r_coll - 0.15, tolerance, at_rest).diagnostics.status,
+            PlanStatus::kNoFeasiblePlan);
+}
+
+// The same vehicle 6 cm inside the radius, flown on with perfect tracking: it sets off, and
+// every round after the start commits too (the tolerance holds while it leaves slowly; a rule
+// for rest alone found it pinned again one round in, and the rounds alternated between a start
+// and a stop) until it is out of the radius and flies at it again.
+TEST(ForwardArcPlanner, AVehicleLeavingFromInsideTheRadiusKeepsGoing) {
+  const ForwardArcOptions defaults;
+  const double r_coll = defaults.collision_radius_m, gap = r_coll - 0.06;
+  AnalyticScene wall = Ground();
+  wall.boxes.push_back({Eigen::Vector3d(-gap - 1.0, -50, -1), Eigen::Vector3d(-gap, 50, 20)});
+  ForwardArcOptions options;
+  options.narrow.enabled = false;
+  options.recovery_yaw_rate_radps = 0.0;
+  ForwardArcPlanner planner(options);
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal(kGoalAhead);
+  planner.AddDepthFrame(Frame(wall, 0, kStart, M_PI));  // looking back at the wall
+  const double t_p = options.period_s;
+  bool out = false;
+  for (int k = 0; k < 36 && !out; ++k) {  // 3 s
+    const TimeNs t = FromSeconds(0.4 + k * t_p);
+    const FlatState now = planner.Reference(t);
+    planner.AddDepthFrame(Frame(wall, t, now.p_W, now.yaw));
+    const PlanDiagnostics d = planner.Plan(t);
+    ASSERT_EQ(d.status, PlanStatus::kCommitted) << k << ": " << d.reason;
+    const double verified = planner.last_round().verified_radius_m;
+    EXPECT_GE(verified, r_coll - defaults.pin_tolerance_slow_m) << k;
+    out = verified == r_coll;
+    if (!out) {  // still inside: it leaves no faster than the slow tolerance holds
+      EXPECT_LE(planner.last_round().takeover.v_W.norm(), options.narrow.speed_mps) << k;
     }
   }
-  EXPECT_GT(chosen.trajectory->Evaluate(chosen.trajectory->duration_s()).p_W.x(), 2.0);
-  // Pinned: with the tolerance off, or 10 cm inside the radius.
-  EXPECT_EQ(PlanInFrontOfAWallBehind(gap, 0.0).diagnostics.status, PlanStatus::kNoFeasiblePlan);
-  EXPECT_EQ(PlanInFrontOfAWallBehind(r_coll - 0.1, tolerance).diagnostics.status,
-            PlanStatus::kNoFeasiblePlan);
+  EXPECT_TRUE(out) << "the vehicle should have left the radius";
 }
 
 TEST(ForwardArcPlanner, RecoveryTurnsInPlaceTowardTheGoalSide) {
@@ -192,6 +239,61 @@ TEST(ForwardArcPlanner, RecoveryTurnsInPlaceTowardTheGoalSide) {
   EXPECT_LT(max_offset, 1e-9);
   EXPECT_GT(planner.Reference(FromSeconds(planner.schedule().end_time_s())).yaw, 0.01);
   EXPECT_NEAR(planner.Reference(FromSeconds(30.0)).yaw_rate, 0.0, 1e-9);
+}
+
+// A vehicle that set off over open ground and then finds itself boxed in (walls 0.9 m away on
+// all four sides: nothing is feasible in any direction, nor any path on the guidance map) runs out
+// its stop and turns in place for good. Each round's turn takes over from the last one's, so the
+// yaw rate stays at recovery_yaw_rate_radps, and a turn's translation is its start state's own
+// stop, so what is left of the stop it came to rest on dies out on the spot. (A turn that blended
+// that residue out over the library's 2 s built accelerations above the rest threshold: the rounds
+// alternated between a turn and its stop, and in a forest the vehicle turned at 0.34 rad/s
+// instead of 0.8 while its reference wandered 3 cm.)
+TEST(ForwardArcPlanner, ATurnInPlaceGoesOnAtItsRateOnTheSpot) {
+  AnalyticScene room = Ground();
+  room.boxes.push_back({Eigen::Vector3d(0.9, -5, -1), Eigen::Vector3d(2.0, 5, 20)});
+  room.boxes.push_back({Eigen::Vector3d(-2.0, -5, -1), Eigen::Vector3d(-0.9, 5, 20)});
+  room.boxes.push_back({Eigen::Vector3d(-5, 0.9, -1), Eigen::Vector3d(5, 2.0, 20)});
+  room.boxes.push_back({Eigen::Vector3d(-5, -2.0, -1), Eigen::Vector3d(5, -0.9, 20)});
+  const ForwardArcOptions options;
+  ASSERT_GT(options.recovery_yaw_rate_radps, 0.0);
+  ForwardArcPlanner planner(options);
+  planner.Reset(FlatState::Hover(kStart, 0.0), 0);
+  planner.SetGoal(kGoalAhead);
+  planner.AddDepthFrame(Frame(Ground(), 0));
+  ASSERT_EQ(planner.Plan(0).status, PlanStatus::kCommitted);  // sets off
+  const double t_p = options.period_s;
+  constexpr int kRounds = 96;  // 8 s
+  int first_turn = -1, turns = 0;
+  double turned = 0.0, max_offset = 0.0, previous_yaw = 0.0;
+  Eigen::Vector3d p_turn = kStart;
+  for (int k = 1; k < kRounds; ++k) {
+    const TimeNs t = FromSeconds(k * t_p);
+    const FlatState now = planner.Reference(t);
+    planner.AddDepthFrame(Frame(room, t, now.p_W, now.yaw));
+    const bool turn = planner.Plan(t).status == PlanStatus::kRecoveryTurn;
+    if (turn && first_turn < 0) {
+      first_turn = k;
+      p_turn = now.p_W;
+      previous_yaw = now.yaw;
+    }
+    if (first_turn < 0) continue;
+    turns += turn;
+    for (int i = 1; i <= 10; ++i) {  // between this round and the next
+      const FlatState s = planner.Reference(t + FromSeconds(0.1 * i * t_p));
+      max_offset = std::max(max_offset, (s.p_W - p_turn).norm());
+      turned += std::remainder(s.yaw - previous_yaw, 2.0 * M_PI);
+      previous_yaw = s.yaw;
+    }
+  }
+  ASSERT_GE(first_turn, 0);
+  ASSERT_LT(first_turn, 24) << "the stop from setting off takes well under 2 s";
+  const int rounds = kRounds - first_turn;
+  // Every round from the first turn on, never one that lets the turn run out into its stop.
+  EXPECT_EQ(turns, rounds);
+  // At the rate once the 0.3 s ramp is done.
+  EXPECT_GT(std::abs(turned), options.recovery_yaw_rate_radps * (rounds * t_p - 0.5));
+  EXPECT_LT(max_offset, 2e-3);
 }
 
 TEST(ForwardArcPlanner, StopsAtTheGoal) {
@@ -831,7 +933,13 @@ TEST(ForwardArcOptions, ValidationNamesTheKey) {
   EXPECT_THAT(error("narrow: {collision_radius_m: 0.31}"),
               HasSubstr("forward_arc.pin_tolerance_m (0.02) must leave the narrow pass's "
                         "collision radius (0.31) above the vehicle's radius"));
-  EXPECT_EQ(error("narrow: {collision_radius_m: 0.31}\npin_tolerance_m: 0.005"), "");
+  EXPECT_THAT(error("narrow: {collision_radius_m: 0.31}\npin_tolerance_m: 0.005"),
+              HasSubstr("forward_arc.pin_tolerance_slow_m (0.1) must leave the narrow pass's "
+                        "collision radius (0.31) above the vehicle's radius"));
+  EXPECT_EQ(error("narrow: {collision_radius_m: 0.31}\npin_tolerance_m: 0.005\n"
+                  "pin_tolerance_slow_m: 0.005"),
+            "");
+  EXPECT_THAT(error("pin_tolerance_slow_m: 0.3"), HasSubstr("forward_arc.pin_tolerance_slow_m"));
   EXPECT_THAT(error("narrow: {enabled: false, collision_radius_m: 0.31}\n"
                     "collision_radius_m: 0.315"),
               HasSubstr("must leave the collision radius (0.315) above"));

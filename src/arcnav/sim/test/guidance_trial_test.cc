@@ -1,6 +1,8 @@
 // Goal guidance in closed loop (planning/guidance.h): the vehicle starts in a dead-end pocket
 // whose closed end lies between it and the goal. The paper's straight-line cost keeps pulling
 // it back into the pocket; the guidance map remembers the pocket's walls and leads around.
+// (Since the recovery turn goes on at its rate, the straight-line cost gets out too, turning
+// round at the end wall and wandering: 68 m against guidance's 51 m.)
 
 #include <gtest/gtest.h>
 
@@ -43,7 +45,7 @@ TrialResult FlyPocket(bool guidance) {
   return RunTrial(setup, &planner);
 }
 
-TEST(GuidanceTrial, LeavesADeadEndPocketThatTheStraightLineCostCannot) {
+TEST(GuidanceTrial, LeavesADeadEndPocketByAShorterWayThanTheStraightLineCost) {
   const TrialResult with = FlyPocket(true);
   EXPECT_EQ(with.metrics.outcome, TrialOutcome::kSuccess) << with.failure_mode;
   EXPECT_GT(with.metrics.min_clearance_m, 0.0);
@@ -54,8 +56,10 @@ TEST(GuidanceTrial, LeavesADeadEndPocketThatTheStraightLineCostCannot) {
   EXPECT_GT(max_abs_y, 6.5);
 
   const TrialResult without = FlyPocket(false);
-  EXPECT_NE(without.metrics.outcome, TrialOutcome::kSuccess);
   EXPECT_NE(without.metrics.outcome, TrialOutcome::kCollision);
+  if (without.metrics.outcome == TrialOutcome::kSuccess) {
+    EXPECT_GT(without.metrics.path_length_m, 1.2 * with.metrics.path_length_m);
+  }
 }
 
 }  // namespace
