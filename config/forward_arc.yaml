@@ -41,7 +41,7 @@ forward_arc:
     newer_returns_count: false   # true: where an older frame answers, the newer frames' returns near p count too (thin obstacles seen late)
   goal_tolerance_m: 1.0
   check_all_primitives: false    # true: check the whole library (the same choice; kept details always do)
-  recovery_yaw_rate_radps: 0.8   # arcnav extension: turn in place when stuck; 0 = paper
+  recovery_yaw_rate_radps: 1.5   # arcnav extension: turn in place when stuck (<= library.max_yaw_rate_radps); 0 = paper
   goal_approach_min_speed_mps: 1.0  # arcnav extension: slow down near the goal so arcs can turn onto it; 0 = paper
   guidance:                      # arcnav extension: cost-to-go on a map of all returns seen (docs/forward_arc.md)
     enabled: true                # false: the paper's straight-line cost

@@ -208,8 +208,10 @@ struct ForwardArcOptions {
   /// Recovery (arcnav's extension, not in the paper): when nothing is feasible and the
   /// takeover state is at rest, turn in place at this yaw rate [rad/s] (toward the goal's side
   /// first, then on in the same sense) so the camera sees new space; 0 disables. A turn in
-  /// place never leaves the point where the verified schedule stopped.
-  double recovery_yaw_rate_radps = 0.8;
+  /// place never leaves the point where the verified schedule stopped. 1.5 rad/s: the library's
+  /// fastest turn (library.max_yaw_rate_radps), as safe as any rate on the spot, and half the
+  /// time of 0.8 to see round a dead end.
+  double recovery_yaw_rate_radps = 1.5;
   /// Goal approach (arcnav's extension, not in the paper): within reach of the goal the
   /// library's forward speed is lowered to v = clamp(sqrt(a_lat·d/4), min, v_des) (d: distance
   /// from the takeover state to the goal, a_lat: library.max_lateral_accel_mps2), so the arcs'

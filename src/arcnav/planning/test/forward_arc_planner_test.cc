@@ -311,12 +311,14 @@ TEST(ForwardArcPlanner, StopsAtTheGoal) {
 // Closed loop with perfect tracking over open ground: cruise at 5 m/s, then the goal moves to
 // `ahead` m ahead and `side` m to the left — inside the 8.3 m turning radius of a 5 m/s
 // library (a_lat = 3 m/s²). Returns the seconds from the move to kGoalReached (inf: never, 40 s).
-// approach_min_speed_mps = 0 is the paper's fixed-speed library (no slow narrow pass either).
+// approach_min_speed_mps = 0 is the paper's fixed-speed library (no slow narrow pass, no
+// recovery turn either).
 double SecondsToReachAMovedGoal(double approach_min_speed_mps, double ahead, double side) {
   ForwardArcOptions options;
   options.library.speed_mps = 5.0;
   options.goal_approach_min_speed_mps = approach_min_speed_mps;
   options.narrow.enabled = approach_min_speed_mps > 0.0;
+  if (approach_min_speed_mps == 0.0) options.recovery_yaw_rate_radps = 0.0;
   ForwardArcPlanner planner(options);
   planner.Reset(FlatState::Hover(kStart, 0.0), 0);
   planner.SetGoal({200, 0, 1.5});
@@ -340,7 +342,8 @@ double SecondsToReachAMovedGoal(double approach_min_speed_mps, double ahead, dou
 
 TEST(ForwardArcPlanner, SlowsDownToReachAGoalInsideItsTurningCircle) {
   // Goals 1–6 m ahead and 2–6 m to the side of the 5 m/s vehicle: with the approach speed it
-  // arrives within 6 s; at the fixed speed it misses, circles once and arrives after 10 s or more.
+  // arrives within 6 s; the paper's fixed speed misses, circles once and arrives after 10 s or
+  // more.
   for (const auto& [ahead, side] : {std::pair{1.0, 2.0}, {2.0, 4.0}, {4.0, 4.0}, {6.0, 6.0}}) {
     SCOPED_TRACE(::testing::Message() << "goal " << ahead << " m ahead, " << side << " m left");
     EXPECT_LT(SecondsToReachAMovedGoal(1.0, ahead, side), 6.0);
