@@ -259,7 +259,7 @@ PlanDiagnostics ForwardArcPlanner::DoPlan(TimeNs t_ns, RoundView* round) {
   //    primitive that makes progress wins, unless a slower level has one that is much better.
   std::optional<Selection> first;
   const char* first_pass = "";
-  const std::vector<Pass> passes = Passes(S, t_k + options_.period_s, goal_in_sight);
+  const std::vector<Pass> passes = Passes(S, t_k + options_.period_s, cost);
   for (std::size_t k = 0; k < passes.size(); ++k) {
     // The first pass and the narrow one check every primitive (the round's diagnostics);
     // slower levels stop at their first feasible primitive, in cost order: the same choice.
@@ -371,19 +371,22 @@ ForwardArcPlanner::Pass ForwardArcPlanner::MakePass(const char* name, const Flat
 }
 
 std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& S, double t_s,
-                                                               bool goal_in_sight) const {
+                                                               const CostModel& cost) const {
   // Approach: slow down when the goal, or (with guidance) the bend of the path where it passes
   // out of sight, is nearer than the library's reach, so that the arcs can still turn there.
   // With adaptive speed the levels take the bends (unless slow_for_bends): a slower level wins
-  // where only its arcs turn onto the path.
+  // where only its arcs turn onto the path; but a goal hidden behind an obstacle is approached
+  // by its distance along the path, or the vehicle comes by it at the cap (a goal 3.6 m off,
+  // 60 deg abeam, passed at 5 m/s, then circled for 10 s).
   const LibraryOptions& base = options_.library;
   const AdaptiveSpeedOptions& a = options_.adaptive_speed;
   const double reach = base.speed_mps * base.duration_s;
   const bool bends = !a.enabled || a.slow_for_bends;
+  const bool goal_in_sight = cost.kind == CostModel::Kind::kClosestApproach;
   const double approach_m =
-      goal_in_sight ? (S.p_W - *goal()).norm()
+      goal_in_sight ? cost.to_goal_m
       : bends       ? guidance_.SightDistance(S.p_W, reach, options_.guidance.min_bend_rad)
-                    : reach;
+                    : std::min(reach, cost.to_goal_m);
   // Arcs of radius R = v² / a_lat <= d / 4 can still turn there: the cap, the fastest level.
   // With adaptive speed and a goal in sight, R <= d / (2 |sin β| goal_turn_margin) instead, β
   // the goal's bearing: no slower than needed for a goal ahead. (With a margin of 1 or 1.5 it
@@ -429,8 +432,10 @@ ForwardArcPlanner::CostModel ForwardArcPlanner::Costs(const FlatState& S,
                : options_.guidance.enabled ? CostModel::Kind::kCostToGo
                                            : CostModel::Kind::kEuclidean;
   // The progress rule (guidance): a primitive must lower the takeover state's cost-to-go.
+  model.to_goal_m = model.kind == CostModel::Kind::kCostToGo ? guidance_.CostToGo(S.p_W)
+                                                             : (S.p_W - *goal()).norm();
   model.max_cost = model.kind == CostModel::Kind::kCostToGo
-                       ? guidance_.CostToGo(S.p_W) - options_.guidance.min_progress_m
+                       ? model.to_goal_m - options_.guidance.min_progress_m
                        : std::numeric_limits<double>::infinity();
   return model;
 }

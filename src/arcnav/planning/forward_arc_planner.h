@@ -130,7 +130,9 @@ struct AdaptiveSpeedOptions {
   /// takeover state through the goal (distance d, bearing beta off the heading) has radius
   /// d / (2 sin|beta|) (|beta| >= 90 deg: d / 2); the cap lets arcs of that radius divided by
   /// this margin turn there (3: a goal abeam gets arcs of d / 6). 0: the fixed-speed rule,
-  /// arcs of radius d / 4 whatever the bearing.
+  /// arcs of radius d / 4 whatever the bearing. A goal within reach but hidden (the guidance
+  /// map has an obstacle on the straight line) gets the fixed-speed rule, d along the path:
+  /// passing the obstacle puts the goal off the heading, whatever its bearing now.
   double goal_turn_margin = 3.0;
 
   template <typename Archive>
@@ -328,6 +330,9 @@ class ForwardArcPlanner final : public Planner {
     };
     Kind kind = Kind::kEuclidean;
     double max_cost = 0.0;
+    /// The takeover state's distance to the goal the way the vehicle must go [m]: along the
+    /// guidance path (CostToGo) for kCostToGo, else the straight line.
+    double to_goal_m = 0.0;
   };
   /// The outcome of one pass: the chosen primitive and its stop (null when none), and what
   /// the pass saw. It holds what it chose, so it stays valid whatever is built later.
@@ -351,7 +356,7 @@ class ForwardArcPlanner final : public Planner {
   // The stages of a round, in order (DoPlan).
   PlanDiagnostics CommitGoalStop(double t_k, const FlatState& S, RoundView* round);
   /// `t_s`: the takeover time t_k + t_p.
-  std::vector<Pass> Passes(const FlatState& S, double t_s, bool goal_in_sight) const;
+  std::vector<Pass> Passes(const FlatState& S, double t_s, const CostModel& cost) const;
   static bool IsNarrow(const Pass& pass) { return std::string(pass.name) == "narrow"; }
   /// The pass of a library at forward speed v from S, checked at `collision_radius_m` (the
   /// UnpinnedRadius of S): its look-ahead and blend.

@@ -673,6 +673,30 @@ TEST(ForwardArcPlanner, AdaptiveSpeedSlowsForTheGoalOnlyAsItsBearingAsks) {
   EXPECT_LE(round_speed(3.0, aside), aside_cap + 1e-9);
 }
 
+// A goal 7.5 m ahead, within a 5 m/s library's reach (10 m), hidden behind a 3 m wide wall
+// 6 m out: the guidance path round the wall's end is under 9 m. With adaptive speed the cap
+// comes down for the goal by that distance (v = sqrt(a_lat · d / 4) <= 2.6 m/s), as it does for
+// a goal in sight, and does not leave the goal's approach to the levels (which came by goals
+// hidden behind a trunk at the cap, and circled them).
+TEST(ForwardArcPlanner, AdaptiveSpeedSlowsForAGoalHiddenWithinReach) {
+  AnalyticScene wall = Ground();
+  wall.boxes.push_back({Eigen::Vector3d(6.0, -1.5, -1), Eigen::Vector3d(7.0, 1.5, 20)});
+  const Eigen::Vector3d goal = kStart + Eigen::Vector3d(7.5, 0.0, 0.0);
+  const auto round_speed = [&](const Eigen::Vector3d& goal) {
+    ForwardArcOptions options;
+    options.library.speed_mps = 5.0;
+    options.adaptive_speed.enabled = true;
+    const OneRound r = PlanOnce(options, {Frame(wall, 0)}, goal);
+    EXPECT_EQ(r.d.status, PlanStatus::kCommitted);
+    return r.round().speed_mps;
+  };
+  const double path_m = std::hypot(6.0, 2.5) + std::hypot(1.5, 2.5);  // 1 m off the wall's end
+  ASSERT_LT(path_m, 9.5);
+  EXPECT_LE(round_speed(goal), std::sqrt(LibraryOptions().max_lateral_accel_mps2 * 9.5 / 4.0));
+  // The same wall with the goal beyond the reach: the levels take the way round at the cap.
+  EXPECT_DOUBLE_EQ(round_speed(kStart + Eigen::Vector3d(30.0, 0.0, 0.0)), 5.0);
+}
+
 // The odometry along the committed reference at t (the estimate of a vehicle that tracks it
 // exactly), moved by `offset`.
 Odometry OdometryOnTheReference(const ForwardArcPlanner& planner, TimeNs t,
