@@ -39,6 +39,7 @@ forward_arc:
     confirm_tolerance_m: 0.1     # + confirm_tolerance_per_m2 * z^2
     confirm_tolerance_per_m2: 0.02
     newer_returns_count: false   # true: where an older frame answers, the newer frames' returns near p count too (thin obstacles seen late)
+    held_view_sees_inside: false # true: a frame answers only where no return nearer its camera hides part of the ball (docs/perception.md)
   goal_tolerance_m: 1.0
   check_all_primitives: false    # true: check the whole library (the same choice; kept details always do)
   recovery_yaw_rate_radps: 1.5   # arcnav extension: turn in place when stuck (<= library.max_yaw_rate_radps); 0 = paper

@@ -1,6 +1,7 @@
 #include "arcnav/perception/depth_history.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -236,6 +237,10 @@ struct DepthHistory::Frame {
   } sides{};
   /// Whether a return lies within r of p_C; the first found in *hit_C when given.
   bool AnyWithin(const Eigen::Vector3d& p_C, double r, Eigen::Vector3d* hit_C = nullptr) const;
+  /// Whether a return lies nearer the camera than the entry of its pixel's ray into the ball
+  /// of radius r about p_C (by more than `margin_m`): what hides part of the ball from this
+  /// frame. True for a ball that reaches the camera's plane.
+  bool HidesPartOfBall(const Eigen::Vector3d& p_C, double r, double margin_m) const;
   // The exact nearest distance when below max_m, else +inf; the nearest return in *nearest_C
   // when one is that near and nearest_C is given.
   double NearestDistance(const Eigen::Vector3d& p_C, double max_m = kInf,
@@ -249,7 +254,9 @@ struct DepthHistory::Frame {
   struct Start {
     int level, tx0, tx1, ty0, ty1;
   };
-  bool StartNodes(const Eigen::Vector3d& p_C, double rp, Start* start) const;
+  // [u0, u1] x [v0, v1] in *pixels when given: the pixels whose rays can meet the ball.
+  bool StartNodes(const Eigen::Vector3d& p_C, double rp, Start* start,
+                  std::array<int, 4>* pixels = nullptr) const;
   bool LeafAnyWithin(int tx, int ty, const Eigen::Vector3d& p, double r2,
                      Eigen::Vector3d* hit) const;
   // min(best2, the squared distances of the leaf's returns); *best_i (row-major pixel) is set
@@ -486,7 +493,8 @@ double DepthHistory::Frame::LeafNearest2(int tx, int ty, const Eigen::Vector3d& 
   return best2;
 }
 
-bool DepthHistory::Frame::StartNodes(const Eigen::Vector3d& p, double rp, Start* start) const {
+bool DepthHistory::Frame::StartNodes(const Eigen::Vector3d& p, double rp, Start* start,
+                                     std::array<int, 4>* pixels) const {
   // Where the sphere lies in front of the camera, the tangent cone bounds the pixels whose rays
   // can meet it (x/z of any point within rp of p lies in [t_lo, t_hi]); else the root.
   *start = {static_cast<int>(levels.size()) - 1, 0, 0, 0, 0};
@@ -507,6 +515,7 @@ bool DepthHistory::Frame::StartNodes(const Eigen::Vector3d& p, double rp, Start*
   const int v0 = std::max(0, floor_px(fyd * (p.y() * z - rp * sy) + K.cy_px, H) - 1);
   const int v1 = std::min(H - 1, floor_px(fyd * (p.y() * z + rp * sy) + K.cy_px, H) + 1);
   if (u0 > u1 || v0 > v1) return false;
+  if (pixels != nullptr) *pixels = {u0, u1, v0, v1};
   for (int L = 0; L < static_cast<int>(levels.size()); ++L) {
     const int shift = kLeafShift + L;
     const int a0 = u0 >> shift, a1 = u1 >> shift, b0 = v0 >> shift, b1 = v1 >> shift;
@@ -516,6 +525,61 @@ bool DepthHistory::Frame::StartNodes(const Eigen::Vector3d& p, double rp, Start*
     }
   }
   return true;
+}
+
+bool DepthHistory::Frame::HidesPartOfBall(const Eigen::Vector3d& p, double r,
+                                          double margin_m) const {
+  // A return nearer than the ray's entry into the ball lies nearer than the ball's centre
+  // (the entry is on the near hemisphere): tiles whose nearest return is at least that far are
+  // skipped, the others opened down to their pixels, whose rays are intersected with the ball.
+  const double z = p.z();
+  if (!(z > r + 1e-6)) return true;
+  Start start;
+  std::array<int, 4> px;
+  if (!StartNodes(p, r, &start, &px)) return false;
+  const double c = p.squaredNorm() - r * r;
+  struct Item {
+    int level, tx, ty;
+  };
+  // Depth first: at most the start's 4 nodes and 3 siblings per level are waiting.
+  std::array<Item, 64> stack;
+  int top = 0;
+  for (int ty = start.ty0; ty <= start.ty1; ++ty) {
+    for (int tx = start.tx0; tx <= start.tx1; ++tx) stack[top++] = {start.level, tx, ty};
+  }
+  while (top > 0) {
+    const Item it = stack[--top];
+    const Level& level = levels[it.level];
+    if (it.tx >= level.nx || it.ty >= level.ny) continue;
+    if (!(level.at(it.tx, it.ty).lo < z)) continue;
+    const int shift = kLeafShift + it.level;
+    const int u_lo = std::max(px[0], it.tx << shift),
+              u_hi = std::min(px[1], ((it.tx + 1) << shift) - 1);
+    const int v_lo = std::max(px[2], it.ty << shift),
+              v_hi = std::min(px[3], ((it.ty + 1) << shift) - 1);
+    if (u_lo > u_hi || v_lo > v_hi) continue;  // outside the ball's footprint
+    if (it.level > 0) {
+      for (int dy = 0; dy < 2; ++dy) {
+        for (int dx = 0; dx < 2; ++dx)
+          stack[top++] = {it.level - 1, 2 * it.tx + dx, 2 * it.ty + dy};
+      }
+      continue;
+    }
+    for (int v = v_lo; v <= v_hi; ++v) {
+      for (int u = u_lo; u <= u_hi; ++u) {
+        const float d = depth[static_cast<std::size_t>(v) * W + u];
+        if (!(d > 0.0f)) continue;  // no return (or one refuted): nothing hides the ball there
+        // The ray (ax, by, 1) t meets the ball where |t dir − p|² = r²; t is the depth.
+        const Eigen::Vector3d dir(ax[u], by[v], 1.0);
+        const double a = dir.squaredNorm(), b = dir.dot(p);
+        const double disc = b * b - a * c;
+        if (disc < 0.0) continue;  // the ray misses the ball
+        const double entry = (b - std::sqrt(disc)) / a;
+        if (d < entry - margin_m) return true;
+      }
+    }
+  }
+  return false;
 }
 
 bool DepthHistory::Frame::AnyWithin(const Eigen::Vector3d& p, double r,
@@ -863,6 +927,10 @@ QueryStatus DepthHistory::Visibility(const Eigen::Vector3d& p_W, int i) const {
   return f.See(f.R_CW * p_W + f.p_CW, options_);
 }
 
+bool DepthHistory::SeesInside(const Frame& f, const Eigen::Vector3d& p_C, double r) const {
+  return !options_.held_view_sees_inside || !f.HidesPartOfBall(p_C, r, options_.occlusion_margin_m);
+}
+
 QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* index,
                                     Eigen::Vector3d* p_C, bool* near_field) const {
   ARCNAV_THROW_UNLESS(p_W.allFinite(), "depth history: query point is not finite");
@@ -880,7 +948,8 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
     if (fallback >= 0) {
       // A frame sees p free (the fallback): only a frame that holds the ball can answer now,
       // so the cheap test first, then the depth image.
-      if (f.HoldsBall(q, r, options_) && f.See(q, options_) == QueryStatus::kFree) {
+      if (f.HoldsBall(q, r, options_) && f.See(q, options_) == QueryStatus::kFree &&
+          SeesInside(f, q, r)) {
         *index = static_cast<int>(i);
         *p_C = q;
         return QueryStatus::kFree;
@@ -889,7 +958,7 @@ QueryStatus DepthHistory::FirstFree(const Eigen::Vector3d& p_W, double r, int* i
     }
     const QueryStatus s = f.See(q, options_);
     if (s == QueryStatus::kFree) {
-      if (!held_view || f.HoldsBall(q, r, options_)) {
+      if (!held_view || (f.HoldsBall(q, r, options_) && SeesInside(f, q, r))) {
         *index = static_cast<int>(i);
         *p_C = q;
         return s;

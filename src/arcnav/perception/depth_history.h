@@ -164,6 +164,13 @@ struct DepthHistoryOptions {
   /// nearer) is not overruled by the older frames that saw through it. Off by default
   /// (NanoMap's: the answering frame's returns alone).
   bool newer_returns_count = false;
+  /// A held view must also see inside the ball (arcnav's; held_view only; docs/perception.md,
+  /// "What the held-view rule does not see"): a frame answers only when no return of it lies
+  /// nearer its camera than the ray's entry into the ball, along any ray through the ball, so a
+  /// surface inside the ball cannot hide behind another one nearer that camera. Exact for the
+  /// returns; a pixel without a return counts as no occluder. Off by default (the frames answer
+  /// as before; not yet flown in the campaigns).
+  bool held_view_sees_inside = false;
   /// The horizon past a far floor (arcnav's; unknown policy only; docs/perception.md, "The
   /// horizon past a far floor"): a pixel without a return counts as beyond range (free to the
   /// range) when a beyond-range return lies within this many pixels of it and no return
@@ -192,6 +199,7 @@ struct DepthHistoryOptions {
     a->Visit("confirm_tolerance_m", &confirm_tolerance_m);
     a->Visit("confirm_tolerance_per_m2", &confirm_tolerance_per_m2);
     a->Visit("newer_returns_count", &newer_returns_count);
+    a->Visit("held_view_sees_inside", &held_view_sees_inside);
     a->Visit("beyond_range_fill_px", &beyond_range_fill_px);
   }
   /// Throws InputError naming the key: history_s in (0, 60], max_frames in [1, 1000],
@@ -319,6 +327,9 @@ class DepthHistory {
  private:
   struct Frame;
   const Frame& frame(int i) const;
+  /// With held_view_sees_inside, whether frame f sees inside the ball of radius r about p_C
+  /// (Frame::HidesPartOfBall); true without it.
+  bool SeesInside(const Frame& f, const Eigen::Vector3d& p_C, double r) const;
   /// The frame that answers for the r-ball about p_W under the answer rule (index -1 if none);
   /// *near_field tells whether it answers by the near-field rule (no frame holds the ball).
   QueryStatus FirstFree(const Eigen::Vector3d& p_W, double r, int* index, Eigen::Vector3d* p_C,

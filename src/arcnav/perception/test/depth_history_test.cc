@@ -991,6 +991,42 @@ TEST(DepthHistory, BatchStopsAtFirstFailureAndCounts) {
   EXPECT_LT(failures, 190);
 }
 
+// held_view_sees_inside: a 0.2 m sphere 2 m ahead hides a 0.3 m one 6 m ahead whole; a point
+// 0.7 m beside the far sphere's centre is seen free past the near one's edge, its 0.6 m ball is
+// held, and the far sphere's surface is 0.4 m from it. The held view answers from the frame's
+// returns, among which the hidden sphere is not: free. Seeing inside the ball, the frame does
+// not answer (a return nearer than the ball hides part of it); a frame from the side, which
+// sees the far sphere, answers, and finds it. A ball beside nothing is answered as before.
+TEST(DepthHistory, HeldViewSeesInsideTheBallOnlyWhenAsked) {
+  test::AnalyticScene scene;
+  scene.spheres.push_back({Eigen::Vector3d(2.0, 0.0, 1.5), 0.2});
+  scene.spheres.push_back({Eigen::Vector3d(6.0, 0.0, 1.5), 0.3});
+  const CameraIntrinsics K;
+  const DepthFrame ahead = scene.Render(K, test::CameraPose({0, 0, 1.5}, 0.0, 0.0), 0);
+  const Eigen::Vector3d p(6.0, 0.7, 1.5);
+  const Eigen::Vector3d clear(6.0, -2.0, 1.5);
+  const double r_coll = 0.6;
+  for (const bool sees_inside : {false, true}) {
+    SCOPED_TRACE(sees_inside ? "sees inside" : "held view");
+    DepthHistoryOptions o;
+    o.answer_rule = AnswerRule::kHeldView;
+    o.held_view_sees_inside = sees_inside;
+    DepthHistory h(o);
+    h.Insert(ahead);
+    ASSERT_EQ(h.Visibility(p, 0), QueryStatus::kFree);
+    ASSERT_EQ(h.Visibility(Eigen::Vector3d(5.7, 0.0, 1.5), 0), QueryStatus::kOccluded);
+    EXPECT_EQ(h.IsFree(p, r_coll), sees_inside ? QueryStatus::kOutsideView : QueryStatus::kFree);
+    EXPECT_EQ(h.IsFree(clear, r_coll), QueryStatus::kFree);
+    // From beside the two, 6 m out: the far sphere in view, 0.4 m from p.
+    h.Insert(scene.Render(K, test::CameraPose({6.0, 6.0, 1.5}, -M_PI / 2, 0.0), 100'000'000));
+    h.Insert(scene.Render(K, test::CameraPose({0, 0, 1.5}, 0.0, 0.0), 200'000'000));
+    EXPECT_EQ(h.IsFree(p, r_coll), sees_inside ? QueryStatus::kNearObstacle : QueryStatus::kFree);
+    if (sees_inside) {
+      EXPECT_NEAR(h.Query(p, r_coll).nearest_distance_m, 0.4, 0.03);
+    }
+  }
+}
+
 // NanoMap's rule answers from the newest frame that sees a point free, even when the obstacle
 // within r_coll lies just beside that frame's view. The held-view rule makes an older frame that
 // holds the whole r_coll-ball answer instead (DESIGN §5: do better than the original).
