@@ -562,9 +562,8 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
   if (details) out.details.assign(n, CandidateView());
   int chosen = -1;
   std::shared_ptr<const ForwardArcPrimitive> chosen_stop;
-  for (int i = next_in_cost_order(); i >= 0; i = next_in_cost_order()) {
-    if (chosen >= 0 && (first_only || !(options_.check_all_primitives || details))) break;
-    if (cost[i] > cost_bound) break;  // in cost order: every later one costs more
+  // Checks primitive i with its stop, counted in `out` (and its details): feasible or not.
+  const auto check = [&](int i, std::shared_ptr<const ForwardArcPrimitive>* stop_out) {
     const ForwardArcPrimitive& prim = library_[i].trajectory;
     ++out.candidates;
     CandidateVerdict verdict =
@@ -596,13 +595,7 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
       default:
         break;
     }
-    if (verdict == CandidateVerdict::kFeasible) {
-      ++out.feasible;
-      if (chosen < 0) {
-        chosen = i;
-        chosen_stop = stop;
-      }
-    }
+    if (verdict == CandidateVerdict::kFeasible) ++out.feasible;
     if (details) {
       CandidateView& view = out.details[i];
       view.trajectory = std::make_shared<const ForwardArcPrimitive>(prim);
@@ -610,6 +603,38 @@ ForwardArcPlanner::Selection ForwardArcPlanner::Select(const FlatState& S, const
       view.verdict = verdict;
       view.stop_failed = stop_failed;
       view.cost = cost[i];
+    }
+    *stop_out = std::move(stop);
+    return verdict == CandidateVerdict::kFeasible;
+  };
+  if (lazy && !options_.check_all_primitives && std::isinf(cost_bound)) {
+    // Checked before costed: a primitive is checked when its bound comes up, and only a
+    // feasible one is costed (the cost-to-go is the dearer part of a level where nothing is
+    // feasible) and queued again at its cost. The first cost to come up is then the lowest of
+    // the feasible primitives, ties by index: the choice of the cost order below. (No bound:
+    // the first level, a level tried after one with nothing feasible, the narrow pass.)
+    std::vector<std::shared_ptr<const ForwardArcPrimitive>> stops(n);
+    while (!queue.empty()) {
+      const auto [value, exact, i] = queue.top();
+      queue.pop();
+      if (exact) {  // in cost order: every later one costs more
+        chosen = i;
+        chosen_stop = std::move(stops[i]);
+        break;
+      }
+      if (!check(i, &stops[i])) continue;
+      cost[i] = exact_cost(i);
+      queue.emplace(cost[i], 1, i);
+    }
+  } else {
+    for (int i = next_in_cost_order(); i >= 0; i = next_in_cost_order()) {
+      if (chosen >= 0 && (first_only || !(options_.check_all_primitives || details))) break;
+      if (cost[i] > cost_bound) break;  // in cost order: every later one costs more
+      std::shared_ptr<const ForwardArcPrimitive> stop;
+      if (check(i, &stop) && chosen < 0) {
+        chosen = i;
+        chosen_stop = std::move(stop);
+      }
     }
   }
   if (details) {

@@ -389,7 +389,7 @@ TEST(ForwardArcPlanner, RejectsBadInput) {
 TEST(ForwardArcPlanner, CheckingOnlyUntilTheFirstFeasibleChoosesTheSamePrimitive) {
   std::mt19937_64 rng(20261214);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
-  int disagreements = 0, committed = 0;
+  int disagreements = 0, committed = 0, fallbacks = 0;
   for (int trial = 0; trial < 24; ++trial) {
     AnalyticScene scene = Ground();
     for (int k = 0; k < 12; ++k) {
@@ -414,10 +414,19 @@ TEST(ForwardArcPlanner, CheckingOnlyUntilTheFirstFeasibleChoosesTheSamePrimitive
       EXPECT_EQ(dc.cost, db.cost);
     }
     committed += da.status == PlanStatus::kCommitted ? 1 : 0;
-    EXPECT_LE(db.queries, da.queries);
+    if (trial % 2 == 0) {
+      // One level: the primitives checked are a subset of the library.
+      EXPECT_LE(db.queries, da.queries);
+    } else {
+      // A level that follows a level with nothing feasible checks in the order of the bounds
+      // and costs only the feasible primitives: it may check one that the cost order would not
+      // have reached (847 queries against 800 in one trial), so only the choice is compared.
+      fallbacks += db.reason.rfind("slower", 0) == 0 || db.reason.rfind("narrow", 0) == 0;
+    }
   }
   EXPECT_EQ(disagreements, 0);
   EXPECT_GT(committed, 12);
+  EXPECT_GT(fallbacks, 0);  // the check-first order is chosen from, too
 }
 
 // A slot 1.04 m wide (0.52 m from its centre line to each wall): nothing clears the nominal
