@@ -169,7 +169,7 @@ struct DepthHistoryOptions {
   /// nearer its camera than the ray's entry into the ball, along any ray through the ball, so a
   /// surface inside the ball cannot hide behind another one nearer that camera. Exact for the
   /// returns; a pixel without a return counts as no occluder. Off by default (the frames answer
-  /// as before; not yet flown in the campaigns).
+  /// as before; flown in one campaign so far, docs/perception.md).
   bool held_view_sees_inside = false;
   /// The horizon past a far floor (arcnav's; unknown policy only; docs/perception.md, "The
   /// horizon past a far floor"): a pixel without a return counts as beyond range (free to the

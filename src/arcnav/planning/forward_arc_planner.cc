@@ -261,8 +261,9 @@ PlanDiagnostics ForwardArcPlanner::DoPlan(TimeNs t_ns, RoundView* round) {
   const char* first_pass = "";
   const std::vector<Pass> passes = Passes(S, t_k + options_.period_s, cost);
   for (std::size_t k = 0; k < passes.size(); ++k) {
-    // The first pass and the narrow one check every primitive (the round's diagnostics);
-    // slower levels stop at their first feasible primitive, in cost order: the same choice.
+    // Every pass stops at its first feasible primitive (Select: the same choice); with the
+    // round's details kept or check_all_primitives, the first pass and the narrow one check
+    // every primitive (the round's diagnostics).
     const bool first_only = k > 0 && !IsNarrow(passes[k]);
     Selection selection = Select(S, passes[k], cost, kNoBound, first_only);
     d.candidates_evaluated += selection.candidates;
