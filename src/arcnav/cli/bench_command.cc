@@ -31,25 +31,90 @@ double Since(Clock::time_point t0) {
 struct RoundCost {
   std::vector<double> plan_ms;
   std::string outcome;
+  /// The same rounds run again on a fresh planner from the flight's inputs, each round's
+  /// fastest of kReplays runs (see FlyForRoundCost).
+  std::vector<double> replay_ms;
 };
+
+bool CountsAsRound(const PlanDiagnostics& d) {
+  return d.status == PlanStatus::kCommitted || FoundNothingFeasible(d.status);
+}
 
 TrialObservers CountRounds(std::vector<double>* plan_ms) {
   TrialObservers observers;
   observers.on_round = [plan_ms](const Planner& planner) {
     const PlanDiagnostics& d = planner.last_round().diagnostics;
-    if (d.status == PlanStatus::kCommitted || FoundNothingFeasible(d.status)) {
-      plan_ms->push_back(d.compute_ms);
-    }
+    if (CountsAsRound(d)) plan_ms->push_back(d.compute_ms);
   };
   return observers;
+}
+
+// A flight's planner inputs in order (each round's time and the frames added before it) and
+// what each round planned from, so that its rounds can be run again on a fresh planner with
+// nothing else running beside them: the planner is deterministic, so they are the same rounds
+// (checked: the same takeover state and status, round by round).
+struct PlannerInputs {
+  std::vector<DepthFrame> frames;
+  struct Round {
+    std::size_t frames_before;
+    TimeNs t_ns;
+    FlatState takeover;
+    PlanStatus status;
+  };
+  std::vector<Round> rounds;
+};
+
+constexpr int kReplays = 5;
+
+// Runs the flight's rounds again on a fresh planner, kReplays times; per counted round, the
+// fastest run [ms]. Odometry is not replayed: the bench's planner ignores it (no odometry
+// jumps under ideal sensing), and a replay that plans differently throws.
+std::vector<double> ReplayRounds(const FlightRequest& request, const PlannerInputs& inputs) {
+  const std::unique_ptr<PreparedFlight> prepared = PrepareFlight(request);
+  std::vector<double> best;
+  for (int run = 0; run < kReplays; ++run) {
+    const std::unique_ptr<Planner> planner = MakeFlightPlanner(request, prepared->resolved);
+    planner->Reset(FlatState::Hover(prepared->setup.start_W, prepared->setup.start_yaw_rad), 0);
+    planner->SetGoal(prepared->setup.goal_W);
+    std::size_t added = 0, counted = 0;
+    for (std::size_t k = 0; k < inputs.rounds.size(); ++k) {
+      const PlannerInputs::Round& round = inputs.rounds[k];
+      for (; added < round.frames_before; ++added) planner->AddDepthFrame(inputs.frames[added]);
+      const PlanDiagnostics d = planner->Plan(round.t_ns);
+      const RoundView& view = planner->last_round();
+      ARCNAV_THROW_UNLESS(d.status == round.status && view.takeover.p_W == round.takeover.p_W &&
+                              view.takeover.v_W == round.takeover.v_W,
+                          "bench: the replay of " << request.scene << " planned round " << k
+                                                  << " differently from the flight");
+      if (!CountsAsRound(d)) continue;
+      if (run == 0) {
+        best.push_back(d.compute_ms);
+      } else {
+        best[counted] = std::min(best[counted], d.compute_ms);
+      }
+      ++counted;
+    }
+  }
+  return best;
 }
 
 RoundCost FlyForRoundCost(FlightRequest request, bool adaptive) {
   request.config = YAML::Node();
   request.config["forward_arc"]["adaptive_speed"]["enabled"] = adaptive;
   RoundCost cost;
-  const FlightOutput out = Fly(request, CountRounds(&cost.plan_ms));
+  PlannerInputs inputs;
+  TrialObservers observers = CountRounds(&cost.plan_ms);
+  const auto count = observers.on_round;
+  observers.on_frame = [&inputs](const DepthFrame& f) { inputs.frames.push_back(f); };
+  observers.on_round = [&inputs, count](const Planner& planner) {
+    count(planner);
+    const RoundView& view = planner.last_round();
+    inputs.rounds.push_back(
+        {inputs.frames.size(), view.t_ns, view.takeover, view.diagnostics.status});
+  };
+  const FlightOutput out = Fly(request, observers);
   cost.outcome = ToString(out.trial.metrics.outcome);
+  cost.replay_ms = ReplayRounds(request, inputs);
   return cost;
 }
 
@@ -77,6 +142,11 @@ nlohmann::json RoundCosts(std::uint64_t seed) {
       e["plan_ms_p99"] = Percentile(c.plan_ms, 0.99);
       e["rounds"] = c.plan_ms.size();
       e["flight_outcome"] = c.outcome;
+      // The same rounds replayed on a quiet planner, each its fastest of kReplays runs: the
+      // round's own cost, without the simulator's rendering beside it or the machine's noise.
+      e["replay_plan_ms_p50"] = Percentile(c.replay_ms, 0.5);
+      e["replay_plan_ms_p99"] = Percentile(c.replay_ms, 0.99);
+      e["replays"] = kReplays;
     }
   }
   return j;
