@@ -91,6 +91,9 @@ void ForwardArcOptions::Validate(const std::string& path) const {
 
 namespace {
 constexpr double kNoBound = std::numeric_limits<double>::infinity();
+// Check's first pass: every 8th sample, 1.2 m apart at the default spacing (measured on arcnav
+// bench against 4, 6 and 16: 6-8 were the fastest, within the machine's noise of each other).
+constexpr int kCoarseStride = 8;
 
 // A bound on the speed of `primitive` over [0, horizon_s]: its blend's, and past the blend the
 // arc's constant speed.
@@ -465,13 +468,26 @@ double ForwardArcPlanner::Cost(const CostModel& model, const ForwardArcPrimitive
 
 CandidateVerdict ForwardArcPlanner::Check(const Trajectory& trajectory, double horizon_s,
                                           double speed_bound_mps, double r_coll) {
-  samples_.clear();
-  AppendSamplePositions(trajectory, 0.0, horizon_s, speed_bound_mps,
-                        options_.library.sample_spacing_m, &samples_);
-  const BatchResult r = history_.IsFreeBatch(samples_, r_coll);
-  if (r.first_failure < 0) return CandidateVerdict::kFeasible;
-  return r.status == QueryStatus::kNearObstacle ? CandidateVerdict::kCollision
-                                                : CandidateVerdict::kUnknown;
+  // Every kCoarseStride-th sample first, then the others in order, each as it is checked: a
+  // primitive that fails mostly runs into its obstacle metres before its end and stays in it,
+  // found in a few queries instead of one every sample_spacing_m up to it. The verdict is the
+  // same in any order (feasible: every sample free; else the reason of the first sample in
+  // this order that is not), and so is the choice.
+  const SampleTimes times(0.0, horizon_s, speed_bound_mps, options_.library.sample_spacing_m);
+  const auto* arc = dynamic_cast<const ForwardArcPrimitive*>(&trajectory);
+  const int n = times.count();
+  const int coarse = (n - 1) / kCoarseStride + 1;  // samples 0, s, 2s, ...
+  for (int k = 0; k < n; ++k) {
+    const int j = k - coarse;  // then the j-th of the others
+    const int i = k < coarse ? k * kCoarseStride : j + j / (kCoarseStride - 1) + 1;
+    const double t = times[i];
+    const QueryStatus s =
+        history_.IsFree(arc != nullptr ? arc->Position(t) : trajectory.Evaluate(t).p_W, r_coll);
+    if (s == QueryStatus::kFree) continue;
+    return s == QueryStatus::kNearObstacle ? CandidateVerdict::kCollision
+                                           : CandidateVerdict::kUnknown;
+  }
+  return CandidateVerdict::kFeasible;
 }
 
 bool ForwardArcPlanner::OutOfLimits(const ForwardArcPrimitive& primitive) const {
@@ -489,10 +505,12 @@ bool ForwardArcPlanner::OutOfLimits(const ForwardArcPrimitive& primitive) const 
                          kSpeedTolerance * std::min(options_.library.speed_mps, sight_speed_mps_));
   }
   const double T = primitive.duration_s();
+  Eigen::Vector3d v_W;
+  double yaw;
   for (int k = 1; k <= kSamples; ++k) {
-    const FlatState s = primitive.Evaluate(T * k / kSamples);
-    const double forward = s.v_W.x() * std::cos(s.yaw) + s.v_W.y() * std::sin(s.yaw);
-    if (forward < -options_.max_backward_speed_mps || s.v_W.norm() > max_speed) return true;
+    primitive.VelocityAndYaw(T * k / kSamples, &v_W, &yaw);
+    const double forward = v_W.x() * std::cos(yaw) + v_W.y() * std::sin(yaw);
+    if (forward < -options_.max_backward_speed_mps || v_W.norm() > max_speed) return true;
   }
   if (options_.max_sideways_speed_mps <= 0.0) return false;
   // More than 45° off the heading (|lateral| > forward) faster than the limit, sampled every
@@ -500,11 +518,11 @@ bool ForwardArcPlanner::OutOfLimits(const ForwardArcPrimitive& primitive) const 
   constexpr double kSidewaysStepS = 0.02;
   const double limit = options_.max_sideways_speed_mps;
   for (double t = kSidewaysStepS; t <= T; t += kSidewaysStepS) {
-    const FlatState s = primitive.Evaluate(t);
-    const double c = std::cos(s.yaw), sn = std::sin(s.yaw);
-    const double forward = s.v_W.x() * c + s.v_W.y() * sn;
-    const double lateral = -s.v_W.x() * sn + s.v_W.y() * c;
-    if (std::abs(lateral) > forward && s.v_W.norm() > limit) return true;
+    primitive.VelocityAndYaw(t, &v_W, &yaw);
+    const double c = std::cos(yaw), sn = std::sin(yaw);
+    const double forward = v_W.x() * c + v_W.y() * sn;
+    const double lateral = -v_W.x() * sn + v_W.y() * c;
+    if (std::abs(lateral) > forward && v_W.norm() > limit) return true;
   }
   return false;
 }

@@ -416,7 +416,6 @@ class ForwardArcPlanner final : public Planner {
   double sight_focal_px_ = 0.0;  ///< the focal length sight_speed_mps_ is for
   double sight_speed_mps_ = std::numeric_limits<double>::infinity();
   std::vector<LibraryPrimitive> library_;  ///< scratch of Select (rebuilt every pass)
-  std::vector<Eigen::Vector3d> samples_;   ///< scratch of Check
 };
 
 }  // namespace arcnav

@@ -192,6 +192,19 @@ Eigen::Vector3d ForwardArcPrimitive::Position(double t_s) const {
   return Horner(p_, t_s * inv_duration_);
 }
 
+void ForwardArcPrimitive::VelocityAndYaw(double t_s, Eigen::Vector3d* v_W, double* yaw) const {
+  if (!(t_s >= 0.0) || t_s > duration_s_) {
+    const FlatState s = Evaluate(t_s);
+    *v_W = s.v_W;
+    *yaw = s.yaw;
+    return;
+  }
+  *v_W = Horner(v_, t_s * inv_duration_);
+  FlatState s;
+  EvaluateYaw(t_s, &s);
+  *yaw = s.yaw;
+}
+
 ArcEnd ForwardArcPrimitive::ClosedFormArcEnd() const {
   return UnicycleArcEnd(start_.p_W, start_.yaw, command_, duration_s_);
 }

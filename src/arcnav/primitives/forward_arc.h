@@ -81,6 +81,9 @@ class ForwardArcPrimitive final : public Trajectory {
   /// Position only, cheaper than Evaluate (for collision sampling).
   Eigen::Vector3d Position(double t_s) const;
 
+  /// Evaluate(t_s)'s velocity and yaw, to the bit, for a fifth of its cost (for limit checks).
+  void VelocityAndYaw(double t_s, Eigen::Vector3d* v_W, double* yaw) const;
+
   /// The end of the bare unicycle arc from the start position and yaw (for pictures/tests).
   ArcEnd ClosedFormArcEnd() const;
 

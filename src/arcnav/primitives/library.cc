@@ -69,27 +69,31 @@ std::vector<LibraryPrimitive> BuildLibrary(const FlatState& start, const Library
   return out;
 }
 
+SampleTimes::SampleTimes(double t0_s, double t1_s, double speed_bound_mps, double spacing_m)
+    : t0_s(t0_s), t1_s(t1_s) {
+  ARCNAV_THROW_UNLESS(
+      std::isfinite(t0_s) && std::isfinite(t1_s) && t0_s <= t1_s,
+      "sample times: need finite t0_s <= t1_s, got [" << t0_s << ", " << t1_s << "]");
+  ARCNAV_THROW_UNLESS(std::isfinite(spacing_m) && spacing_m > 0.0,
+                      "sample times: spacing_m must be > 0, got " << spacing_m);
+  ARCNAV_THROW_UNLESS(std::isfinite(speed_bound_mps) && speed_bound_mps >= 0.0,
+                      "sample times: speed_bound_mps must be >= 0, got " << speed_bound_mps);
+  const double intervals_real = std::ceil((t1_s - t0_s) * speed_bound_mps / spacing_m);
+  ARCNAV_THROW_UNLESS(intervals_real <= kMaxSamplesPerCall,
+                      "sample times: " << intervals_real << " samples requested");
+  intervals = std::max(1, static_cast<int>(intervals_real));
+  dt_s = (t1_s - t0_s) / intervals;
+}
+
 void AppendSamplePositions(const Trajectory& trajectory, double t0_s, double t1_s,
                            double speed_bound_mps, double spacing_m,
                            std::vector<Eigen::Vector3d>* p_W) {
   ARCNAV_THROW_UNLESS(p_W != nullptr, "AppendSamplePositions: p_W must not be null");
-  ARCNAV_THROW_UNLESS(
-      std::isfinite(t0_s) && std::isfinite(t1_s) && t0_s <= t1_s,
-      "AppendSamplePositions: need finite t0_s <= t1_s, got [" << t0_s << ", " << t1_s << "]");
-  ARCNAV_THROW_UNLESS(std::isfinite(spacing_m) && spacing_m > 0.0,
-                      "AppendSamplePositions: spacing_m must be > 0, got " << spacing_m);
-  ARCNAV_THROW_UNLESS(
-      std::isfinite(speed_bound_mps) && speed_bound_mps >= 0.0,
-      "AppendSamplePositions: speed_bound_mps must be >= 0, got " << speed_bound_mps);
-  const double intervals_real = std::ceil((t1_s - t0_s) * speed_bound_mps / spacing_m);
-  ARCNAV_THROW_UNLESS(intervals_real <= kMaxSamplesPerCall,
-                      "AppendSamplePositions: " << intervals_real << " samples requested");
-  const int intervals = std::max(1, static_cast<int>(intervals_real));
-  const double dt = (t1_s - t0_s) / intervals;
+  const SampleTimes times(t0_s, t1_s, speed_bound_mps, spacing_m);
   const auto* arc = dynamic_cast<const ForwardArcPrimitive*>(&trajectory);
-  p_W->reserve(p_W->size() + intervals + 1);
-  for (int i = 0; i <= intervals; ++i) {
-    const double t = i == intervals ? t1_s : t0_s + i * dt;
+  p_W->reserve(p_W->size() + times.count());
+  for (int i = 0; i < times.count(); ++i) {
+    const double t = times[i];
     p_W->push_back(arc != nullptr ? arc->Position(t) : trajectory.Evaluate(t).p_W);
   }
 }

@@ -76,6 +76,20 @@ std::vector<LibraryPrimitive> BuildLibrary(const FlatState& start, const Library
 void BuildLibrary(const FlatState& start, const LibraryOptions& options,
                   std::vector<LibraryPrimitive>* out);
 
+/// The evenly spaced times over [t0_s, t1_s] (both included) that AppendSamplePositions samples:
+/// `intervals` steps of dt, consecutive samples at most `spacing_m` apart along the path given
+/// that the speed never exceeds `speed_bound_mps`; the last is t1_s exactly. For a caller that
+/// stops at the first sample that fails (a collision check). Pre-conditions as
+/// AppendSamplePositions' (InputError).
+struct SampleTimes {
+  SampleTimes(double t0_s, double t1_s, double speed_bound_mps, double spacing_m);
+  int count() const { return intervals + 1; }
+  double operator[](int i) const { return i == intervals ? t1_s : t0_s + i * dt_s; }
+
+  double t0_s, t1_s, dt_s;
+  int intervals;
+};
+
 /// Positions of `trajectory` at evenly spaced times over [t0_s, t1_s] (both included), spaced
 /// so consecutive samples are at most `spacing_m` apart along the path given that the speed
 /// never exceeds `speed_bound_mps` (consecutive samples are at most speed_bound·Δt apart).

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <random>
 
 #include <gmock/gmock.h>
@@ -12,6 +13,7 @@
 #include "arcnav/common/check.h"
 #include "arcnav/common/yaml_archive.h"
 #include "arcnav/perception/test/analytic_scene.h"
+#include "arcnav/primitives/library.h"
 #include "arcnav/primitives/stop.h"
 
 namespace arcnav {
@@ -427,6 +429,66 @@ TEST(ForwardArcPlanner, CheckingOnlyUntilTheFirstFeasibleChoosesTheSamePrimitive
   EXPECT_EQ(disagreements, 0);
   EXPECT_GT(committed, 12);
   EXPECT_GT(fallbacks, 0);  // the check-first order is chosen from, too
+}
+
+// The check walks every 8th sample first: a pole that only the samples between two of them
+// come within the radius of still makes the straight primitive a collision.
+TEST(ForwardArcPlanner, APoleBetweenTheFirstPassesSamplesIsStillFound) {
+  ForwardArcOptions options;
+  options.narrow.enabled = false;
+  options.recovery_yaw_rate_radps = 0.0;
+  const double r = options.collision_radius_m;
+  // The straight primitive's samples, as the round checks them (at rest: its whole duration,
+  // the radius unpinned).
+  const FlatState start = FlatState::Hover(kStart, 0.0);
+  std::optional<ForwardArcPrimitive> straight;
+  for (const auto& p : BuildLibrary(start, options.library)) {
+    if (p.trajectory.command().omega_radps == 0.0) straight = p.trajectory;
+  }
+  ASSERT_TRUE(straight.has_value());
+  std::vector<Eigen::Vector3d> samples;
+  AppendSamplePositions(*straight, 0.0, straight->duration_s(), straight->SpeedBound_mps(),
+                        options.library.sample_spacing_m, &samples);
+  ASSERT_GT(samples.size(), 24u);
+  // Beside the sample farthest from every first-pass sample (0, 8, 16, ...), its surface
+  // 0.05 m inside the radius of that sample.
+  std::size_t beside = 0;
+  double farthest = 0.0;
+  for (std::size_t i = 1; i < samples.size(); ++i) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < samples.size(); k += 8) {
+      nearest = std::min(nearest, (samples[i] - samples[k]).norm());
+    }
+    if (nearest > farthest) {
+      farthest = nearest;
+      beside = i;
+    }
+  }
+  ASSERT_NE(beside % 8, 0u);
+  const double pole_r = 0.05;
+  const Eigen::Vector3d c = samples[beside] + Eigen::Vector3d(0, r + pole_r - 0.05, 0);
+  const auto surface = [&](const Eigen::Vector3d& q) { return (q - c).head<2>().norm() - pole_r; };
+  for (std::size_t i = 0; i < samples.size(); i += 8) {
+    ASSERT_GT(surface(samples[i]), r + 0.05) << "sample " << i << " of the first pass";
+  }
+  AnalyticScene scene = Ground();
+  scene.cylinders.push_back({c.x(), c.y(), pole_r, 8.0});
+  const auto [planner, d] = PlanOnce(options, {Frame(scene, 0)});
+  const RoundView& round = planner->last_round();
+  int checked = 0;
+  for (const CandidateView& view : round.candidates) {
+    if (CommandOf(view).omega_radps != 0.0) continue;
+    ++checked;
+    EXPECT_EQ(view.verdict, CandidateVerdict::kCollision);
+  }
+  EXPECT_EQ(checked, 1);
+  // Without the pole it is feasible.
+  const auto [open_planner, open_d] = PlanOnce(options, {Frame(Ground(), 0)});
+  for (const CandidateView& view : open_planner->last_round().candidates) {
+    if (CommandOf(view).omega_radps == 0.0) {
+      EXPECT_EQ(view.verdict, CandidateVerdict::kFeasible);
+    }
+  }
 }
 
 // A slot 1.04 m wide (0.52 m from its centre line to each wall): nothing clears the nominal

@@ -120,6 +120,25 @@ TEST(ForwardArc, DerivativesMatchFiniteDifferences) {
   }
 }
 
+TEST(ForwardArc, VelocityAndYawAreEvaluatesToTheBit) {
+  std::mt19937_64 rng(29);
+  for (int trial = 0; trial < kTrials; ++trial) {
+    const FlatState start = RandomState(&rng);
+    const double T = Uniform(&rng, 0.5, 4.0);
+    const ForwardArcPrimitive prim(start, RandomCommand(&rng), T);
+    // Before the start, on the ramp, after it, at T and on the arc past T.
+    for (double t : {-0.1, Uniform(&rng, 0.0, kDefaultYawRampS), Uniform(&rng, 0.0, T), T,
+                     Uniform(&rng, T, T + 2.0), 0.0}) {
+      Eigen::Vector3d v_W;
+      double yaw;
+      prim.VelocityAndYaw(t, &v_W, &yaw);
+      const FlatState s = prim.Evaluate(t);
+      EXPECT_EQ(v_W, s.v_W) << trial << " t=" << t;
+      EXPECT_EQ(yaw, s.yaw) << trial << " t=" << t;
+    }
+  }
+}
+
 TEST(ForwardArc, StraightFlightStaysStraight) {
   FlatState start;
   start.p_W = {1, 2, 3};

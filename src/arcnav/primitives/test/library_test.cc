@@ -105,6 +105,25 @@ TEST(Library, SamplesAreAtMostTheSpacingApart) {
   EXPECT_EQ(p.size(), 2u);
   EXPECT_THROW(AppendSamplePositions(hover, 1.0, 0.0, 1.0, 0.1, &p), InputError);
   EXPECT_THROW(AppendSamplePositions(hover, 0.0, 1.0, 1.0, 0.0, &p), InputError);
+  EXPECT_THROW(SampleTimes(0.0, 1.0, std::nan(""), 0.1), InputError);
+}
+
+TEST(Library, SampleTimesAreTheSamplesTimes) {
+  // Whoever checks sample by sample (the planner) queries exactly AppendSamplePositions' points.
+  const FlatState s = FlatState::Hover({1, 2, 1.5}, 0.3);
+  const LibraryOptions options;
+  for (const auto& prim : BuildLibrary(s, options)) {
+    const ForwardArcPrimitive& arc = prim.trajectory;
+    for (double t1 : {arc.duration_s(), 0.7 * arc.duration_s(), arc.duration_s() + 1.0}) {
+      std::vector<Eigen::Vector3d> p;
+      AppendSamplePositions(arc, 0.0, t1, arc.SpeedBound_mps() + 1.0, 0.15, &p);
+      const SampleTimes times(0.0, t1, arc.SpeedBound_mps() + 1.0, 0.15);
+      ASSERT_EQ(static_cast<int>(p.size()), times.count());
+      EXPECT_EQ(times[0], 0.0);
+      EXPECT_EQ(times[times.count() - 1], t1);
+      for (int i = 0; i < times.count(); ++i) EXPECT_EQ(arc.Position(times[i]), p[i]) << i;
+    }
+  }
 }
 
 std::string ErrorOf(const std::string& yaml) {
