@@ -67,6 +67,7 @@ forward_arc:
     enabled: true
     speed_mps: 1.0
     collision_radius_m: 0.45     # vehicle sphere 0.3 m + tracking, sampling, depth (<= 0.15 m)
+    adaptive_max_speed_mps: 3.0  # with adaptive speed: levels of min(cap, this) down to speed_mps (0 = speed_mps only)
   adaptive_speed:                # arcnav: several forward speeds up to --speed (the cap), fastest feasible wins
     enabled: false               # experimental until it meets its campaign targets (docs/forward_arc.md)
     speed_fractions: [1.0, 0.75, 0.5, 0.3]  # of the cap, fastest first; below min_speed_mps dropped

@@ -77,6 +77,7 @@ forward_arc:
   narrow:                            # the slow pass for narrow passages (docs/ros.md)
     speed_mps: 0.5
     collision_radius_m: 0.6
+    adaptive_max_speed_mps: 0.0      # the slow pass stays one, with adaptive speed too
 ros:
   watchdog:
     odometry_timeout_s: 0.1

@@ -15,6 +15,7 @@ namespace arcnav {
 void NarrowPassageOptions::Validate(const std::string& path) const {
   CheckInRange(path + ".speed_mps", speed_mps, 0.1, 100.0);
   CheckInRange(path + ".collision_radius_m", collision_radius_m, 0.05, 5.0);
+  CheckInRange(path + ".adaptive_max_speed_mps", adaptive_max_speed_mps, 0.0, 100.0);
 }
 
 void ThinObstacleOptions::Validate(const std::string& path) const {
@@ -422,9 +423,21 @@ std::vector<ForwardArcPlanner::Pass> ForwardArcPlanner::Passes(const FlatState& 
     }
   }
   if (options_.narrow.enabled) {
-    // Narrow passage: the same library slower, checked with the smaller radius.
-    passes.push_back(MakePass("narrow", S, t_s, base, std::min(cap, options_.narrow.speed_mps),
-                              UnpinnedRadius(S, options_.narrow.collision_radius_m)));
+    // Narrow passage: the same library slower, checked with the smaller radius; with adaptive
+    // speed, as levels down to the slow pass's speed.
+    const NarrowPassageOptions& narrow = options_.narrow;
+    const double slow = std::min(cap, narrow.speed_mps);
+    const double r_narrow = UnpinnedRadius(S, narrow.collision_radius_m);
+    double last = std::numeric_limits<double>::infinity();
+    if (a.enabled) {
+      for (double f : a.speed_fractions) {
+        const double v = f * std::min(cap, narrow.adaptive_max_speed_mps);
+        if (v < slow + 1e-3 || v > last - 1e-3) continue;
+        passes.push_back(MakePass("narrow", S, t_s, base, v, r_narrow));
+        last = v;
+      }
+    }
+    passes.push_back(MakePass("narrow", S, t_s, base, slow, r_narrow));
   }
   return passes;
 }

@@ -51,12 +51,18 @@ struct NarrowPassageOptions {
   bool enabled = true;
   double speed_mps = 1.0;            ///< the slow pass's forward speed (at most the library's)
   double collision_radius_m = 0.45;  ///< its collision radius (at most the nominal one)
+  /// With adaptive speed: the pass is a ladder too, the levels' speed_fractions of
+  /// min(cap, adaptive_max_speed_mps) that are above speed_mps, fastest first, then speed_mps;
+  /// the first with a feasible primitive that makes progress wins. The radius' tracking share
+  /// (3.9 cm) was measured up to 3 m/s (docs/forward_arc.md). 0: speed_mps only.
+  double adaptive_max_speed_mps = 3.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("enabled", &enabled);
     a->Visit("speed_mps", &speed_mps);
     a->Visit("collision_radius_m", &collision_radius_m);
+    a->Visit("adaptive_max_speed_mps", &adaptive_max_speed_mps);
   }
   void Validate(const std::string& path) const;
 };
