@@ -313,6 +313,10 @@ PlanDiagnostics ForwardArcPlanner::DoPlan(TimeNs t_ns, RoundView* round) {
   d.feasible_count = first->feasible;
   d.queries = history_.query_count() - queries_before;
   d.reason = first->no_progress ? "no feasible primitive makes progress" : "nothing feasible";
+  // A start under way is continued only by rounds that commit it: from here the schedule runs
+  // into its stop or turns in place, and the next start blends anew. (Continued after a turn in
+  // place, a start's last 0.05 s took the vehicle from rest to 1.5 m/s: 0.30 m of tracking error.)
+  start_blend_end_s_ = -std::numeric_limits<double>::infinity();
   // 6. Recovery: at rest with nothing feasible, turn in place so that the camera sees more.
   if (CanTurnInPlace(S)) {
     CommitRecoveryTurn(t_k, S, round);

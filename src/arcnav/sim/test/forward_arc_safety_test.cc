@@ -19,6 +19,7 @@
 
 #include <cstdlib>
 #include <limits>
+#include <memory>
 #include <random>
 #include <sstream>
 
@@ -26,6 +27,7 @@
 
 #include "arcnav/planning/forward_arc_planner.h"
 #include "arcnav/planning/planner.h"
+#include "arcnav/primitives/stop.h"
 #include "arcnav/scene/scene_registry.h"
 #include "arcnav/sim/flight.h"
 #include "arcnav/sim/trial.h"
@@ -91,7 +93,14 @@ void CheckCommit(const Planner& planner, const Scene& scene, double delta, Verif
     default:
       ADD_FAILURE() << "a commit with status " << ToString(round.diagnostics.status);
   }
+  // The commit asks no more of the vehicle than twice what a stop may (a start is a stop played
+  // backwards; the paper's 2 s blends to 5 m/s reach 5.5 m/s²): a start continued from a stale
+  // state asked 40 m/s² and left 0.30 m of tracking error.
+  const double max_accel = 2.0 * StopLimits().max_decel_mps2;
   for (double ts = t_k; ts <= t_end + 1e-9; ts += 0.01) {
+    const FlatState ref = planner.Reference(FromSeconds(ts));
+    EXPECT_LE(ref.a_W.norm(), max_accel) << "round at " << t_k << ": the reference at " << ts;
+    if (ref.a_W.norm() > max_accel) break;
     const Eigen::Vector3d p_W = planner.Reference(FromSeconds(ts)).p_W + e_W;
     const double clearance = scene.DistanceToSurface(p_W);
     const double r_coll = radius->At(ts, round);
@@ -155,6 +164,35 @@ void FlyForestFlightsChecked(const ForwardArcOptions& options, const char* label
       "%d turns in place, %d goal stops), %zu violations\n",
       label, flights, successes, rounds_checked, commits.total(), commits.primitives,
       commits.narrow, commits.turns, commits.goal_stops, violations.size());
+}
+
+// A start from rest after a turn in place blends anew: a start's last period, continued after
+// the stop and the turn of the rounds between, once took the vehicle from rest to 1.5 m/s in
+// 0.08 s (forest ρ 0.1, 3 m/s, seed 5, pair 5, adaptive speed: 0.30 m of tracking error).
+TEST(ForwardArcSafety, AStartAfterATurnInPlaceBlendsAnew) {
+  FlightRequest request;
+  request.scene = "forest";
+  request.density_per_m2 = 0.1;
+  request.speed_mps = 3.0;
+  request.seed = 5;
+  request.pair = 5;
+  YAML::Node config(YAML::NodeType::Map);
+  config["forward_arc"]["adaptive_speed"]["enabled"] = true;
+  request.config = config;
+  const ForwardArcOptions options;
+  const double delta = options.library.sample_spacing_m / 2.0 + 0.001 + 0.034;
+  std::unique_ptr<PreparedFlight> prepared = PrepareFlight(request);
+  VerifiedRadius radius(options);
+  Commits commits;
+  std::vector<Violation> violations;
+  TrialObservers observers;
+  observers.on_round = [&](const Planner& planner) {
+    CheckCommit(planner, prepared->scene.scene, delta, &radius, &commits, &violations);
+  };
+  const FlightOutput out = Fly(request, observers);
+  EXPECT_EQ(out.trial.metrics.outcome, TrialOutcome::kSuccess);
+  EXPECT_TRUE(violations.empty()) << violations.size() << " violating commits";
+  EXPECT_LT(out.trial.metrics.max_tracking_error_m, 0.1);
 }
 
 TEST(ForwardArcSafety, CommittedScheduleEndsAtRestAndKeepsClearOfTheScene) {
