@@ -101,7 +101,7 @@ void CheckCommit(const Planner& planner, const Scene& scene, double delta, Verif
     const FlatState ref = planner.Reference(FromSeconds(ts));
     EXPECT_LE(ref.a_W.norm(), max_accel) << "round at " << t_k << ": the reference at " << ts;
     if (ref.a_W.norm() > max_accel) break;
-    const Eigen::Vector3d p_W = planner.Reference(FromSeconds(ts)).p_W + e_W;
+    const Eigen::Vector3d p_W = ref.p_W + e_W;
     const double clearance = scene.DistanceToSurface(p_W);
     const double r_coll = radius->At(ts, round);
     if (worst_m != nullptr) *worst_m = std::min(*worst_m, clearance - r_coll);
